@@ -1,0 +1,80 @@
+"""Errors raised by auvlab, and the small checks every settings object uses.
+
+Every check names the field it rejects and the range it accepts, so a bad TOML
+file or option fails before any work starts with a message a user can act on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+
+class ParameterError(ValueError):
+    """A setting is outside its allowed range.
+
+    Attributes:
+        field: dotted name of the setting, e.g. ``"mpc.Nc"``.
+        value: the rejected value.
+        allowed: human-readable description of the accepted range.
+    """
+
+    def __init__(self, field: str, value: object, allowed: str) -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r} is not allowed; expected {allowed}")
+
+
+class SolverError(RuntimeError):
+    """A numerical solver did not return a usable answer."""
+
+
+def check_finite(field: str, value: float) -> float:
+    if not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value):
+        raise ParameterError(field, value, "a finite number")
+    return float(value)
+
+
+def check_positive(field: str, value: float) -> float:
+    v = check_finite(field, value)
+    if v <= 0.0:
+        raise ParameterError(field, value, "a finite number > 0")
+    return v
+
+
+def check_nonnegative(field: str, value: float) -> float:
+    v = check_finite(field, value)
+    if v < 0.0:
+        raise ParameterError(field, value, "a finite number >= 0")
+    return v
+
+
+def check_range(
+    field: str, value: float, low: float, high: float, *, low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    v = check_finite(field, value)
+    too_low = v <= low if low_open else v < low
+    too_high = v >= high if high_open else v > high
+    if too_low or too_high:
+        lb = "(" if low_open else "["
+        hb = ")" if high_open else "]"
+        raise ParameterError(field, value, f"a number in {lb}{low:g}, {high:g}{hb}")
+    return v
+
+
+def check_int(field: str, value: int, low: int, high: int | None = None) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise ParameterError(field, value, "an integer")
+    if value < low or (high is not None and value > high):
+        allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+        raise ParameterError(field, value, allowed)
+    return value
+
+
+def check_choice(field: str, value: str, choices: Iterable[str]) -> str:
+    options = tuple(choices)
+    if value not in options:
+        raise ParameterError(field, value, "one of " + ", ".join(repr(c) for c in options))
+    return value
