@@ -1,0 +1,5 @@
+import sys
+
+from auvlab.cli import main
+
+sys.exit(main())
