@@ -51,7 +51,8 @@ class Remus100:
 
     mass: float = 30.48  # kg, m
     weight: float = 299.0  # N, W = m g
-    buoyancy: float = 299.0  # N; thesis 306 N. Neutral by default: the paper's g(eta) has no heave term
+    # N; the thesis has 306 N. Neutral by default: the paper's g(eta) has no heave force.
+    buoyancy: float = 299.0
     length: float = 1.33  # m
     diameter: float = 0.191  # m
     I_yy: float = 3.45  # kg m^2
@@ -111,7 +112,8 @@ class Remus100:
                      "prop_diameter", "thrust_coefficient", "water_density", "max_rpm"):
             check_positive(f"vehicle.{name}", getattr(self, name))
         check_range("vehicle.fin_limit", self.fin_limit, 0.0, math.pi / 2, low_open=True)
-        if self.mass - self.X_udot <= 0 or self.I_yy - self.M_qdot <= 0 or self.I_zz - self.N_rdot <= 0:
+        inertia = (self.mass - self.X_udot, self.I_yy - self.M_qdot, self.I_zz - self.N_rdot)
+        if min(inertia) <= 0:
             raise ParameterError("vehicle.X_udot/M_qdot/N_rdot", (self.X_udot, self.M_qdot,
                                  self.N_rdot), "added mass that keeps m - X_udot, "
                                  "I_yy - M_qdot and I_zz - N_rdot positive")
