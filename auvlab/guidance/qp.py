@@ -147,6 +147,12 @@ def kkt_residual(E: Any, F: Any, lo: Any, hi: Any, x: Any) -> float:
 def _kkt_residual(E: Sequence[Sequence[float]], F: Sequence[float], lo: Sequence[float],
                   hi: Sequence[float], x: Sequence[float]) -> float:
     g, scale = _gradient_and_scale(E, F, x)
+    return _kkt_from_gradient(g, scale, lo, hi, x)
+
+
+def _kkt_from_gradient(g: Sequence[float], scale: float, lo: Sequence[float],
+                       hi: Sequence[float], x: Sequence[float]) -> float:
+    """The KKT residual of :func:`kkt_residual` given g = E x + F and its scale."""
     worst = 0.0
     for i in range(len(x)):
         xi = x[i]
@@ -320,7 +326,7 @@ def active_set_box_qp(E: list[list[float]], F: list[float], lo: list[float],
             if lam < worst:
                 worst, release = lam, i
         if release < 0:
-            res = _kkt_residual(E, F, lo, hi, x)
+            res = _kkt_from_gradient(g, scale, lo, hi, x)
             status = "optimal" if res <= 100.0 * tol else "kkt_check_failed"
             return x, status, iterations, res
         state[release] = FREE
