@@ -1,0 +1,333 @@
+"""Build an FMI 2.0 co-simulation FMU from a :class:`~auvlab.fmu.spec.ModelSpec`.
+
+Steps (:func:`build_fmu`):
+
+1. write ``model_vars.h`` (value-reference macros and the variable table for the C layer)
+   and ``modelDescription.xml`` from the same Python table;
+2. gather the C sources: the generic layer ``fmi2_cs.c`` + ``model_api.h`` and the model
+   core, from ``auvlab/fmu_sources/`` (installed as package data, so this works from an
+   installed package as well as from the repository), plus the three FMI 2.0 standard
+   headers copied from the installed fmpy package (``fmpy/c-code/``) — they are not kept
+   in this repository;
+3. compile them with the system C compiler (``$CC`` or ``gcc``:
+   ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden``, linked with ``-lm``);
+4. zip ``modelDescription.xml``, ``sources/`` and ``binaries/<platform>/<id>.<ext>`` into
+   ``<model_identifier>.fmu``, written atomically.
+
+The GUID is a hash of the model description and the sources, so a rebuild of the same
+model gives the same GUID.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from auvlab.errors import ParameterError
+from auvlab.fmu.spec import UNITS, ModelSpec, Scalar, arrays, expand
+from auvlab.io import atomic_open
+
+FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+LAYER_SOURCES = ("fmi2_cs.c", "model_api.h")
+GENERATION_TOOL = "auvlab.fmu"
+
+#: The fixed time stamp written into the zip, so that equal inputs give equal archives.
+_ZIP_DATE = (2020, 1, 1, 0, 0, 0)
+
+
+class FMUBuildError(RuntimeError):
+    """The C compiler (or the environment it needs) failed; the message holds its output."""
+
+
+def sources_dir() -> Path:
+    """The folder holding the C sources of the FMI layer and of the model cores."""
+    return Path(__file__).resolve().parent.parent / "fmu_sources"
+
+
+def fmi2_header_dir() -> Path:
+    """The folder of the FMI 2.0 standard headers shipped with fmpy."""
+    import fmpy
+
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    missing = [h for h in FMI2_HEADERS if not (folder / h).is_file()]
+    if missing:
+        raise FMUBuildError(f"FMI 2.0 headers {missing} not found in {folder}")
+    return folder
+
+
+def platform_dir() -> tuple[str, str]:
+    """FMI 2.0 platform folder name and shared-library suffix for this machine."""
+    bits = "64" if sys.maxsize > 2**32 else "32"
+    system = platform.system()
+    if system == "Linux":
+        return f"linux{bits}", ".so"
+    if system == "Darwin":
+        return f"darwin{bits}", ".dylib"
+    if system == "Windows":
+        return f"win{bits}", ".dll"
+    raise FMUBuildError(f"unsupported platform {system!r}")
+
+
+def find_compiler() -> str:
+    """The C compiler to use: ``$CC`` if set, else gcc, else cc."""
+    for candidate in (os.environ.get("CC"), "gcc", "cc"):
+        if candidate and shutil.which(candidate):
+            return candidate
+    raise FMUBuildError("no C compiler found (set CC or install gcc)")
+
+
+def compile_shared(sources: Sequence[str | Path], output: str | Path,
+                   include_dirs: Iterable[str | Path] = (), *, hide_symbols: bool = True,
+                   werror: bool = False, defines: Iterable[str] = ()) -> Path:
+    """Compile C ``sources`` into the shared library ``output`` (C99, -O2, -lm).
+
+    ``hide_symbols`` exports only what the sources mark visible (the fmi2 functions);
+    ``werror`` turns -Wall -Wextra warnings into errors. Raises FMUBuildError with the
+    compiler's output on failure.
+    """
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [find_compiler(), "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra"]
+    if hide_symbols:
+        cmd.append("-fvisibility=hidden")
+    if werror:
+        cmd.append("-Werror")
+    cmd += [f"-I{d}" for d in include_dirs]
+    cmd += [f"-D{d}" for d in defines]
+    cmd += [str(s) for s in sources if str(s).endswith(".c")]
+    cmd += ["-o", str(output), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise FMUBuildError(f"compilation failed: {' '.join(cmd)}\n{proc.stderr}")
+    return output
+
+
+# --------------------------------------------------------------------------------------
+# model_vars.h
+# --------------------------------------------------------------------------------------
+_C_TYPE = {"Real": "MV_REAL", "Integer": "MV_INTEGER", "Boolean": "MV_BOOLEAN"}
+_C_CAUS = {"parameter": "MC_PARAMETER", "calculatedParameter": "MC_CALCULATED_PARAMETER",
+           "input": "MC_INPUT", "output": "MC_OUTPUT", "local": "MC_LOCAL"}
+_C_VARI = {"constant": "MVAR_CONSTANT", "fixed": "MVAR_FIXED", "tunable": "MVAR_TUNABLE",
+           "discrete": "MVAR_DISCRETE", "continuous": "MVAR_CONTINUOUS"}
+_PREFIX = {"Real": "R", "Integer": "I", "Boolean": "B"}
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+def vars_header(spec: ModelSpec, guid: str) -> str:
+    """The C header ``model_vars.h`` for ``spec``: counts, index and value-reference macros
+    (``R_<name>``, ``VR_<name>``; arrays get the index of element 0 and ``N_<name>``) and
+    the table ``MODEL_VARS`` the layer uses to map value references."""
+    scalars = expand(spec)
+    counts = {t: sum(1 for s in scalars if s.type == t) for t in _PREFIX}
+    lines = [
+        f"/* model_vars.h -- generated by {GENERATION_TOOL} from the variable table of",
+        f" * '{spec.model_identifier}'. Do not edit: change the Python table instead. */",
+        "#ifndef AUVLAB_MODEL_VARS_H",
+        "#define AUVLAB_MODEL_VARS_H",
+        "",
+        f"#define MODEL_IDENTIFIER_STRING {_c_string(spec.model_identifier)}",
+        f"#define MODEL_GUID {_c_string(guid)}",
+        f"#define MODEL_N_REAL {counts['Real']}",
+        f"#define MODEL_N_INTEGER {counts['Integer']}",
+        f"#define MODEL_N_BOOLEAN {counts['Boolean']}",
+        f"#define MODEL_N_VARS {len(scalars)}",
+        "",
+    ]
+    array_info = arrays(spec)
+    for s in scalars:
+        base, _, k = s.name.partition("[")
+        if base in array_info:
+            if k == "0]":
+                lines.append(f"#define {_PREFIX[s.type]}_{base} {s.index}  "
+                             f"/* first of {array_info[base][1]} */")
+                lines.append(f"#define VR_{base} {s.value_reference}")
+                lines.append(f"#define N_{base} {array_info[base][1]}")
+            continue
+        lines.append(f"#define {_PREFIX[s.type]}_{s.c_name} {s.index}  "
+                     f"/* vr {s.value_reference}: {_c_comment(s.description)} */")
+        lines.append(f"#define VR_{s.c_name} {s.value_reference}")
+    lines += ["", "static const ModelVarInfo MODEL_VARS[MODEL_N_VARS > 0 ? MODEL_N_VARS : 1] = {"]
+    for s in scalars:
+        start = 0.0 if s.start is None else float(s.start)
+        lines.append(
+            f"    {{{_c_string(s.name)}, {_C_TYPE[s.type]}, {s.index}, {_C_CAUS[s.causality]}, "
+            f"{_C_VARI[s.variability]}, {start!r}, {int(s.start is not None)}}},")
+    if not scalars:
+        lines.append('    {"", MV_REAL, 0, MC_LOCAL, MVAR_CONSTANT, 0.0, 0},')
+    lines += ["};", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------
+# modelDescription.xml
+# --------------------------------------------------------------------------------------
+_LOG_CATEGORIES = (
+    ("logStatusError", "errors: rejected parameters, refused calls, model failures"),
+    ("logStatusWarning", "warnings"),
+    ("logCalls", "a trace of the fmi2 calls (debug logging)"),
+)
+
+
+def _fmt_start(s: Scalar) -> str:
+    if s.type == "Boolean":
+        return "true" if s.start else "false"
+    if s.type == "Integer":
+        return str(int(s.start))  # type: ignore[arg-type]
+    return repr(float(s.start))  # type: ignore[arg-type]
+
+
+def model_description(spec: ModelSpec, guid: str, source_files: Sequence[str]) -> str:
+    """The ``modelDescription.xml`` text of ``spec`` (FMI 2.0, co-simulation)."""
+    scalars = expand(spec)
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0",
+        "modelName": spec.model_identifier,
+        "guid": guid,
+        "description": spec.description,
+        "author": spec.author,
+        "version": spec.version,
+        "generationTool": GENERATION_TOOL,
+        "variableNamingConvention": "structured",
+        "numberOfEventIndicators": "0",
+    })
+    cs = ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": spec.model_identifier,
+        "needsExecutionTool": "false",
+        "canHandleVariableCommunicationStepSize": "true",
+        "canInterpolateInputs": "false",
+        "maxOutputDerivativeOrder": "0",
+        "canRunAsynchronuously": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "false",
+        "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true",
+        "providesDirectionalDerivative": "false",
+    })
+    files = ET.SubElement(cs, "SourceFiles")
+    for name in source_files:
+        if name.endswith(".c"):
+            ET.SubElement(files, "File", {"name": name})
+    used_units = sorted({s.unit for s in scalars if s.unit is not None})
+    if used_units:
+        units = ET.SubElement(root, "UnitDefinitions")
+        for name in used_units:
+            unit = ET.SubElement(units, "Unit", {"name": name})
+            base = {k: (repr(v) if k == "factor" else str(int(v)))
+                    for k, v in UNITS[name].items()}
+            ET.SubElement(unit, "BaseUnit", base)
+    cats = ET.SubElement(root, "LogCategories")
+    for name, text in _LOG_CATEGORIES:
+        ET.SubElement(cats, "Category", {"name": name, "description": text})
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": repr(float(spec.start_time)),
+        "stopTime": repr(float(spec.stop_time)),
+        "stepSize": repr(float(spec.step_size)),
+    })
+    mv = ET.SubElement(root, "ModelVariables")
+    for s in scalars:
+        attrs = {"name": s.name, "valueReference": str(s.value_reference)}
+        if s.description:
+            attrs["description"] = s.description
+        attrs["causality"] = s.causality
+        attrs["variability"] = s.variability
+        if s.initial is not None and s.causality != "output":
+            attrs["initial"] = s.initial
+        sv = ET.SubElement(mv, "ScalarVariable", attrs)
+        tattrs: dict[str, str] = {}
+        if s.unit is not None:
+            tattrs["unit"] = s.unit
+        if s.start is not None:
+            tattrs["start"] = _fmt_start(s)
+        ET.SubElement(sv, s.type, tattrs)
+    ms = ET.SubElement(root, "ModelStructure")
+    outputs = [s for s in scalars if s.causality == "output"]
+    if outputs:
+        out = ET.SubElement(ms, "Outputs")
+        for s in outputs:
+            ET.SubElement(out, "Unknown", {"index": str(s.value_reference + 1)})
+    initial = [s for s in scalars if s.causality in ("output", "calculatedParameter")]
+    if initial:
+        ini = ET.SubElement(ms, "InitialUnknowns")
+        for s in initial:
+            ET.SubElement(ini, "Unknown", {"index": str(s.value_reference + 1)})
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") \
+        + "\n"
+
+
+# --------------------------------------------------------------------------------------
+# the FMU
+# --------------------------------------------------------------------------------------
+def _source_texts(spec: ModelSpec) -> dict[str, str]:
+    """Name -> text of every source file that goes into the FMU (except model_vars.h)."""
+    src = sources_dir()
+    names = list(LAYER_SOURCES) + list(spec.core_sources) + list(spec.extra_headers)
+    texts: dict[str, str] = {}
+    for name in names:
+        path = src / name
+        if not path.is_file():
+            raise ParameterError("fmu.core_sources", name, f"a file in {src}")
+        texts[name] = path.read_text()
+    hdr = fmi2_header_dir()
+    for name in FMI2_HEADERS:
+        texts[name] = (hdr / name).read_text()
+    return texts
+
+
+def model_guid(spec: ModelSpec, texts: dict[str, str]) -> str:
+    """A GUID derived from the model description (without GUID) and the sources."""
+    body = model_description(spec, "{}", sorted(texts)) + "".join(
+        f"\n--{name}--\n{texts[name]}" for name in sorted(texts))
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "auvlab-fmu:" + body)) + "}"
+
+
+def build_fmu(spec: ModelSpec, out_dir: str | Path = ".", *, werror: bool = False) -> Path:
+    """Build ``<out_dir>/<model_identifier>.fmu`` and return its path.
+
+    Raises ParameterError for a bad variable table and FMUBuildError if compiling fails.
+    """
+    texts = _source_texts(spec)
+    guid = model_guid(spec, texts)
+    texts["model_vars.h"] = vars_header(spec, guid)
+    names = sorted(texts)
+    xml = model_description(spec, guid, names)
+    plat, ext = platform_dir()
+    lib_name = f"binaries/{plat}/{spec.model_identifier}{ext}"
+    with tempfile.TemporaryDirectory(prefix="auvlab-fmu-") as tmp:
+        src = Path(tmp, "sources")
+        src.mkdir()
+        for name, text in texts.items():
+            Path(src, name).write_text(text)
+        lib = compile_shared([src / n for n in names], Path(tmp, lib_name), [src],
+                             werror=werror)
+        out = Path(out_dir) / f"{spec.model_identifier}.fmu"
+        with atomic_open(out, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
+            _add(zf, "modelDescription.xml", xml.encode())
+            for name in names:
+                _add(zf, f"sources/{name}", texts[name].encode())
+            _add(zf, lib_name, lib.read_bytes(), executable=True)
+    return out
+
+
+def _add(zf: zipfile.ZipFile, name: str, data: bytes, executable: bool = False) -> None:
+    info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = (0o755 if executable else 0o644) << 16
+    zf.writestr(info, data)
