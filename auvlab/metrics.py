@@ -22,6 +22,7 @@ rms_<e>                         RMS of e from convergence_time_<e> to the end of
 rms_window_<e>                  RMS of e over the window
 max_abs_window_<e>              max |e| over the window
 ms_<d>                          mean square of the rudder angle over the window (rad^2)
+var_<d>                         mean square about its window mean, i.e. the variance (rad^2)
 is_<d>                          integral of its square over the window (rad^2 s), trapezoid
 rudder_activity_<d>             integral of (d delta / dt)^2 over the window (rad^2/s),
                                 finite differences between samples
@@ -41,7 +42,10 @@ Choices where the paper is silent: convergence is judged on |e| with one ``band`
 position errors (m) and ``angle_band`` for the attitude errors (rad, default = band);
 "RMS after convergence" starts at the convergence time of that error; convergence,
 overshoot, qp statistics and final_time use the whole run, all other statistics the
-window (whole run if ``window is None``). See docs/metrics.md.
+window (whole run if ``window is None``). On one window ``is_<d>`` is about the window
+length times ``ms_<d>``, so both give the same reduction; the paper's different figures
+(49 % vs 73 %) suggest another reading of one of them, hence ``var_<d>``. See
+docs/metrics.md.
 """
 
 from __future__ import annotations
@@ -273,6 +277,7 @@ def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
     for name in RUDDERS:
         d = traj[name][mask]
         out[f"ms_{name}"] = mean_square(d)
+        out[f"var_{name}"] = mean_square(d - np.mean(d))
         out[f"is_{name}"] = integral_of_square(tw, d)
         out[f"rudder_activity_{name}"] = rudder_activity(tw, d)
     share = boundary_layer_share(traj["y_e"][mask], traj["z_e"][mask], Delta_L)

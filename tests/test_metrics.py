@@ -177,6 +177,8 @@ def _trajectory() -> tuple[Trajectory, dict[str, float]]:
         "is_delta_s": 0.005 * 80.0,
         # A^2 w^2 L / 2 with the finite-difference factor sinc^2(w T / 2) (exact here)
         "rudder_activity_delta_s": 2 * 0.01 * math.sin(math.pi / 40) ** 2 * 800 / T,
+        "var_delta_s": 0.005,
+        "var_delta_r": 0.0,
         "ms_delta_r": 0.04,
         "is_delta_r": 0.04 * 80.0,
         "rudder_activity_delta_r": 0.0,
@@ -222,7 +224,7 @@ def test_case_metrics_names_are_stable() -> None:
         names |= {f"convergence_time_{e}", f"overshoot_{e}", f"rms_{e}", f"rms_window_{e}",
                   f"max_abs_window_{e}"}
     for d in RUDDERS:
-        names |= {f"ms_{d}", f"is_{d}", f"rudder_activity_{d}"}
+        names |= {f"ms_{d}", f"var_{d}", f"is_{d}", f"rudder_activity_{d}"}
     names |= {"boundary_layer_share", "boundary_layer_share_y_e", "boundary_layer_share_z_e",
               "propulsive_energy", "qp_failures", "mpc_step_median_ms", "mpc_step_p95_ms",
               "final_time", "window_start", "window_end"}
