@@ -1,0 +1,84 @@
+"""Time one LTV-MPC guidance step (build + solve of (43)) per QP back end.
+
+    python benchmarks/bench_mpc.py [--states 2000] [--seed 0]
+
+Every back end sees the same random error states (y_e, z_e ~ N(0, 5^2) m, theta_e in
++-1 rad, psi_e in +-2.5 rad, Delta_L in {0, 0.5, 2} m), which puts box and stability
+bounds active in a good share of the steps. The time is GuidanceCommand.solve_time: wall
+time of building A_k, Psi, Theta, E, F, the bounds, and solving, as the closed loop sees
+it. The paper reports "within 10 ms" on average (Matlab QP, i5-3230M).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from auvlab.guidance.mpc import MPCGuidance
+from auvlab.params import MPCSettings
+
+PAPER_MS = 10.0
+
+
+def random_states(n: int, seed: int) -> list[tuple[float, float, float, float, float]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        out.append((float(rng.choice([0.0, 0.5, 2.0])), float(rng.normal() * 5),
+                    float(rng.normal() * 5), float(rng.uniform(-1, 1)),
+                    float(rng.uniform(-2.5, 2.5))))
+    return out
+
+
+def run(backend: str, states, repeats: int) -> dict[str, float]:
+    laws = {d: MPCGuidance(MPCSettings(Delta_L=d, backend=backend), 1.0, 0.1)
+            for d in (0.0, 0.5, 2.0)}
+    for law in laws.values():  # warm up (cvxpy canonicalises on the first solve)
+        law.command(1.0, 1.0, 0.1, 0.1)
+        law.reset()
+    times, iters, failed = [], [], 0
+    for _ in range(repeats):
+        for delta, y, z, th, ps in states:
+            c = laws[delta].command(y, z, th, ps)
+            times.append(c.solve_time)
+            iters.append(c.iterations)
+            failed += c.status != "optimal"
+    q = np.percentile(times, [50, 95])
+    return {"median": float(q[0]), "p95": float(q[1]), "mean": statistics.fmean(times),
+            "iters": statistics.fmean(iters), "failed": failed, "n": len(times)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--states", type=int, default=2000, help="random states per back end")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--fast-repeats", type=int, default=5,
+                    help="passes over the states for the fast back end")
+    args = ap.parse_args()
+    states = random_states(args.states, args.seed)
+    t0 = time.perf_counter()
+    results = {"fast": run("fast", states, args.fast_repeats), "cvxpy": run("cvxpy", states, 1)}
+    wall = time.perf_counter() - t0
+
+    print(f"MPC guidance step (build + solve), Np=6 Nc=3, {args.states} random states, "
+          f"Python {platform.python_version()} on {platform.machine()}")
+    hdr = (f"{'back end':<10}{'median':>12}{'p95':>12}{'mean':>12}{'iters':>8}"
+           f"{'failed':>8}{'paper/median':>14}")
+    print(hdr)
+    print("-" * len(hdr))
+    for name, r in results.items():
+        print(f"{name:<10}{r['median'] * 1e6:>10.1f}us{r['p95'] * 1e6:>10.1f}us"
+              f"{r['mean'] * 1e6:>10.1f}us{r['iters']:>8.2f}{r['failed']:>8d}"
+              f"{PAPER_MS * 1e-3 / r['median']:>13.0f}x")
+    print(f"{'paper':<10}{'':>12}{'':>12}{PAPER_MS * 1e3:>10.1f}us  (average, Matlab QP)")
+    f, c = results["fast"], results["cvxpy"]
+    print(f"cvxpy / fast: median {c['median'] / f['median']:.0f}x, "
+          f"p95 {c['p95'] / f['p95']:.0f}x   (measured in this run, {wall:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
