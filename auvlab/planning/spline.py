@@ -12,6 +12,7 @@ planner (whole swarms of waypoint sets at once, :func:`spline_coefficients` and
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -253,3 +254,43 @@ def _geometry(p: list[float], d1: list[float], d2: list[float]) -> PathPoint:
     cz = x1 * y2 - y1 * x2
     kappa = math.sqrt(cx * cx + cy * cy + cz * cz) / speed**3 if speed > 0.0 else math.inf
     return PathPoint((p[0], p[1], p[2]), theta_F, psi_F, dtheta, dpsi, speed, kappa)
+
+
+# --------------------------------------------------------------------------------------
+# Linear sampling operators (added for the planner; nothing above depends on them)
+# --------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=32)
+def _sampling_matrices(n_segments: int, d_omega: float, orders: tuple[int, ...]) -> FloatArray:
+    eye = np.eye(n_segments + 1)[:, :, None]  # n_segments + 1 unit data sets, dim = 1
+    samples = sample_batch(spline_coefficients(eye), d_omega, orders)
+    mats = np.stack([s[..., 0].T for s in samples])  # (len(orders), M, N_s + 1)
+    mats.setflags(write=False)
+    return mats
+
+
+def sampling_matrices(n_segments: int, d_omega: float,
+                      orders: tuple[int, ...] = (0, 1, 2)) -> FloatArray:
+    """The sampling of :func:`sample_batch` as matrices acting on the waypoints.
+
+    The natural spline (4), (8) is linear in the waypoints, so the samples of every order
+    are ``S[order] @ points``: ``sample_batch(spline_coefficients(P), d_omega, orders)[i]``
+    equals ``S[i] @ P`` for any P of shape (..., N_s + 1, dim). The matrices are built by
+    passing the unit waypoint sets through exactly those two functions (and cached), so
+    they are the same spline, only evaluated with one matrix product per order -- what
+    the planner needs to score a swarm thousands of times.
+
+    Returns:
+        Read-only array (len(orders), N_s / d_omega + 1, N_s + 1).
+    """
+    if n_segments < 1:
+        raise ParameterError("n_segments", n_segments, "an integer >= 1")
+    return _sampling_matrices(int(n_segments), float(d_omega), tuple(orders))
+
+
+def sample_linear(points: ArrayLike, d_omega: float, orders: tuple[int, ...] = (0, 1, 2),
+                  ) -> list[FloatArray]:
+    """Same result as ``sample_batch(spline_coefficients(points), d_omega, orders)``,
+    computed with :func:`sampling_matrices`; shapes (..., N_s / d_omega + 1, dim)."""
+    p = np.asarray(points, dtype=float)
+    mats = sampling_matrices(p.shape[-2] - 1, d_omega, orders)
+    return [m @ p for m in mats]

@@ -1,0 +1,172 @@
+"""``auvlab plan``: IPSO-SP / PSO path planning over the seabed of eq. (58).
+
+    auvlab plan                          # IPSO, 3 runs (seeds 0..2) -> results/plan/
+    auvlab plan --method pso --seed 7 --runs 5 --config my.toml
+    auvlab plan --compare                # PSO vs IPSO x every initialisation, 20 seeds
+
+Writes ``plan.json`` (best path's waypoints, its fitness, L, N1, N2, max curvature,
+fitness history and dense re-check, the settings, every run's numbers and the statistics)
+and ``plan.png`` (Fig. 2-style). ``--compare`` writes ``compare.md`` and ``compare.json``.
+The TOML file holds PlannerSettings fields at top level (a ``[seabed]`` table for hills);
+unknown keys are errors naming the key.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from auvlab.errors import ParameterError, check_int
+from auvlab.io import save_figure, write_json, write_text
+from auvlab.planning.encoding import INITIALISATIONS
+from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
+from auvlab.planning.report import PAPER_MEAN_FITNESS, compare, markdown_table
+from auvlab.planning.settings import (
+    METHODS,
+    PlannerSettings,
+    settings_from_mapping,
+    settings_to_mapping,
+)
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``auvlab plan`` on the dispatcher's subparsers."""
+    p = subparsers.add_parser("plan", help="plan a path with IPSO-SP or PSO (Sec. 2, 5.1)",
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--method", choices=METHODS, default=None,
+                   help="optimiser (default: ipso, or the config's)")
+    p.add_argument("--init", choices=INITIALISATIONS, default=None,
+                   help="swarm initialisation (default: lateral, or the config's)")
+    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--runs", type=int, default=None,
+                   help="number of runs, seeds seed..seed+runs-1 (default 3; 20 with --compare)")
+    p.add_argument("--out", type=Path, default=Path("results/plan"),
+                   help="output folder (default results/plan)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="TOML file of PlannerSettings overrides")
+    p.add_argument("--compare", action="store_true",
+                   help="statistics report: PSO and IPSO for every initialisation")
+    p.set_defaults(func=run)
+    return p
+
+
+def load_settings(config: Path | None, method: str | None = None,
+                  init: str | None = None) -> PlannerSettings:
+    """PlannerSettings from a TOML file of overrides, then the command-line choices."""
+    data: dict[str, Any] = {}
+    if config is not None:
+        try:
+            with open(config, "rb") as fh:
+                data = tomllib.load(fh)
+        except OSError as exc:
+            raise ParameterError("--config", str(config), f"a readable file ({exc})") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError("--config", str(config), f"valid TOML ({exc})") from None
+    if method is not None:
+        data["method"] = method
+    if init is not None:
+        data["init"] = init
+    return settings_from_mapping(data)
+
+
+def _run_record(r: PlanResult) -> dict[str, Any]:
+    return {"seed": r.seed, "fitness": r.fitness, "L": r.length, "N1": r.n1, "N2": r.n2,
+            "max_curvature": r.max_curvature, "feasible": r.feasible,
+            "dense": dataclasses.asdict(r.dense) | {"feasible": r.dense.feasible},
+            "initial_fitness": r.initial_fitness, "evaluations": r.evaluations,
+            "reinitialisations": r.reinitialisations,
+            "waypoints": r.waypoints.tolist(), "history": r.history.tolist()}
+
+
+def plan_record(batch: PlanBatch, settings: PlannerSettings) -> dict[str, Any]:
+    """The JSON written by ``auvlab plan``."""
+    best = batch.best
+    return {
+        "method": settings.method,
+        "best_seed": best.seed,
+        "waypoints": best.waypoints.tolist(),
+        "fitness": best.fitness, "L": best.length, "N1": best.n1, "N2": best.n2,
+        "max_curvature": best.max_curvature,
+        "dense": dataclasses.asdict(best.dense) | {"feasible": best.dense.feasible},
+        "history": best.history.tolist(),
+        "settings": settings_to_mapping(settings),
+        "statistics": dataclasses.asdict(batch.statistics),
+        "paper_mean_fitness": PAPER_MEAN_FITNESS[settings.method],
+        "runs": [_run_record(r) for r in batch.results],
+    }
+
+
+def _line(r: PlanResult, i: int, n: int, dt: float, prefix: str = "") -> str:
+    dense = "ok" if r.dense.feasible else f"N1={r.dense.n1} N2={r.dense.n2}"
+    return (f"{prefix}run {i + 1}/{n} seed {r.seed}: F = {r.fitness:.2f}  L = {r.length:.2f} m"
+            f"  N1 = {r.n1}  N2 = {r.n2}  max curvature = {r.max_curvature:.4f} 1/m"
+            f"  dense re-check {dense} (clearance {r.dense.min_clearance:+.3f} m)  [{dt:.2f} s]")
+
+
+def run(args: argparse.Namespace) -> int:
+    settings = load_settings(args.config, args.method, args.init)
+    runs = args.runs if args.runs is not None else (20 if args.compare else 3)
+    check_int("--runs", runs, 1)
+    check_int("--seed", args.seed, 0)
+    seeds = list(range(args.seed, args.seed + runs))
+    out: Path = args.out
+    if args.compare:
+        return _run_compare(settings, seeds, out)
+    from auvlab.planning.plotting import plot_plans
+
+    print(f"auvlab plan: {settings.method.upper()}, init {settings.init}, {runs} run(s), "
+          f"N_PSO = {settings.n_particles}, G_g = {settings.generations}", flush=True)
+    clock = [time.perf_counter()]
+
+    def progress(i: int, r: PlanResult) -> None:
+        now = time.perf_counter()
+        print(_line(r, i, runs, now - clock[0]), flush=True)
+        clock[0] = now
+
+    batch = plan_many(settings, seeds, progress=progress)
+    s = batch.statistics
+    print(f"fitness mean {s.mean:.2f}  median {s.median:.2f}  min {s.min:.2f}  max {s.max:.2f}"
+          f"  (paper mean {PAPER_MEAN_FITNESS[settings.method]:.1f}); feasible "
+          f"{100 * s.feasible_share:.0f} % at d_omega, {100 * s.dense_feasible_share:.0f} % "
+          f"dense")
+    json_path = write_json(out / "plan.json", plan_record(batch, settings))
+    fig = plot_plans(batch.results, settings, highlight=batch.best)
+    png_path = save_figure(fig, out / "plan.png", dpi=110)
+    print(f"wrote {json_path} and {png_path}")
+    return 0
+
+
+def _run_compare(settings: PlannerSettings, seeds: list[int], out: Path) -> int:
+    n = len(seeds)
+    print(f"auvlab plan --compare: PSO and IPSO x {', '.join(INITIALISATIONS)}; {n} seeds "
+          f"({seeds[0]}..{seeds[-1]})", flush=True)
+    clock = [time.perf_counter()]
+
+    def progress(method: str, init: str, i: int, r: PlanResult) -> None:
+        now = time.perf_counter()
+        print(_line(r, i, n, now - clock[0], prefix=f"{method.upper():4s} {init:7s} "),
+              flush=True)
+        clock[0] = now
+
+    rows = compare(settings, seeds, progress=progress)
+    table = markdown_table(rows)
+    header = (f"# PSO vs IPSO (eq. 14 fitness, {n} seeds {seeds[0]}..{seeds[-1]})\n\n"
+              f"N_PSO = {settings.n_particles}, G_g = {settings.generations}, "
+              f"V_max = {settings.v_max:g}, lateral spread {settings.init_spread:g} m, "
+              f"clearance {settings.clearance:g} m. Paper (Sec. 5.1): PSO 151.2, IPSO 141.4."
+              "\n\n")
+    print(table)
+    md = write_text(out / "compare.md", header + table)
+    js = write_json(out / "compare.json", {
+        "seeds": seeds, "settings": settings_to_mapping(settings),
+        "paper_mean_fitness": PAPER_MEAN_FITNESS,
+        "rows": [{"method": r.method, "init": r.init,
+                  "statistics": dataclasses.asdict(r.batch.statistics),
+                  "fitness": [x.fitness for x in r.batch.results]} for r in rows]})
+    print(f"wrote {md} and {js}")
+    return 0
