@@ -213,13 +213,14 @@ def apply_values(scenario: Scenario, values: Mapping[str, Any]) -> Scenario:
     return scenario.with_changes(**changes) if changes else scenario
 
 
-def _field_kind(base: Scenario, section: str, key: str) -> type:
+def _field_kind(base: Scenario, section: str, key: str, value: Any) -> type:
     if section not in SECTIONS:
-        raise ParameterError(section, None, "a sweepable section: " + ", ".join(SECTIONS))
+        raise ParameterError(section, value, "a sweepable section: " + ", ".join(SECTIONS))
     obj = getattr(base, section)
     known = {f.name for f in fields(obj)}
     if key not in known:
-        raise ParameterError(f"{section}.{key}", None, "a known key: " + ", ".join(sorted(known)))
+        raise ParameterError(f"{section}.{key}", value,
+                             "a known key: " + ", ".join(sorted(known)))
     current = getattr(obj, key)
     if current is None:
         return float
@@ -241,7 +242,7 @@ def _check_value(base: Scenario, name: str, value: Any, where: str) -> Any:
 
 def _make_axis(base: Scenario, section: str, key: str, spec: Any) -> Axis:
     name = f"{section}.{key}"
-    kind = _field_kind(base, section, key)
+    kind = _field_kind(base, section, key, spec)
     integer = kind is int
     if isinstance(spec, Mapping):
         unknown = set(spec) - {"min", "max", "num"}

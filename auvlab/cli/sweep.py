@@ -1,0 +1,132 @@
+"""``auvlab sweep``: MPC vs LOS over many seas, model uncertainties and gains.
+
+    auvlab sweep --samples 32 --seed 1 --out results/sweep            # all local cores
+    auvlab sweep --config sweep.toml --out results/sweep --workers 1  # serially
+    auvlab sweep --config sweep.toml --out results/sweep --scheduler tcp://host:8786
+
+Re-running into the same folder computes only the missing cases (docs/sweep.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import TextIO
+
+from auvlab.sweep.backends import MissingDependencyError, make_backend
+from auvlab.sweep.engine import SweepProgress, run_sweep
+from auvlab.sweep.spec import default_spec, load_sweep
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register the ``sweep`` subcommand."""
+    p = subparsers.add_parser(
+        "sweep", help="robustness study: MPC vs LOS over sampled seas and uncertainties",
+        description="Run a paired sweep (every sampled environment with each guidance "
+                    "variant) and write DIR/sweep.csv, DIR/summary.md and "
+                    "DIR/distributions.png. Resumes into an existing DIR.")
+    p.add_argument("--config", metavar="TOML", help="sweep definition (docs/sweep.md); "
+                   "default: irregular seas 0.5-1.5 m, 4-8 s, any direction, "
+                   "hydro_scale 0.8-1.2; MPC, LOS 5 m, LOS 15 m")
+    p.add_argument("--samples", type=int, metavar="N", help="random environments "
+                   "(overrides the file; default 8)")
+    p.add_argument("--seed", type=int, metavar="S", help="sampling seed (overrides the file)")
+    p.add_argument("--duration", type=float, metavar="SECONDS",
+                   help="run.duration of every case (overrides the file)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local processes (default: all cores; 1 = serial in this process; "
+                        "with --dask: workers of the local Dask cluster)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--dask", action="store_true", help="run on a local Dask cluster")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on the Dask cluster whose scheduler is at ADDRESS")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="recompute cases recorded as failed")
+    p.add_argument("--no-report", action="store_true",
+                   help="skip summary.md and distributions.png")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=run)
+    return p
+
+
+def _clock(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+class ProgressLine:
+    """A one-line progress display on ``stream`` (redrawn in place on a terminal,
+    otherwise a new line every 10 % and for every failure)."""
+
+    def __init__(self, stream: TextIO = sys.stderr) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.last_decile = -1
+
+    def __call__(self, p: SweepProgress) -> None:
+        computed = p.done - p.reused
+        remaining = p.total - p.done
+        eta = ""
+        if computed and remaining:
+            eta = f", ~{_clock(p.elapsed / computed * remaining)} left"
+        text = (f"sweep: {p.done}/{p.total} cases ({100 * p.done / max(p.total, 1):.0f} %), "
+                f"{p.reused} reused, {p.errors} failed, {_clock(p.elapsed)} elapsed{eta}")
+        failed = p.last is not None and p.last.status != "ok"
+        if self.tty:
+            self.stream.write("\r\033[K" + text)
+            if failed:
+                self.stream.write(f"\n  case {p.last.case_id} failed: {p.last.error}\n")
+        else:
+            decile = 10 * p.done // max(p.total, 1)
+            if decile != self.last_decile or failed or p.done == p.total:
+                self.last_decile = decile
+                self.stream.write(text + "\n")
+            if failed:
+                self.stream.write(f"  case {p.last.case_id} failed: {p.last.error}\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep the options describe; 0 when it completes (failed cases are
+    recorded in the table and reported), 2 on bad input, 130 when interrupted."""
+    spec = load_sweep(args.config) if args.config else default_spec(samples=8, seed=0)
+    spec = spec.with_overrides(samples=args.samples, seed=args.seed, duration=args.duration)
+    try:
+        backend = make_backend(args.workers, dask=args.dask, scheduler=args.scheduler)
+    except MissingDependencyError as exc:
+        print(f"auvlab: error: {exc}", file=sys.stderr)
+        return 2
+    line = None if args.quiet else ProgressLine()
+    start = time.perf_counter()
+    try:
+        outcome = run_sweep(spec, args.out, backend=backend, progress=line,
+                            retry_failed=args.retry_failed)
+    except KeyboardInterrupt:
+        print(f"auvlab sweep: interrupted; finished cases are in {args.out}/sweep.csv, "
+              "run the same command again to resume", file=sys.stderr)
+        return 130
+    finally:
+        if line:
+            line.close()
+    if outcome.stale:
+        print(f"auvlab sweep: {outcome.stale} row(s) of a different sweep definition were "
+              f"moved to {args.out}/sweep.stale.csv", file=sys.stderr)
+    paths = []
+    if not args.no_report:
+        from auvlab.sweep.report import write_report
+
+        paths = write_report(args.out, outcome.rows)
+    print(f"auvlab sweep: {len(outcome.rows)} cases ({outcome.computed} computed, "
+          f"{outcome.reused} reused, {outcome.errors} failed) in "
+          f"{_clock(time.perf_counter() - start)} on {backend.name}", file=sys.stderr)
+    print(outcome.csv_path)
+    for path in paths:
+        print(path)
+    return 0
