@@ -60,9 +60,9 @@ class ProgressLine:
     """A one-line progress display on ``stream`` (redrawn in place on a terminal,
     otherwise a new line every 10 % and for every failure)."""
 
-    def __init__(self, stream: TextIO = sys.stderr) -> None:
-        self.stream = stream
-        self.tty = stream.isatty()
+    def __init__(self, stream: TextIO | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = self.stream.isatty()
         self.last_decile = -1
 
     def __call__(self, p: SweepProgress) -> None:

@@ -1,0 +1,287 @@
+"""Robustness sweeps (auvlab.sweep, auvlab sweep): sampling, backends, resume, failures."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from auvlab.cli import main
+from auvlab.errors import ParameterError
+from auvlab.sweep import (
+    DaskBackend,
+    MissingDependencyError,
+    ProcessBackend,
+    SerialBackend,
+    build_cases,
+    load_sweep,
+    run_sweep,
+    settings,
+    simulate_case,
+    spec_from_mapping,
+    summary_markdown,
+    write_report,
+)
+from auvlab.sweep.cases import Case
+from auvlab.sweep.table import read_rows
+
+# two environments x (MPC, LOS-5) = 4 short closed-loop runs (~0.2 s each)
+SMALL: dict[str, Any] = {
+    "sweep": {"design": "random", "samples": 2, "seed": 11},
+    "waves": {"height": {"min": 0.5, "max": 1.5}, "period": {"min": 4.0, "max": 8.0},
+              "direction": {"min": 0.0, "max": 6.283185307179586}},
+    "plant": {"hydro_scale": {"min": 0.8, "max": 1.2}},
+    "run": {"duration": 15.0},
+    "metrics": {"window": [5.0, 15.0]},
+    "guidance": [{"law": "mpc", "Delta_L": 0.5}, {"law": "los", "lookahead": 5.0}],
+}
+
+
+def small_spec(**sweep: Any) -> Any:
+    data = {**SMALL, "sweep": {**SMALL["sweep"], **sweep}}
+    return spec_from_mapping(data)
+
+
+def fake_metrics(case: Case) -> dict[str, Any]:
+    """A cheap stand-in for the closed loop: MPC halves LOS's rudder mean square."""
+    w = case.scenario.waves
+    factor = 1.0 if case.law == "mpc" else 2.0
+    return {"stop_reason": "duration", "ms_delta_r": factor * w.height * w.period,
+            "rms_window_y_e": w.height / factor, "mpc_step_median_ms": 0.1}
+
+
+def failing_metrics(case: Case) -> dict[str, Any]:
+    """Fails on sample 1's MPC case, otherwise like :func:`fake_metrics`."""
+    if case.sample == 1 and case.law == "mpc":
+        raise RuntimeError("injected failure\nsecond line")
+    return fake_metrics(case)
+
+
+class Counter:
+    """Counts calls and optionally interrupts after ``stop_after`` of them."""
+
+    def __init__(self, stop_after: int | None = None) -> None:
+        self.ids: list[str] = []
+        self.stop_after = stop_after
+
+    def __call__(self, case: Case) -> dict[str, Any]:
+        if self.stop_after is not None and len(self.ids) == self.stop_after:
+            raise KeyboardInterrupt
+        self.ids.append(case.case_id)
+        return fake_metrics(case)
+
+
+# ------------------------------------------------------------------ backends
+@pytest.mark.slow
+def test_serial_process_and_dask_give_the_same_table(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    spec = small_spec()
+    serial = run_sweep(spec, tmp_path / "serial", backend=SerialBackend())
+    pool = run_sweep(spec, tmp_path / "pool", backend=ProcessBackend(2))
+    dask = run_sweep(spec, tmp_path / "dask", backend=DaskBackend(n_workers=2))
+    assert serial.computed == pool.computed == dask.computed == 4
+    assert serial.errors == 0
+    text = (tmp_path / "serial" / "sweep.csv").read_bytes()
+    assert (tmp_path / "pool" / "sweep.csv").read_bytes() == text
+    assert (tmp_path / "dask" / "sweep.csv").read_bytes() == text
+    rows = serial.rows
+    assert [r["variant"] for r in rows] == ["mpc", "los5", "mpc", "los5"]
+    assert rows[0]["setting_id"] == rows[1]["setting_id"] != rows[2]["setting_id"]
+    for r in rows:
+        assert r["status"] == "ok"
+        assert math.isfinite(float(r["ms_delta_r"])) and float(r["propulsive_energy"]) > 0
+        assert "mpc_step_median_ms" not in r  # wall time stays out of sweep.csv
+    timing = read_rows(tmp_path / "dask" / "timing.csv")
+    assert {r["backend"] for r in timing} == {"dask:local"} and len(timing) == 4
+
+
+# ------------------------------------------------------------------ resume
+def test_interrupted_sweep_resumes_without_recomputing(tmp_path: Path) -> None:
+    spec = small_spec(samples=3)
+    first = Counter(stop_after=2)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, tmp_path, evaluate=first)
+    partial = read_rows(tmp_path / "sweep.csv")
+    assert [r["case_id"] for r in partial] == first.ids  # finished cases were saved
+
+    second = Counter()
+    out = run_sweep(spec, tmp_path, evaluate=second)
+    all_ids = [c.case_id for c in build_cases(spec)]
+    assert sorted(second.ids) == sorted(set(all_ids) - set(first.ids))
+    assert (out.reused, out.computed) == (2, 4)
+
+    fresh = run_sweep(spec, tmp_path / "fresh", evaluate=fake_metrics)
+    assert (tmp_path / "sweep.csv").read_bytes() == (tmp_path / "fresh" / "sweep.csv").read_bytes()
+    assert fresh.rows == out.rows
+
+    third = Counter()
+    again = run_sweep(spec, tmp_path, evaluate=third)
+    assert third.ids == [] and again.reused == 6
+
+
+def test_more_samples_reuse_the_first_ones(tmp_path: Path) -> None:
+    run_sweep(small_spec(samples=2), tmp_path, evaluate=fake_metrics)
+    counter = Counter()
+    out = run_sweep(small_spec(samples=3), tmp_path, evaluate=counter)
+    assert (out.reused, len(counter.ids)) == (4, 2)
+
+
+def test_changed_definition_never_reuses_stale_rows(tmp_path: Path) -> None:
+    run_sweep(small_spec(), tmp_path, evaluate=fake_metrics)
+    changed = spec_from_mapping({**SMALL, "run": {"duration": 16.0}})
+    counter = Counter()
+    out = run_sweep(changed, tmp_path, evaluate=counter)
+    assert len(counter.ids) == 4 and out.reused == 0 and out.stale == 4
+    assert len(read_rows(tmp_path / "sweep.stale.csv")) == 4
+    assert {r["run.duration"] for r in read_rows(tmp_path / "sweep.csv")} == {"16.0"}
+
+
+# ------------------------------------------------------------------ failures
+def test_failed_case_is_recorded_with_its_error(tmp_path: Path) -> None:
+    spec = small_spec()
+    out = run_sweep(spec, tmp_path, evaluate=failing_metrics)
+    assert out.errors == 1 and len(out.rows) == 4
+    bad = [r for r in out.rows if r["status"] != "ok"]
+    assert len(bad) == 1
+    assert bad[0]["status"] == "error" and bad[0]["sample"] == "1"
+    assert bad[0]["error"] == "RuntimeError: injected failure second line"
+    assert "ms_delta_r" not in bad[0]
+    assert "injected failure" in (tmp_path / "errors" / f"{bad[0]['case_id']}.txt").read_text()
+    # kept on resume, recomputed on request
+    assert run_sweep(spec, tmp_path, evaluate=Counter()).computed == 0
+    counter = Counter()
+    retried = run_sweep(spec, tmp_path, evaluate=counter, retry_failed=True)
+    assert counter.ids == [bad[0]["case_id"]] and retried.errors == 0
+
+
+def test_invalid_generated_scenario_is_recorded(tmp_path: Path) -> None:
+    # a real closed-loop case whose metrics window holds no samples fails inside the worker
+    spec = spec_from_mapping({**SMALL, "sweep": {"samples": 1, "seed": 0},
+                              "run": {"duration": 2.0}, "metrics": {"window": [1.95, 1.99]}})
+    out = run_sweep(spec, tmp_path, backend=ProcessBackend(2), evaluate=simulate_case)
+    assert [r["status"] for r in out.rows] == ["error", "error"]
+    assert all("window" in r["error"] for r in out.rows)
+
+
+# ------------------------------------------------------------------ sampling
+def test_samples_are_reproducible_and_within_the_ranges() -> None:
+    data = {**SMALL, "sweep": {"samples": 60, "seed": 5},
+            "waves": {**SMALL["waves"], "kind": ["regular", "irregular"],
+                      "seed": {"min": 10, "max": 20}},
+            "gains": {"k1": [0.4, 0.6, 0.8]}}
+    spec = spec_from_mapping(data)
+    a, b = settings(spec), settings(spec_from_mapping(data))
+    assert a == b
+    ranges = {ax.name: ax for ax in spec.axes}
+    for s in a:
+        for name in ("waves.height", "waves.period", "waves.direction", "plant.hydro_scale"):
+            lo, hi = ranges[name].values
+            assert lo <= s[name] <= hi
+        assert s["waves.kind"] in ("regular", "irregular")
+        assert isinstance(s["waves.seed"], int) and 10 <= s["waves.seed"] <= 20
+        assert s["gains.k1"] in (0.4, 0.6, 0.8)
+    assert len({s["waves.height"] for s in a}) == 60  # really random
+    assert len({s["gains.k1"] for s in a}) == 3
+    other = settings(spec_from_mapping({**data, "sweep": {"samples": 60, "seed": 6}}))
+    assert other != a
+    prefix = settings(spec_from_mapping({**data, "sweep": {"samples": 10, "seed": 5}}))
+    assert prefix == a[:10]
+    cases = build_cases(spec)
+    assert len(cases) == 120 and len({c.case_id for c in cases}) == 120
+    assert cases[0].scenario.waves.height == a[0]["waves.height"]
+    assert cases[1].scenario.guidance.los.lookahead == 5.0
+
+
+def test_random_defaults_are_irregular_seas_with_a_seed_each() -> None:
+    spec = spec_from_mapping({"sweep": {"samples": 5}, "run": {"duration": 30.0}})
+    s = settings(spec)
+    assert {x["waves.kind"] for x in s} == {"irregular"}
+    assert len({x["waves.seed"] for x in s}) == 5
+    assert [v.label for v in spec.variants] == ["mpc", "los5", "los15"]
+
+
+def test_grid_design() -> None:
+    spec = spec_from_mapping({
+        "sweep": {"design": "grid"}, "run": {"duration": 30.0},
+        "waves": {"height": {"min": 0.5, "max": 1.5, "num": 3}, "seed": [1, 2]},
+        "plant": {"hydro_scale": 1.1}})
+    s = settings(spec)
+    assert len(s) == 6 and spec.n_settings() == 6
+    assert sorted({x["waves.height"] for x in s}) == [0.5, 1.0, 1.5]
+    assert {x["plant.hydro_scale"] for x in s} == {1.1}
+    assert len(build_cases(spec)) == 18
+
+
+# ------------------------------------------------------------------ validation
+@pytest.mark.parametrize(("data", "field"), [
+    ({"wave": {}}, "wave"),
+    ({"sweep": {"sample": 3}}, "sweep.sample"),
+    ({"waves": {"heigth": 1.0}}, "waves.heigth"),
+    ({"waves": {"height": {"min": 0.5, "max": 30.0}}}, "waves.height.max"),
+    ({"waves": {"height": {"min": 1.5, "max": 0.5}}}, "waves.height.max"),
+    ({"waves": {"height": {"min": 0.5, "mx": 1.0}}}, "waves.height.mx"),
+    ({"plant": {"hydro_scale": [1.0, 9.0]}}, "plant.hydro_scale[1]"),
+    ({"metrics": {"windw": [0, 1]}}, "metrics.windw"),
+    ({"metrics": {"window": [300.0, 400.0]}}, "metrics.window"),
+    ({"guidance": [{"law": "pid"}]}, "guidance[0].law"),
+    ({"guidance": [{"law": "los", "lookahed": 5.0}]}, "guidance[0].los.lookahed"),
+    ({"guidance": [{"law": "los", "lookahead": -1.0}]}, "guidance[0].los.lookahead"),
+    ({"sweep": {"design": "grid"}, "waves": {"height": {"min": 0.5, "max": 1.0}}},
+     "waves.height.num"),
+    ({"sweep": {"samples": 0}}, "sweep.samples"),
+    ({"sweep": {"samples": 2}, "waves": {"seed": 1}}, "sweep"),  # two identical samples
+])
+def test_bad_definitions_name_the_key(data: dict[str, Any], field: str) -> None:
+    with pytest.raises(ParameterError) as info:
+        build_cases(spec_from_mapping(data))
+    assert info.value.field == field
+
+
+def test_bad_config_fails_before_any_work(tmp_path: Path, capsys: Any) -> None:
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[waves]\nperiod = {min = 4.0, max = 99.0}\n")
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--out", str(out)]) == 2
+    assert "waves.period.max" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_missing_dask_is_a_clear_error(monkeypatch: Any) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(MissingDependencyError, match=r"auvlab\[dask\]"):
+        DaskBackend()
+
+
+# ------------------------------------------------------------------ report and CLI
+def test_summary_reports_paired_reduction(tmp_path: Path) -> None:
+    out = run_sweep(small_spec(samples=3), tmp_path, evaluate=fake_metrics)
+    text = summary_markdown(out.rows)
+    line = next(x for x in text.splitlines() if x.startswith("| `ms_delta_r` |"))
+    assert "50 [50, 50] (3/3)" in line  # MPC = LOS / 2 on every sea
+    line = next(x for x in text.splitlines() if x.startswith("| `rms_window_y_e` |"))
+    assert "-100 [-100, -100] (0/3)" in line
+    paths = write_report(tmp_path, out.rows)
+    assert [p.name for p in paths] == ["summary.md", "distributions.png"]
+    assert paths[1].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_cli_sweep_from_toml(tmp_path: Path, capsys: Any) -> None:
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(
+        '[sweep]\nsamples = 1\nseed = 2\n[run]\nduration = 15.0\n'
+        '[metrics]\nwindow = [5.0, inf]\n'
+        '[waves]\nheight = {min = 0.5, max = 1.0}\n'
+        '[[guidance]]\nlaw = "mpc"\nDelta_L = 0.5\n'
+        '[[guidance]]\nlaw = "los"\nlookahead = 15.0\n')
+    spec = load_sweep(cfg)
+    assert [v.label for v in spec.variants] == ["mpc", "los15"]
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--out", str(out), "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "2/2 cases" in err and "0 failed" in err
+    rows = read_rows(out / "sweep.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert (out / "summary.md").is_file() and (out / "distributions.png").is_file()
