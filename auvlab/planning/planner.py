@@ -46,9 +46,12 @@ class DenseCheck:
         return self.n1 == 0 and self.n2 == 0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanResult:
-    """The best path of one planning run and how it scored on eq. (14)."""
+    """The best path of one planning run and how it scored on eq. (14).
+
+    Compared by identity (it holds arrays); compare ``waypoints`` explicitly.
+    """
 
     waypoints: FloatArray  # (N_s + 1, 3): start, free waypoints, end
     fitness: float  # F of (14)
@@ -165,7 +168,7 @@ def plan_statistics(results: Sequence[PlanResult]) -> PlanStatistics:
         min_clearance=float(min(r.dense.min_clearance for r in results)))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanBatch:
     """Several runs of the same settings, their statistics and the best one."""
 
