@@ -403,6 +403,15 @@ class Scenario:
     path: PathSettings = field(default_factory=PathSettings)
     run: RunSettings = field(default_factory=RunSettings)
 
+    def __post_init__(self) -> None:
+        T = self.run.guidance_period
+        mpc = self.guidance.mpc
+        for name in ("T1", "T2"):
+            if getattr(mpc, name) <= T:
+                raise ParameterError(f"guidance.mpc.{name}", getattr(mpc, name),
+                                     f"a time constant > run.guidance_period = {T:g} s "
+                                     "(else 1 - T/T_i <= 0 in A_k of (34))")
+
     def with_changes(self, **sections: Mapping[str, Any] | Any) -> Scenario:
         """A copy with whole sections replaced or fields of sections updated.
 

@@ -217,7 +217,8 @@ def simulate(
     """Run ``scenario`` and return its :class:`~auvlab.trajectory.Trajectory`.
 
     The run ends at ``run.duration``, when the virtual target reaches the end of the path
-    (if ``run.stop_at_path_end``), or when the vehicle diverges (position error beyond
+    (if ``run.stop_at_path_end``; the last sample is then the one before it got there), or
+    when the vehicle diverges (position error beyond
     1 km or a non-finite state; logged and reported in ``meta["stop_reason"]``). A failed
     QP holds the previous command; failures are counted in ``meta["qp_failures"]``.
 
@@ -241,6 +242,9 @@ def simulate(
     t = 0.0
     for k in range(n_steps + 1):
         t = k * T
+        if run.stop_at_path_end and x[I_SIGMA] >= loop.path.n_segments:
+            stop_reason, reached_end = "path end", True
+            break
         cmd = loop.guidance_step(x)
         if cmd.status == "failed":
             qp_failures += 1
@@ -255,9 +259,6 @@ def simulate(
         rows.append(tuple(record[name] for name in SIGNALS))
         if progress is not None and k % report_every == 0:
             progress(t, run.duration)
-        if run.stop_at_path_end and x[I_SIGMA] >= loop.path.n_segments:
-            stop_reason, reached_end = "path end", True
-            break
         if max(abs(record["x_e"]), abs(record["y_e"]), abs(record["z_e"])) > DIVERGENCE_LIMIT:
             stop_reason = f"diverged at t = {t:.1f} s"
             log.warning("scenario %s %s", scenario.name, stop_reason)
@@ -273,7 +274,7 @@ def simulate(
     meta = {
         "scenario": scenario.name, "guidance": scenario.guidance.law,
         "qp_failures": qp_failures, "stop_reason": stop_reason,
-        "reached_path_end": reached_end, "final_time": t,
+        "reached_path_end": reached_end, "final_time": rows[-1][0] if rows else 0.0,
         "path_length": loop.path.length(),
     }
     return Trajectory.from_rows(rows, SIGNALS, meta)

@@ -89,3 +89,9 @@ def test_scenario_round_trips_through_toml(tmp_path):
 def test_mapping_overrides_keep_other_defaults():
     sc = scenario_from_mapping({"gains": {"k1": 0.9}})
     assert sc.gains.k1 == 0.9 and sc.gains.k_xp == ControllerGains().k_xp
+
+
+def test_time_constants_must_exceed_the_guidance_period():
+    with pytest.raises(ParameterError) as info:
+        Scenario().with_changes(guidance={"mpc": {"T1": 0.05}})
+    assert info.value.field == "guidance.mpc.T1"
