@@ -96,7 +96,8 @@ def compile_shared(sources: Sequence[str | Path], output: str | Path,
     """
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [find_compiler(), "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra"]
+    cmd = [find_compiler(), "-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off",
+           "-Wall", "-Wextra"]
     if hide_symbols:
         cmd.append("-fvisibility=hidden")
     if werror:
@@ -155,10 +156,12 @@ def vars_header(spec: ModelSpec, guid: str) -> str:
         base, _, k = s.name.partition("[")
         if base in array_info:
             if k == "0]":
-                lines.append(f"#define {_PREFIX[s.type]}_{base} {s.index}  "
-                             f"/* first of {array_info[base][1]} */")
-                lines.append(f"#define VR_{base} {s.value_reference}")
-                lines.append(f"#define N_{base} {array_info[base][1]}")
+                cb = base.replace(".", "_")
+                lines.append(f"#define {_PREFIX[s.type]}_{cb} {s.index}  "
+                             f"/* first of {array_info[base][1]}: "
+                             f"{_c_comment(s.description)} */")
+                lines.append(f"#define VR_{cb} {s.value_reference}")
+                lines.append(f"#define N_{cb} {array_info[base][1]}")
             continue
         lines.append(f"#define {_PREFIX[s.type]}_{s.c_name} {s.index}  "
                      f"/* vr {s.value_reference}: {_c_comment(s.description)} */")

@@ -1,5 +1,8 @@
 """The models auvlab can export as FMUs, each a :class:`~auvlab.fmu.spec.ModelSpec`.
 
+``closed_loop``: the paper's closed loop (core ``closed_loop.c``, see
+:mod:`auvlab.fmu.closed_loop`), for the default scenario unless one is given.
+
 ``oscillator``: a damped, driven mass-spring oscillator (core ``oscillator.c``), the small
 model that proves the generic FMI layer in the tests.
 """
@@ -8,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from auvlab.fmu.closed_loop import closed_loop_spec
 from auvlab.fmu.spec import ModelSpec, Variable
 
 
@@ -55,5 +59,6 @@ def oscillator_spec(h: float = 0.01, stop_time: float = 10.0) -> ModelSpec:
 
 #: Name -> function returning the spec with default settings.
 MODELS: dict[str, Callable[[], ModelSpec]] = {
+    "closed_loop": closed_loop_spec,
     "oscillator": oscillator_spec,
 }

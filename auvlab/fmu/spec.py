@@ -42,7 +42,7 @@ UNITS: dict[str, dict[str, float]] = {
     "rpm": {"rad": 1, "s": -1, "factor": 2.0 * math.pi / 60.0},
 }
 
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,11 @@ class Variable:
 
 @dataclass(frozen=True)
 class Scalar:
-    """An expanded scalar variable with its value reference and per-type index."""
+    """An expanded scalar variable with its value reference and per-type index.
+
+    ``c_name`` is the name in C macros: dots become underscores (``vehicle.mass`` ->
+    ``R_vehicle_mass``), array elements get their index (``path.xi[3]`` -> ``path_xi_3``).
+    """
 
     name: str
     c_name: str
@@ -108,7 +112,7 @@ class ModelSpec:
 def _check_variable(v: Variable) -> None:
     where = f"fmu.variables[{v.name!r}]"
     if not _NAME.match(v.name):
-        raise ParameterError(f"{where}.name", v.name, "a C identifier")
+        raise ParameterError(f"{where}.name", v.name, "identifiers joined by dots")
     if v.type not in TYPES:
         raise ParameterError(f"{where}.type", v.type, "one of " + ", ".join(TYPES))
     if v.causality not in CAUSALITIES:
@@ -165,7 +169,7 @@ def expand(spec: ModelSpec) -> list[Scalar]:
         seen.add(v.name)
         for k in range(v.size):
             name = v.name if v.size == 1 else f"{v.name}[{k}]"
-            c_name = v.name if v.size == 1 else f"{v.name}_{k}"
+            c_name = v.name.replace(".", "_") + ("" if v.size == 1 else f"_{k}")
             scalars.append(Scalar(
                 name=name, c_name=c_name, type=v.type, causality=v.causality,
                 variability=v.variability, start=_start_value(v, k), unit=v.unit,

@@ -38,6 +38,7 @@ typedef enum {
 typedef struct {
     Phase phase;
     int initialized;      /* model_initialize succeeded with the current parameters */
+    int finished;         /* the core ended the run (MODEL_FINISHED) */
     int start_time_set;
     int stop_time_defined;
     double t_start;
@@ -923,13 +924,28 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
             return fmi2Error;
         }
     }
+    if (inst->s.finished) {
+        log_warning(inst, "fmi2DoStep: the run ended at t = %.17g; nothing more to simulate",
+                    t_now);
+        return fmi2Discard;
+    }
     for (k = 0; k < n; ++k) {
-        if (model_do_step(inst->core, &inst->s.v, current_time(inst), inst) != 0) {
+        int rc = model_do_step(inst->core, &inst->s.v, current_time(inst), inst);
+        if (rc != 0 && rc != MODEL_FINISHED && rc != MODEL_STOPPED) {
             log_error(inst, "fmi2DoStep: the model failed at t = %.17g", current_time(inst));
             inst->s.phase = PH_ERROR;
             return fmi2Error;
         }
-        inst->s.n_steps += 1;
+        if (rc != MODEL_STOPPED) {
+            inst->s.n_steps += 1;
+        }
+        if (rc != 0) {
+            /* the master reads fmi2Terminated = true and stops at lastSuccessfulTime */
+            inst->s.finished = 1;
+            log_call(inst, "fmi2DoStep: the model ended the run at t = %.17g",
+                     current_time(inst));
+            return fmi2Discard;
+        }
     }
     return fmi2OK;
 }
@@ -982,7 +998,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
         return fmi2Error;
     }
     if (s == fmi2Terminated) {
-        *value = fmi2False;
+        *value = ((Instance *)c)->s.finished ? fmi2True : fmi2False;
         return fmi2OK;
     }
     return fmi2Discard;

@@ -15,7 +15,12 @@
  *   double model_internal_step(v)        the fixed internal step (s) of the core, > 0;
  *                                        communication steps must be whole multiples of it
  *   int    model_do_step(st, v, t, log)  advance one internal step from time t and update
- *                                        the outputs in v; 0 = OK
+ *                                        the outputs in v; 0 = OK, MODEL_FINISHED = OK and
+ *                                        the run is over after this step, MODEL_STOPPED =
+ *                                        the run ended before this step (the step is not
+ *                                        taken: time, state and outputs stay where they
+ *                                        were); in both cases the FMU asks the master to
+ *                                        terminate. Anything else = error.
  *
  * Values of all variables (parameters, inputs, outputs) live in ModelValues, one array per
  * type, indexed by the R_/I_/B_ macros of the generated model_vars.h (written by
@@ -74,6 +79,11 @@ typedef struct {
 #endif
 void model_log_error(void *log, const char *fmt, ...) MODEL_PRINTF(2, 3);
 void model_log_debug(void *log, const char *fmt, ...) MODEL_PRINTF(2, 3);
+
+/* model_do_step: the step succeeded and the run has ended (e.g. the path end). */
+#define MODEL_FINISHED 1
+/* model_do_step: the run had already ended; the step was not taken. */
+#define MODEL_STOPPED 2
 
 /* Implemented by the model core. */
 size_t model_state_size(void);

@@ -1,0 +1,251 @@
+"""The variable table of the closed-loop FMU (core ``closed_loop.c``), built from a
+:class:`~auvlab.params.Scenario`.
+
+Every setting of the scenario that the closed loop uses is a parameter whose start value
+is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
+``gains.k1``, ``mpc.Np``, ``run.u_rd``, ...), plus:
+
+* ``guidance.law`` (0 = MPC, 1 = LOS) and ``plant.model`` (0 = coupled, 1 = nominal) as
+  Integers;
+* ``run.T`` = ``run.guidance_period``, the FMU's internal step: communication steps must
+  be whole multiples of it;
+* ``initial.surge_given``: false means u_r(0) = u_rd (the scenario's ``surge = None``);
+* the waves as components (``waves.n`` and the arrays ``waves.amplitude[i]``,
+  ``waves.omega[i]``, ``waves.wavenumber[i]``, ``waves.phase[i]``, from
+  :func:`auvlab.vehicle.waves.wave_components`), ``waves.direction`` and
+  ``waves.water_depth`` (0 = deep water);
+* the waypoints (``path.n`` and the arrays ``path.xi[i]``, ``path.eta[i]``,
+  ``path.zeta[i]``).
+
+Array capacities are fixed when the FMU is built (at least 16 waypoints and 64 wave
+components, more if the scenario needs them); unused entries are ignored.
+
+Outputs: every signal of :data:`auvlab.trajectory.SIGNALS` except ``t`` (the master's
+time), with the same name, plus ``path_end`` and ``qp_failures``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from auvlab.errors import ParameterError
+from auvlab.fmu.spec import ModelSpec, Variable
+from auvlab.params import Scenario
+from auvlab.trajectory import SIGNALS
+from auvlab.vehicle.waves import wave_components
+
+MODEL_IDENTIFIER = "auvlab_closed_loop"
+MIN_WAYPOINTS = 16
+MIN_WAVES = 64
+#: The FMU's box-QP size limit on mpc.Nc (boxqp.h BOXQP_MAX_N).
+MAX_NC = 16
+MAX_NP = 200
+
+#: Unit and description of each output signal.
+OUTPUTS: dict[str, tuple[str | None, str]] = {
+    "xi": ("m", "vehicle position xi in {I}"),
+    "eta": ("m", "vehicle position eta in {I}"),
+    "zeta": ("m", "vehicle depth zeta in {I} (positive down)"),
+    "theta": ("rad", "pitch angle"),
+    "psi": ("rad", "yaw angle"),
+    "u_r": ("m/s", "relative surge velocity"),
+    "v_r": ("m/s", "relative sway velocity"),
+    "w_r": ("m/s", "relative heave velocity"),
+    "q": ("rad/s", "pitch rate"),
+    "r": ("rad/s", "yaw rate"),
+    "x_e": ("m", "along-track Serret-Frenet error (20)"),
+    "y_e": ("m", "cross-track Serret-Frenet error (20)"),
+    "z_e": ("m", "vertical Serret-Frenet error (20)"),
+    "theta_e": ("rad", "pitch error angle (20)"),
+    "psi_e": ("rad", "yaw error angle (20)"),
+    "theta_ed": ("rad", "desired pitch approach angle (held over [t_k, t_k + T))"),
+    "psi_ed": ("rad", "desired yaw approach angle (held over [t_k, t_k + T))"),
+    "k_theta": ("rad", "stability-condition value (39)-(40), <= 0 when it holds"),
+    "k_psi": ("rad", "stability-condition value (39)-(40), <= 0 when it holds"),
+    "u_F": ("m/s", "virtual-target speed (29)"),
+    "sigma": (None, "path parameter k + omega of the virtual target"),
+    "xi_P": ("m", "virtual-target position xi"),
+    "eta_P": ("m", "virtual-target position eta"),
+    "zeta_P": ("m", "virtual-target depth"),
+    "theta_F": ("rad", "path pitch angle at the target"),
+    "psi_F": ("rad", "path heading at the target"),
+    "X_tau": ("N", "propeller thrust"),
+    "n_p": ("rpm", "propeller speed (47)"),
+    "delta_s": ("rad", "stern-plane (horizontal rudder) angle"),
+    "delta_r": ("rad", "vertical rudder angle"),
+    "d_hat_x": ("m/s", "observer estimate (26)"),
+    "d_hat_u": ("m/s2", "surge adaptive estimate (46)"),
+    "d_hat_q": ("rad/s2", "pitch adaptive estimate (51)"),
+    "d_hat_r": ("rad/s2", "yaw adaptive estimate (55)"),
+    "s1": (None, "surge sliding variable (44)"),
+    "s2": (None, "pitch sliding variable (49)"),
+    "s3": (None, "yaw sliding variable (53)"),
+    "V_surge": (None, "Lyapunov function of the surge loop (45)"),
+    "V_pitch": (None, "Lyapunov function of the pitch loop (50)"),
+    "V_yaw": (None, "Lyapunov function of the yaw loop (54)"),
+    "u_w": ("m/s", "wave orbital velocity xi component"),
+    "v_w": ("m/s", "wave orbital velocity eta component"),
+    "w_w": ("m/s", "wave orbital velocity zeta component (down)"),
+    "qp_time": ("s", "CPU time of the guidance step (not comparable with Python)"),
+    "qp_status": (None, "0 = solved, 1 = failed (previous command held)"),
+    "qp_iterations": (None, "active-set iterations of the QP (0 for LOS)"),
+}
+
+_VEHICLE_UNITS = {
+    "mass": "kg", "weight": "N", "buoyancy": "N", "length": "m", "diameter": "m",
+    "I_yy": "kg.m2", "I_zz": "kg.m2", "z_g": "m", "X_udot": "kg", "Y_vdot": "kg",
+    "Z_wdot": "kg", "prop_diameter": "m", "fin_limit": "rad", "max_rpm": "rpm",
+}
+
+
+def _par(name: str, start: float | int | bool, unit: str | None = None,
+         description: str = "", type: str = "Real") -> Variable:
+    return Variable(name, type=type, causality="parameter", variability="fixed",
+                    start=start, unit=unit, description=description)
+
+
+def closed_loop_variables(scenario: Scenario) -> tuple[Variable, ...]:
+    """The variable table for ``scenario`` (order fixes the value references)."""
+    sc = scenario
+    run, g, mpc, los = sc.run, sc.gains, sc.guidance.mpc, sc.guidance.los
+    if mpc.Nc > MAX_NC:
+        raise ParameterError("guidance.mpc.Nc", mpc.Nc, f"<= {MAX_NC} for the FMU")
+    if mpc.Np > MAX_NP:
+        raise ParameterError("guidance.mpc.Np", mpc.Np, f"<= {MAX_NP} for the FMU")
+    out: list[Variable] = [
+        _par("run.u_rd", run.u_rd, "m/s", "desired relative surge speed u_rd"),
+        _par("run.T", run.guidance_period, "s",
+             "guidance period T = internal step (communication steps must be multiples)"),
+        _par("run.substeps", run.substeps, None, "RK4 steps per guidance period",
+             "Integer"),
+        _par("run.stop_at_path_end", run.stop_at_path_end, None,
+             "end the run (fmi2Terminated) when the target reaches the path end", "Boolean"),
+        _par("guidance.law", 0 if sc.guidance.law == "mpc" else 1, None,
+             "guidance law: 0 = LTV-MPC (31)-(43), 1 = LOS", "Integer"),
+        _par("mpc.T1", mpc.T1, "s", "pitch-loop time constant (31)"),
+        _par("mpc.T2", mpc.T2, "s", "yaw-loop time constant (31)"),
+        _par("mpc.Nc", mpc.Nc, None, f"control horizon (<= {MAX_NC})", "Integer"),
+        _par("mpc.Np", mpc.Np, None, f"prediction horizon (Nc..{MAX_NP})", "Integer"),
+        _par("mpc.Q_max", mpc.Q_max, None, "Q11/Q22 outside the boundary layer (42)"),
+        _par("mpc.Q_min", mpc.Q_min, None, "Q11/Q22 inside the boundary layer (42)"),
+        _par("mpc.Q33", mpc.Q33, None, "weight of theta_e (41)"),
+        _par("mpc.Q44", mpc.Q44, None, "weight of psi_e (41)"),
+        _par("mpc.R11", mpc.R11, None, "weight of theta_ed moves (41)"),
+        _par("mpc.R22", mpc.R22, None, "weight of psi_ed moves (41)"),
+        _par("mpc.Delta_L", mpc.Delta_L, "m", "boundary layer (42)"),
+        _par("mpc.theta_ed_max", mpc.theta_ed_max, "rad", "bound on theta_ed (36)"),
+        _par("mpc.psi_ed_max", mpc.psi_ed_max, "rad", "bound on psi_ed (36)"),
+        _par("mpc.stability_constraints", mpc.stability_constraints, None,
+             "impose the stability conditions (40) on the first move", "Boolean"),
+        _par("mpc.hold_last_move", mpc.hold_last_move, None,
+             "hold the last move after the control horizon (not the paper's)", "Boolean"),
+        _par("los.lookahead", los.lookahead, "m", "LOS lookahead distance Delta"),
+        _par("los.theta_ed_max", los.theta_ed_max, "rad", "LOS bound on theta_ed"),
+        _par("los.psi_ed_max", los.psi_ed_max, "rad", "LOS bound on psi_ed"),
+    ]
+    for f in dataclasses.fields(g):
+        out.append(_par(f"gains.{f.name}", getattr(g, f.name), None,
+                        f"controller gain {f.name} (Sec. 5.2)"))
+    for f in dataclasses.fields(sc.vehicle):
+        out.append(_par(f"vehicle.{f.name}", getattr(sc.vehicle, f.name),
+                        _VEHICLE_UNITS.get(f.name), f"REMUS 100 coefficient {f.name}"))
+    out += [
+        _par("plant.model", 0 if sc.plant.model == "coupled" else 1, None,
+             "simulated vehicle: 0 = coupled (Prestero), 1 = nominal (18)", "Integer"),
+        _par("plant.hydro_scale", sc.plant.hydro_scale, None,
+             "factor on the plant's hydrodynamic coefficients"),
+    ]
+    ini = sc.initial
+    u0 = run.u_rd if ini.surge is None else ini.surge
+    out += [
+        _par("initial.xi", ini.xi, "m", "initial xi"),
+        _par("initial.eta", ini.eta, "m", "initial eta"),
+        _par("initial.zeta", ini.zeta, "m", "initial depth"),
+        _par("initial.theta", ini.theta, "rad", "initial pitch"),
+        _par("initial.psi", ini.psi, "rad", "initial yaw"),
+        _par("initial.surge", u0, "m/s", "initial surge (used if initial.surge_given)"),
+        _par("initial.sway", ini.sway, "m/s", "initial sway"),
+        _par("initial.heave", ini.heave, "m/s", "initial heave"),
+        _par("initial.pitch_rate", ini.pitch_rate, "rad/s", "initial pitch rate"),
+        _par("initial.yaw_rate", ini.yaw_rate, "rad/s", "initial yaw rate"),
+        _par("initial.surge_given", ini.surge is not None, None,
+             "false: u_r(0) = run.u_rd", "Boolean"),
+    ]
+    comps = wave_components(sc.waves)
+    nw = len(comps)
+    cap_w = max(MIN_WAVES, nw)
+
+    def padded(values: tuple[float, ...], fill: float) -> tuple[float, ...]:
+        return tuple(values) + (fill,) * (cap_w - len(values))
+
+    depth = 0.0 if comps.water_depth == math.inf else comps.water_depth
+    out += [
+        _par("waves.n", nw, None, "number of wave components in use", "Integer"),
+        Variable("waves.amplitude", causality="parameter", variability="fixed",
+                 start=padded(comps.amplitude, 0.0), unit="m", size=cap_w,
+                 description="wave component amplitude a_i"),
+        Variable("waves.omega", causality="parameter", variability="fixed",
+                 start=padded(comps.omega, 1.0), unit="rad/s", size=cap_w,
+                 description="wave component angular frequency omega_i"),
+        Variable("waves.wavenumber", causality="parameter", variability="fixed",
+                 start=padded(comps.wavenumber, 1.0), unit="1/m", size=cap_w,
+                 description="wave component wavenumber k_i"),
+        Variable("waves.phase", causality="parameter", variability="fixed",
+                 start=padded(comps.phase, 0.0), unit="rad", size=cap_w,
+                 description="wave component phase phi_i"),
+        _par("waves.direction", comps.direction, "rad",
+             "direction the waves travel to, from the xi axis"),
+        _par("waves.water_depth", depth, "m", "water depth h (0 = deep water)"),
+    ]
+    pts = sc.path.waypoints
+    cap_p = max(MIN_WAYPOINTS, len(pts))
+    last = pts[-1]
+    pad = [last] * (cap_p - len(pts))
+    allp = list(pts) + pad
+    out += [
+        _par("path.n", len(pts), None, "number of waypoints in use", "Integer"),
+        Variable("path.xi", causality="parameter", variability="fixed",
+                 start=tuple(p[0] for p in allp), unit="m", size=cap_p,
+                 description="waypoint xi"),
+        Variable("path.eta", causality="parameter", variability="fixed",
+                 start=tuple(p[1] for p in allp), unit="m", size=cap_p,
+                 description="waypoint eta"),
+        Variable("path.zeta", causality="parameter", variability="fixed",
+                 start=tuple(p[2] for p in allp), unit="m", size=cap_p,
+                 description="waypoint depth"),
+    ]
+    for name in SIGNALS:
+        if name == "t":
+            continue
+        unit, text = OUTPUTS[name]
+        out.append(Variable(name, unit=unit, description=text))
+    out += [
+        Variable("path_end", type="Boolean", variability="discrete",
+                 description="the virtual target reached the end of the path"),
+        Variable("qp_failures", type="Integer", variability="discrete",
+                 description="guidance steps whose QP failed so far"),
+    ]
+    return tuple(out)
+
+
+def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
+    """The closed-loop FMU for ``scenario`` (default: the package's default scenario).
+
+    The default experiment runs the scenario's duration (whole guidance periods) with
+    the output interval T.
+    """
+    sc = scenario if scenario is not None else Scenario()
+    T = sc.run.guidance_period
+    n_steps = int(math.floor(sc.run.duration / T + 1e-9))
+    return ModelSpec(
+        model_identifier=MODEL_IDENTIFIER,
+        description="REMUS 100 path following: spline path + virtual target, LTV-MPC or "
+                    "LOS guidance, ADSMC, waves (auvlab, C core)",
+        core_sources=("closed_loop.c", "boxqp.c"),
+        extra_headers=("boxqp.h",),
+        variables=closed_loop_variables(sc),
+        start_time=0.0,
+        stop_time=n_steps * T,
+        step_size=T,
+    )
