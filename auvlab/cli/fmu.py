@@ -31,6 +31,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="also run fmpy's validate_fmu on the result")
     build.set_defaults(func=_build)
 
+    cosim = sub.add_parser(
+        "cosim", help="co-simulate the closed-loop FMU with fmpy against the Python reference",
+        description="Build the closed-loop FMU, run each case with fmpy.simulate_fmu and with "
+                    "the Python simulator, print the worst deviation of every signal and "
+                    "write the reference (CSV + options file) in the FMI cross-check layout.")
+    cosim.add_argument("--case", action="append", dest="cases", metavar="CASE",
+                       help="a paper case (repeatable; default: all six)")
+    cosim.add_argument("--out", type=Path, default=Path("results/fmu"),
+                       help="folder for the FMU and the cross-check files "
+                            "(default: %(default)s)")
+    cosim.add_argument("--all-signals", action="store_true",
+                       help="list every signal, not only the worst few per case")
+    cosim.set_defaults(func=_cosim)
+
 
 def _build(args: argparse.Namespace) -> int:
     from auvlab.fmu.build import FMUBuildError, build_fmu
@@ -52,3 +66,42 @@ def _build(args: argparse.Namespace) -> int:
             return 1
         print("  fmpy.validate_fmu: no problems")
     return 0
+
+
+def _cosim(args: argparse.Namespace) -> int:
+    from auvlab.errors import ParameterError
+    from auvlab.experiments import PAPER_CASES
+    from auvlab.fmu.build import FMUBuildError, build_fmu
+    from auvlab.fmu.closed_loop import closed_loop_spec
+    from auvlab.fmu.cosim import cosim_case
+
+    cases = args.cases or list(PAPER_CASES)
+    for c in cases:
+        if c not in PAPER_CASES:
+            raise ParameterError("--case", c, "one of " + ", ".join(PAPER_CASES))
+    try:
+        fmu = build_fmu(closed_loop_spec(), args.out)
+    except FMUBuildError as exc:
+        print(f"auvlab fmu cosim: {exc}")
+        return 1
+    print(f"FMU: {fmu}")
+    all_ok = True
+    for case in cases:
+        r = cosim_case(case, args.out, fmu_path=fmu)
+        all_ok = all_ok and r.ok
+        verdict = "OK" if r.ok else "MISMATCH"
+        print(f"\n{case}: {verdict}  samples python {len(r.reference)} / fmu {len(r.fmu)}  "
+              f"time python {r.python_seconds:.2f} s / fmu {r.fmu_seconds:.3f} s "
+              f"({r.python_seconds / max(r.fmu_seconds, 1e-9):.0f}x)")
+        devs = sorted((d for d in r.deviations if d.tolerance is not None),
+                      key=lambda d: d.worst / (d.tolerance or 1e-300), reverse=True)
+        shown = devs if args.all_signals else devs[:8]
+        print(f"  {'signal':14s} {'worst |dev|':>12s} {'at t (s)':>9s} {'tolerance':>10s}")
+        for d in shown:
+            mark = "" if d.ok else "  <-- exceeds"
+            print(f"  {d.name:14s} {d.worst:12.3e} {d.time:9.1f} {d.tolerance:10.1e}{mark}")
+        if not args.all_signals:
+            print(f"  ... {len(devs) - len(shown)} more within tolerance (--all-signals)")
+        for f in r.files:
+            print(f"  wrote {f}")
+    return 0 if all_ok else 1

@@ -105,8 +105,21 @@ def _par(name: str, start: float | int | bool, unit: str | None = None,
                     start=start, unit=unit, description=description)
 
 
-def closed_loop_variables(scenario: Scenario) -> tuple[Variable, ...]:
-    """The variable table for ``scenario`` (order fixes the value references)."""
+def _capacity(field: str, needed: int, capacity: int | None, minimum: int) -> int:
+    if capacity is None:
+        return max(minimum, needed)
+    if needed > capacity:
+        raise ParameterError(field, needed, f"at most {capacity} (the FMU's capacity; "
+                             "rebuild it for this scenario)")
+    return capacity
+
+
+def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
+                          wave_capacity: int | None = None) -> tuple[Variable, ...]:
+    """The variable table for ``scenario`` (order fixes the value references).
+
+    The array capacities default to max(16, waypoints) and max(64, wave components).
+    """
     sc = scenario
     run, g, mpc, los = sc.run, sc.gains, sc.guidance.mpc, sc.guidance.los
     if mpc.Nc > MAX_NC:
@@ -174,7 +187,7 @@ def closed_loop_variables(scenario: Scenario) -> tuple[Variable, ...]:
     ]
     comps = wave_components(sc.waves)
     nw = len(comps)
-    cap_w = max(MIN_WAVES, nw)
+    cap_w = _capacity("waves.components", nw, wave_capacity, MIN_WAVES)
 
     def padded(values: tuple[float, ...], fill: float) -> tuple[float, ...]:
         return tuple(values) + (fill,) * (cap_w - len(values))
@@ -199,7 +212,7 @@ def closed_loop_variables(scenario: Scenario) -> tuple[Variable, ...]:
         _par("waves.water_depth", depth, "m", "water depth h (0 = deep water)"),
     ]
     pts = sc.path.waypoints
-    cap_p = max(MIN_WAYPOINTS, len(pts))
+    cap_p = _capacity("path.waypoints", len(pts), path_capacity, MIN_WAYPOINTS)
     last = pts[-1]
     pad = [last] * (cap_p - len(pts))
     allp = list(pts) + pad
