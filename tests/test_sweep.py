@@ -285,3 +285,16 @@ def test_cli_sweep_from_toml(tmp_path: Path, capsys: Any) -> None:
     rows = read_rows(out / "sweep.csv")
     assert [r["status"] for r in rows] == ["ok", "ok"]
     assert (out / "summary.md").is_file() and (out / "distributions.png").is_file()
+
+
+def test_docs_example_is_a_valid_definition() -> None:
+    import re
+    import tomllib
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "sweep.md"
+    if not doc.is_file():
+        pytest.skip("docs/sweep.md not present")
+    block = re.findall(r"```toml\n(.*?)```", doc.read_text(), re.S)[0]
+    spec = spec_from_mapping(tomllib.loads(block))
+    assert [v.label for v in spec.variants] == ["mpc", "los5", "los15"]
+    assert len(build_cases(spec)) == 3 * spec.samples
