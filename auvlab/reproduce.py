@@ -43,6 +43,9 @@ PAPER_MS_REDUCTION = {"delta_s": 49.0, "delta_r": 46.0}  # %, Sec. 5.3
 PAPER_IS_REDUCTION = {"delta_s": 73.0, "delta_r": 71.0}  # %, Sec. 5.3
 PAPER_MPC_STEP_MS = 10.0  # ms, Sec. 6 (Matlab quadprog on an i5-3230M)
 QUANTITATIVE_TOLERANCE = 15.0  # percentage points for "reproduced in number"
+# The paper's planner lets the path graze the seabed (N1 counts only samples inside it);
+# the follower deviates by up to ~0.5 m in waves, so the reference keeps 1 m of water.
+PATH_CLEARANCE = 1.0  # m
 
 
 @dataclass(frozen=True)
@@ -72,16 +75,19 @@ class Reproduction:
 
 
 def planned_waypoints(seed: int) -> tuple[list[list[float]], str]:
-    """IPSO waypoints with the paper's Sec. 5.1 settings; the fixed path if infeasible."""
+    """IPSO waypoints with the paper's Sec. 5.1 settings and a clearance margin of
+    :data:`PATH_CLEARANCE`; the fixed path if the plan is infeasible."""
     from auvlab.planning.planner import plan_path
     from auvlab.planning.settings import PlannerSettings
 
-    plan = plan_path(PlannerSettings(), seed=seed)
+    plan = plan_path(PlannerSettings(clearance=PATH_CLEARANCE), seed=seed)
     if not (plan.feasible and plan.dense.feasible):
         return [list(p) for p in DEFAULT_WAYPOINTS], (
             f"fixed path (IPSO seed {seed} was infeasible: N1={plan.n1}, N2={plan.n2}, "
             f"dense N1={plan.dense.n1})")
-    return plan.waypoints.tolist(), f"IPSO plan, seed {seed}, fitness {plan.fitness:.2f}"
+    return plan.waypoints.tolist(), (
+        f"IPSO plan, seed {seed}, clearance >= {PATH_CLEARANCE:g} m, length "
+        f"{plan.length:.1f} m, max curvature {plan.max_curvature:.3f} 1/m")
 
 
 def time_mpc_backends(states: np.ndarray, settings: MPCSettings, u_rd: float, T: float,

@@ -64,7 +64,9 @@ def test_cli_reproduce_writes_every_output(tmp_path, capsys):
         assert (out / "trajectories" / f"{case}.csv").exists()
     doc = json.loads((out / "results.json").read_text())
     assert set(doc["cases"]) == set(PAPER_CASES)
-    assert "| still_mpc |" in (out / "results.md").read_text().replace(" still_mpc ", " still_mpc |")
+    md = (out / "results.md").read_text()
+    assert "| metric | " + " | ".join(PAPER_CASES) + " |" in md
+    assert md.count("| 5.3 |") == 5 and "| 6 |" in md
     err = capsys.readouterr().err
     assert "[6/6]" in err
 
