@@ -50,7 +50,7 @@ class ProcessBackend:
     """
 
     def __init__(self, workers: int | None = None, mp_context: Any = None) -> None:
-        self.workers = check_int("workers", workers if workers is not None else
+        self.workers = check_int("--workers", workers if workers is not None else
                                  (os.cpu_count() or 1), 1, 4096)
         self.mp_context = mp_context
         self.name = f"process:{self.workers}"
@@ -87,7 +87,7 @@ class DaskBackend:
                 "running on Dask needs dask[distributed]: pip install 'auvlab[dask]'"
             ) from exc
         if n_workers is not None:
-            check_int("workers", n_workers, 1, 4096)
+            check_int("--workers", n_workers, 1, 4096)
         self.address = address
         self.n_workers = n_workers
         self.processes = processes
@@ -127,6 +127,6 @@ def make_backend(workers: int | None = None, dask: bool = False,
     if scheduler or dask:
         return DaskBackend(scheduler, n_workers=workers)
     if workers is not None:
-        check_int("workers", workers, 1, 4096)
+        check_int("--workers", workers, 1, 4096)
     n = workers if workers is not None else (os.cpu_count() or 1)
     return SerialBackend() if n == 1 else ProcessBackend(n)

@@ -159,6 +159,9 @@ class SweepSpec:
         if len(set(names)) != len(names):
             raise ParameterError("sweep axes", names, "each parameter given once")
         duration = self.fixed_scenario().run.duration
+        for a in self.axes:
+            if a.name == "run.duration":
+                duration = min(a.values)
         if self.metrics.window is not None and self.metrics.window[0] >= duration:
             raise ParameterError("metrics.window", list(self.metrics.window),
                                  f"t_start < run.duration = {duration:g} s")
