@@ -117,6 +117,13 @@ def _fmt(x: float, digits: int = 2) -> str:
     return "n/a" if not math.isfinite(x) else f"{x:.{digits}f}"
 
 
+def _fmt_percent(x: float) -> str:
+    """A reduction in percent; ratios of two near-zero statistics are shown as a bound."""
+    if math.isfinite(x) and abs(x) > 999.0:
+        return "< -999" if x < 0 else "> 999"
+    return _fmt(x, 1)
+
+
 def _yes(ok: bool) -> str:
     return "yes" if ok else "no"
 
@@ -327,7 +334,7 @@ def markdown_report(r: Reproduction) -> str:
              "is_delta_r_whole_run": "71"}
     for key in r.reductions["wave_los1"]:
         lines.append(f"| {key} | {paper.get(key, '-')} | "
-                     + " | ".join(_fmt(r.reductions[c][key], 1) for c in
+                     + " | ".join(_fmt_percent(r.reductions[c][key]) for c in
                                   ("wave_los1", "wave_los2", "still_los1", "still_los2"))
                      + " |")
     f, c = r.mpc_timing["fast"], r.mpc_timing["cvxpy"]
