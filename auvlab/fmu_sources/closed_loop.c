@@ -25,6 +25,8 @@
  * nearest-point search).
  */
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -955,11 +957,25 @@ typedef struct {
     int bad;
 } Check;
 
+/* The shortest of %.15g, %.16g, %.17g that reads back as the same double. */
+static void format_number(char *buf, size_t size, double value)
+{
+    int digits;
+    for (digits = 15; digits <= 17; ++digits) {
+        snprintf(buf, size, "%.*g", digits, value);
+        if (!isfinite(value) || strtod(buf, NULL) == value) {
+            return;
+        }
+    }
+}
+
 static void need(Check *c, int ok, const char *name, double value, const char *allowed)
 {
     if (!ok) {
-        model_log_error(c->log, "parameter %s = %.17g is not allowed; expected %s", name,
-                        value, allowed);
+        char num[40];
+        format_number(num, sizeof num, value);
+        model_log_error(c->log, "parameter %s = %s is not allowed; expected %s", name, num,
+                        allowed);
         c->bad = 1;
     }
 }
