@@ -380,3 +380,16 @@ def test_cli_builds_the_oscillator(tmp_path: Path) -> None:
     assert main(["fmu", "build", "--model", "oscillator", "--out", str(tmp_path),
                  "--validate"]) == 0
     assert (tmp_path / "auvlab_oscillator.fmu").is_file()
+
+
+def test_sources_in_the_fmu_rebuild_the_binary(fmu_path: Path, tmp_path: Path) -> None:
+    from auvlab.fmu import compile_shared
+
+    with zipfile.ZipFile(fmu_path) as zf:
+        zf.extractall(tmp_path / "x")
+    src = tmp_path / "x" / "sources"
+    lib = compile_shared(sorted(src.glob("*.c")), tmp_path / "rebuilt.so", [src], werror=True)
+    so = ctypes.CDLL(str(lib))
+    assert hasattr(so, "fmi2DoStep") and hasattr(so, "fmi2Instantiate")
+    # only the fmi2 functions are exported: the core's symbols stay private
+    assert not hasattr(so, "model_do_step") and not hasattr(so, "model_initialize")
