@@ -27,6 +27,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="folder to write the .fmu into (default: current folder)")
     build.add_argument("--model", choices=sorted(MODELS), default=_default_model(),
                        help="which model to export (default: %(default)s)")
+    build.add_argument("--case", help="closed loop: start values of this paper case")
+    build.add_argument("--scenario", type=Path,
+                       help="closed loop: start values from this scenario TOML file")
     build.add_argument("--validate", action="store_true",
                        help="also run fmpy's validate_fmu on the result")
     build.set_defaults(func=_build)
@@ -49,7 +52,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def _build(args: argparse.Namespace) -> int:
     from auvlab.fmu.build import FMUBuildError, build_fmu
 
-    spec = MODELS[args.model]()
+    if args.model == "closed_loop" and (args.case or args.scenario):
+        from auvlab.experiments import paper_scenario
+        from auvlab.fmu.closed_loop import closed_loop_spec
+        from auvlab.params import load_scenario
+
+        base = load_scenario(args.scenario) if args.scenario else None
+        sc = paper_scenario(args.case, base=base) if args.case else base
+        spec = closed_loop_spec(sc)
+    else:
+        spec = MODELS[args.model]()
     try:
         path = build_fmu(spec, args.out)
     except FMUBuildError as exc:
