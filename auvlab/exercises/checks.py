@@ -371,8 +371,9 @@ def check_surge_loop_poles(poles: Any, gains: ControllerGains | None = None,
     if err > tol:
         return _wrong(f"the poles do not match the linearised loop (worst relative "
                       f"distance {err:.2g}).",
-                      "u~' = -c1 u~ + s1, s1' = -u~ - (k5 + k2 k3) s1 + c1 d~, "
-                      "d~' = -k4 c1 s1: eps sgn(s) is about k2 k3 s near the surface.")
+                      "write u~' from the definition of s1 (44); differentiate s1 and "
+                      "insert the law (46) - most terms cancel, d_u - d_hat_u = d~ stays; "
+                      "near s = 0, eps sgn(s) is about k2 k3 s; and d~' = -d_hat_u'.")
     return _ok("the three poles match a numerical linearisation of surge_law on (18).")
 
 
