@@ -30,6 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     build.add_argument("--case", help="closed loop: start values of this paper case")
     build.add_argument("--scenario", type=Path,
                        help="closed loop: start values from this scenario TOML file")
+    build.add_argument("--fmi", choices=("2.0", "3.0"), default="2.0",
+                       help="FMI version (default: %(default)s; 3.0 from the same C core)")
     build.add_argument("--validate", action="store_true",
                        help="also run fmpy's validate_fmu on the result")
     build.set_defaults(func=_build)
@@ -44,6 +46,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     cosim.add_argument("--out", type=Path, default=Path("results/fmu"),
                        help="folder for the FMU and the cross-check files "
                             "(default: %(default)s)")
+    cosim.add_argument("--fmi", choices=("2.0", "3.0"), default="2.0",
+                       help="FMI version of the FMU to co-simulate (default: %(default)s)")
     cosim.add_argument("--all-signals", action="store_true",
                        help="list every signal, not only the worst few per case")
     cosim.set_defaults(func=_cosim)
@@ -63,7 +67,7 @@ def _build(args: argparse.Namespace) -> int:
     else:
         spec = MODELS[args.model]()
     try:
-        path = build_fmu(spec, args.out)
+        path = build_fmu(spec, args.out, fmi_version=args.fmi)
     except FMUBuildError as exc:
         print(f"auvlab fmu build: {exc}")
         return 1
@@ -92,7 +96,7 @@ def _cosim(args: argparse.Namespace) -> int:
         if c not in PAPER_CASES:
             raise ParameterError("--case", c, "one of " + ", ".join(PAPER_CASES))
     try:
-        fmu = build_fmu(closed_loop_spec(), args.out)
+        fmu = build_fmu(closed_loop_spec(), args.out, fmi_version=args.fmi)
     except FMUBuildError as exc:
         print(f"auvlab fmu cosim: {exc}")
         return 1

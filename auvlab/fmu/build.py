@@ -37,7 +37,10 @@ from auvlab.fmu.spec import UNITS, ModelSpec, Scalar, arrays, expand
 from auvlab.io import atomic_open
 
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
 LAYER_SOURCES = ("fmi2_cs.c", "model_api.h")
+LAYER3_SOURCES = ("fmi3_cs.c", "model_api.h")
+FMI_VERSIONS = ("2.0", "3.0")
 GENERATION_TOOL = "auvlab.fmu"
 
 #: The fixed time stamp written into the zip, so that equal inputs give equal archives.
@@ -53,12 +56,12 @@ def sources_dir() -> Path:
     return Path(__file__).resolve().parent.parent / "fmu_sources"
 
 
-def fmi2_header_dir() -> Path:
-    """The folder of the FMI 2.0 standard headers shipped with fmpy."""
+def fmi2_header_dir(headers: Sequence[str] = FMI2_HEADERS) -> Path:
+    """The folder of the FMI standard headers shipped with fmpy (2.0 and 3.0)."""
     import fmpy
 
     folder = Path(fmpy.__file__).resolve().parent / "c-code"
-    missing = [h for h in FMI2_HEADERS if not (folder / h).is_file()]
+    missing = [h for h in headers if not (folder / h).is_file()]
     if missing:
         raise FMUBuildError(f"FMI 2.0 headers {missing} not found in {folder}")
     return folder
@@ -75,6 +78,15 @@ def platform_dir() -> tuple[str, str]:
     if system == "Windows":
         return f"win{bits}", ".dll"
     raise FMUBuildError(f"unsupported platform {system!r}")
+
+
+def platform_tuple() -> tuple[str, str]:
+    """FMI 3.0 platform tuple (e.g. x86_64-linux) and shared-library suffix."""
+    arch = platform.machine().lower()
+    arch = {"amd64": "x86_64", "arm64": "aarch64", "i686": "x86", "i386": "x86"}.get(arch, arch)
+    _, ext = platform_dir()
+    system = {"Linux": "linux", "Darwin": "darwin", "Windows": "windows"}[platform.system()]
+    return f"{arch}-{system}", ext
 
 
 def find_compiler() -> str:
@@ -275,21 +287,120 @@ def model_description(spec: ModelSpec, guid: str, source_files: Sequence[str]) -
         + "\n"
 
 
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+
+def _unit_definitions(root: ET.Element, scalars: Sequence[Scalar]) -> None:
+    used_units = sorted({s.unit for s in scalars if s.unit is not None})
+    if used_units:
+        units = ET.SubElement(root, "UnitDefinitions")
+        for name in used_units:
+            unit = ET.SubElement(units, "Unit", {"name": name})
+            base = {k: (repr(v) if k == "factor" else str(int(v)))
+                    for k, v in UNITS[name].items()}
+            ET.SubElement(unit, "BaseUnit", base)
+
+
+def model_description_fmi3(spec: ModelSpec, guid: str) -> str:
+    """The ``modelDescription.xml`` text of ``spec`` for FMI 3.0 co-simulation.
+
+    Real, Integer, Boolean become Float64, Int32, Boolean; the independent variable
+    ``time`` is added with the value reference after the table's last one."""
+    scalars = expand(spec)
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0",
+        "modelName": spec.model_identifier,
+        "instantiationToken": guid,
+        "description": spec.description,
+        "author": spec.author,
+        "version": spec.version,
+        "generationTool": GENERATION_TOOL,
+        "variableNamingConvention": "structured",
+    })
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": spec.model_identifier,
+        "canHandleVariableCommunicationStepSize": "true",
+        "fixedInternalStepSize": repr(float(spec.step_size)),
+        "maxOutputDerivativeOrder": "0",
+        "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true",
+        "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false",
+        "hasEventMode": "false",
+        "canReturnEarlyAfterIntermediateUpdate": "false",
+    })
+    _unit_definitions(root, scalars)
+    cats = ET.SubElement(root, "LogCategories")
+    for name, text in (_LOG_CATEGORIES[0], _LOG_CATEGORIES[2]):
+        ET.SubElement(cats, "Category", {"name": name, "description": text})
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": repr(float(spec.start_time)),
+        "stopTime": repr(float(spec.stop_time)),
+        "stepSize": repr(float(spec.step_size)),
+    })
+    mv = ET.SubElement(root, "ModelVariables")
+    ET.SubElement(mv, "Float64", {"name": "time", "valueReference": str(len(scalars)),
+                                  "description": "simulation time",
+                                  "causality": "independent", "variability": "continuous",
+                                  "unit": "s"} if "s" in {x.unit for x in scalars} else
+                  {"name": "time", "valueReference": str(len(scalars)),
+                   "description": "simulation time", "causality": "independent",
+                   "variability": "continuous"})
+    for s in scalars:
+        attrs = {"name": s.name, "valueReference": str(s.value_reference)}
+        if s.description:
+            attrs["description"] = s.description
+        attrs["causality"] = s.causality
+        attrs["variability"] = s.variability
+        if s.initial is not None and s.causality != "output":
+            attrs["initial"] = s.initial
+        if s.unit is not None:
+            attrs["unit"] = s.unit
+        if s.start is not None:
+            attrs["start"] = _fmt_start(s)
+        ET.SubElement(mv, _FMI3_TYPE[s.type], attrs)
+    ms = ET.SubElement(root, "ModelStructure")
+    for s in scalars:
+        if s.causality == "output":
+            ET.SubElement(ms, "Output", {"valueReference": str(s.value_reference)})
+    for s in scalars:
+        if s.causality in ("output", "calculatedParameter"):
+            ET.SubElement(ms, "InitialUnknown", {"valueReference": str(s.value_reference)})
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") \
+        + "\n"
+
+
+def build_description_fmi3(spec: ModelSpec, source_files: Sequence[str]) -> str:
+    """``sources/buildDescription.xml`` (FMI 3.0): the C files to compile."""
+    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    cfg = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": spec.model_identifier})
+    files = ET.SubElement(cfg, "SourceFileSet", {"language": "C99"})
+    for name in source_files:
+        if name.endswith(".c"):
+            ET.SubElement(files, "SourceFile", {"name": name})
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") \
+        + "\n"
+
+
 # --------------------------------------------------------------------------------------
 # the FMU
 # --------------------------------------------------------------------------------------
-def _source_texts(spec: ModelSpec) -> dict[str, str]:
+def _source_texts(spec: ModelSpec, fmi_version: str = "2.0") -> dict[str, str]:
     """Name -> text of every source file that goes into the FMU (except model_vars.h)."""
     src = sources_dir()
-    names = list(LAYER_SOURCES) + list(spec.core_sources) + list(spec.extra_headers)
+    layer = LAYER_SOURCES if fmi_version == "2.0" else LAYER3_SOURCES
+    names = list(layer) + list(spec.core_sources) + list(spec.extra_headers)
     texts: dict[str, str] = {}
     for name in names:
         path = src / name
         if not path.is_file():
             raise ParameterError("fmu.core_sources", name, f"a file in {src}")
         texts[name] = path.read_text()
-    hdr = fmi2_header_dir()
-    for name in FMI2_HEADERS:
+    headers = FMI2_HEADERS if fmi_version == "2.0" else FMI3_HEADERS
+    hdr = fmi2_header_dir(headers)
+    for name in headers:
         texts[name] = (hdr / name).read_text()
     return texts
 
@@ -301,17 +412,29 @@ def model_guid(spec: ModelSpec, texts: dict[str, str]) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "auvlab-fmu:" + body)) + "}"
 
 
-def build_fmu(spec: ModelSpec, out_dir: str | Path = ".", *, werror: bool = False) -> Path:
-    """Build ``<out_dir>/<model_identifier>.fmu`` and return its path.
+def build_fmu(spec: ModelSpec, out_dir: str | Path = ".", *, werror: bool = False,
+              fmi_version: str = "2.0") -> Path:
+    """Build ``<out_dir>/<model_identifier>.fmu`` (FMI 2.0) or
+    ``<model_identifier>_fmi3.fmu`` (FMI 3.0, same core) and return its path.
 
-    Raises ParameterError for a bad variable table and FMUBuildError if compiling fails.
+    Raises ParameterError for a bad variable table or version and FMUBuildError if
+    compiling fails.
     """
-    texts = _source_texts(spec)
+    if fmi_version not in FMI_VERSIONS:
+        raise ParameterError("fmi_version", fmi_version, "'2.0' or '3.0'")
+    texts = _source_texts(spec, fmi_version)
     guid = model_guid(spec, texts)
     texts["model_vars.h"] = vars_header(spec, guid)
     names = sorted(texts)
-    xml = model_description(spec, guid, names)
-    plat, ext = platform_dir()
+    if fmi_version == "2.0":
+        xml = model_description(spec, guid, names)
+        plat, ext = platform_dir()
+        fmu_name = f"{spec.model_identifier}.fmu"
+    else:
+        xml = model_description_fmi3(spec, guid)
+        texts["buildDescription.xml"] = build_description_fmi3(spec, names)
+        plat, ext = platform_tuple()
+        fmu_name = f"{spec.model_identifier}_fmi3.fmu"
     lib_name = f"binaries/{plat}/{spec.model_identifier}{ext}"
     with tempfile.TemporaryDirectory(prefix="auvlab-fmu-") as tmp:
         src = Path(tmp, "sources")
@@ -320,10 +443,10 @@ def build_fmu(spec: ModelSpec, out_dir: str | Path = ".", *, werror: bool = Fals
             Path(src, name).write_text(text)
         lib = compile_shared([src / n for n in names], Path(tmp, lib_name), [src],
                              werror=werror)
-        out = Path(out_dir) / f"{spec.model_identifier}.fmu"
+        out = Path(out_dir) / fmu_name
         with atomic_open(out, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
             _add(zf, "modelDescription.xml", xml.encode())
-            for name in names:
+            for name in sorted(texts):
                 _add(zf, f"sources/{name}", texts[name].encode())
             _add(zf, lib_name, lib.read_bytes(), executable=True)
     return out

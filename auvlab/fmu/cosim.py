@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from auvlab.errors import ParameterError
-from auvlab.fmu.build import build_fmu, platform_dir
+from auvlab.fmu.build import build_fmu, platform_dir, platform_tuple
 from auvlab.fmu.closed_loop import MODEL_IDENTIFIER, closed_loop_spec, closed_loop_variables
 from auvlab.fmu.spec import ModelSpec, expand
 from auvlab.io import atomic_open
@@ -112,10 +112,12 @@ def start_values(scenario: Scenario, path_capacity: int | None = None,
 def run_fmu(fmu_path: str | Path, scenario: Scenario) -> Trajectory:
     """Co-simulate ``fmu_path`` (a closed-loop FMU) for ``scenario`` with fmpy.
 
-    Runs ``fmpy.simulate_fmu`` from 0 to the scenario's duration (whole periods) with the
-    output interval T; the FMU stops the run itself at the path end (fmi2Terminated), and
-    the repeated sample fmpy records there is dropped. Returns the signals of
-    :data:`~auvlab.trajectory.SIGNALS` (``t`` = the master's time).
+    Works for the FMI 2.0 and the FMI 3.0 build. Runs ``fmpy.simulate_fmu`` from 0 to the
+    scenario's duration (whole periods) with the output interval T; the FMU ends the run
+    itself at the path end (FMI 2.0: fmi2Discard + fmi2Terminated; FMI 3.0:
+    terminateSimulation), and the extra sample fmpy records then (flagged by the output
+    ``path_end``) is dropped. Returns the signals of :data:`~auvlab.trajectory.SIGNALS`
+    (``t`` = the master's time).
     """
     import fmpy
 
@@ -123,10 +125,11 @@ def run_fmu(fmu_path: str | Path, scenario: Scenario) -> Trajectory:
     stop = math.floor(scenario.run.duration / T + 1e-9) * T
     names = [n for n in SIGNALS if n != "t"]
     res = fmpy.simulate_fmu(str(fmu_path), start_time=0.0, stop_time=stop,
-                            output_interval=T, output=names,
+                            output_interval=T, output=[*names, "path_end"],
                             start_values=start_values(scenario, *fmu_capacities(fmu_path)))
     t = np.asarray(res["time"], dtype=float)
     keep = np.concatenate(([True], np.diff(t) > 0.5 * T))
+    keep &= ~np.asarray(res["path_end"], dtype=bool)
     signals = {"t": t[keep]}
     for n in names:
         signals[n] = np.asarray(res[n], dtype=float)[keep]
@@ -180,12 +183,12 @@ def write_cross_check(folder: str | Path, case: str, reference: Trajectory, stop
     return files
 
 
-def cross_check_folder(root: str | Path, case: str) -> Path:
-    """``<root>/fmus/2.0/cs/<platform>/auvlab/<version>/<case>``."""
-    from auvlab.fmu.closed_loop import closed_loop_spec as _spec
-
-    plat, _ = platform_dir()
-    return Path(root) / "fmus" / "2.0" / "cs" / plat / "auvlab" / _spec().version / case
+def cross_check_folder(root: str | Path, case: str, fmi_version: str = "2.0") -> Path:
+    """``<root>/fmus/<fmi_version>/cs/<platform>/auvlab/<version>/<case>`` (platform:
+    linux64 style for FMI 2.0, x86_64-linux style for 3.0)."""
+    plat = platform_dir()[0] if fmi_version == "2.0" else platform_tuple()[0]
+    version = closed_loop_spec().version
+    return Path(root) / "fmus" / fmi_version / "cs" / plat / "auvlab" / version / case
 
 
 def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Path | None = None,
@@ -217,8 +220,11 @@ def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Pat
         t_fmu = time.perf_counter() - t0
         result = CosimResult(case, ref, traj, compare(ref, traj), t_py, t_fmu)
         if out_dir is not None:
+            from fmpy import read_model_description
+
             T = sc.run.guidance_period
             stop = math.floor(sc.run.duration / T + 1e-9) * T
-            result.files = write_cross_check(cross_check_folder(out_dir, case), case, ref,
-                                             stop, T, fmu_path)
+            version = read_model_description(str(fmu_path)).fmiVersion
+            result.files = write_cross_check(cross_check_folder(out_dir, case, version), case,
+                                             ref, stop, T, fmu_path)
     return result
