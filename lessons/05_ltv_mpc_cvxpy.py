@@ -14,9 +14,13 @@
 # conditions.
 
 # %%
+import os
+import tempfile
 import time
+from pathlib import Path
 
 import cvxpy as cp
+import matplotlib.pyplot as plt
 import numpy as np
 
 from auvlab.exercises import check_prediction_matrices, check_qp_solution
@@ -32,6 +36,9 @@ from auvlab.guidance.mpc import (
 )
 from auvlab.guidance.qp import solve_box_qp
 from auvlab.params import MPCSettings
+
+OUT = Path(os.environ.get("AUVLAB_LESSON_OUTPUT", Path(tempfile.gettempdir()) / "auvlab_lessons"))
+OUT.mkdir(parents=True, exist_ok=True)
 
 s = MPCSettings()  # Nc = 3, Np = 6, Q_max = 1, Q_min = 0.02, Q33 = 2, Q44 = 1, R = I
 T, u_rd = 0.1, 1.0
@@ -117,6 +124,24 @@ def solve_with_parameters(E, F, lo, hi):
 U_star = solve_with_parameters(E, F, lo, hi)
 print("U* =", np.round(U_star, 4))
 print(f"first move: theta_ed = {U_star[0]:.4f}, psi_ed = {U_star[1]:.4f} rad")
+
+# %% [markdown]
+# The prediction (35) under the optimal moves shows what the MPC expects over its
+# $N_p T = 0.6$ s horizon: the moves after $N_c = 3$ are zero, so the commanded angles
+# fall back towards 0 and the attitudes relax.
+
+# %%
+Y = (Psi @ x + Theta @ U_star).reshape(s.Np, 4)
+steps = np.arange(s.Np + 1) * T
+fig, ax = plt.subplots(figsize=(7, 3.5))
+for i, name in enumerate((r"$y_e$", r"$z_e$", r"$\theta_e$", r"$\psi_e$")):
+    ax.plot(steps, np.concatenate([[x[i]], Y[:, i]]), "o-", label=name)
+ax.step(steps[:s.Nc + 1], np.append(U_star[1::2], 0.0), "k--", where="post",
+        label=r"$\psi_{ed}$ moves")
+ax.set(xlabel="prediction time (s)", title="prediction (35) under the optimal U")
+ax.legend(ncol=3)
+fig.tight_layout()
+fig.savefig(OUT / "05_prediction.png", dpi=80)
 
 # %% [markdown]
 # ### Exercise 2 — a QP answer, checked by optimality
