@@ -1,0 +1,66 @@
+site_name: auvlab
+site_description: IPSO path planning and LTV-MPC / ADSMC path following of an underactuated AUV, stage by stage
+docs_dir: docs
+site_dir: build/site  # /build/ is git-ignored
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+markdown_extensions:
+  - tables
+  - admonition
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.superfences
+extra_javascript:
+  - javascripts/mathjax-config.js
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            # a few docstrings document several parameters on one line ("x, v, p: ..."),
+            # which griffe's Google parser does not split; do not fail the build on it
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
+            show_source: false
+            show_root_heading: true
+            heading_level: 3
+            members_order: source
+  - mkdocs-jupyter:
+      include: ["lessons/[0-9]*.py"]
+      execute: false
+      cache_dir: build/mkdocs-jupyter-cache  # git-ignored
+      include_source: true
+      ignore_h1_titles: false
+exclude_docs: |
+  scripts/
+  lessons/__pycache__/
+nav:
+  - Home: index.md
+  - Theory:
+      - Planning: planning.md
+      - Vehicle, errors, target, ADSMC: theory.md
+      - MPC: mpc.md
+      - Waves: waves.md
+      - Metrics: metrics.md
+      - Sweep: sweep.md
+      - FMU: fmu.md
+  - Reference:
+      - Symbols: symbols.md
+      - Parameters: parameters.md
+      - API: api.md
+  - Lessons:
+      - 01 Spline paths: lessons/01_spline_paths.py
+      - 02 Planning: lessons/02_planning.py
+      - 03 REMUS 100 model: lessons/03_remus100_model.py
+      - 04 Guidance model: lessons/04_guidance_model.py
+      - 05 LTV-MPC with cvxpy: lessons/05_ltv_mpc_cvxpy.py
+      - 06 ADSMC loops: lessons/06_adsmc_loops.py
+      - 07 Cascade stability: lessons/07_cascade_stability.py
+      - 08 LOS vs MPC in waves: lessons/08_los_vs_mpc_waves.py
