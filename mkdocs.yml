@@ -64,3 +64,4 @@ nav:
       - 06 ADSMC loops: lessons/06_adsmc_loops.py
       - 07 Cascade stability: lessons/07_cascade_stability.py
       - 08 LOS vs MPC in waves: lessons/08_los_vs_mpc_waves.py
+      - 09 The FMU: lessons/09_fmu.py
