@@ -23,11 +23,6 @@ plugins:
           paths: [.]
           options:
             docstring_style: google
-            # a few docstrings document several parameters on one line ("x, v, p: ..."),
-            # which griffe's Google parser does not split; do not fail the build on it
-            docstring_options:
-              warn_unknown_params: false
-              warn_missing_types: false
             show_source: false
             show_root_heading: true
             heading_level: 3

@@ -191,7 +191,8 @@ def solve_box_qp(E: Any, F: Any, lo: Any, hi: Any, *, x0: Any = None,
     Args:
         E: n x n symmetric positive-definite matrix (sequence of rows or ndarray).
         F: length-n vector.
-        lo, hi: length-n bounds with lo <= hi (lo_i = hi_i fixes variable i; +-inf allowed).
+        lo: length-n lower bounds, lo <= hi (lo_i = hi_i fixes variable i; -inf allowed).
+        hi: length-n upper bounds (+inf allowed).
         x0: optional start (any point; it is clipped to the box).
         max_iter: iteration limit, default 10 n + 20.
         tol: relative tolerance of the multiplier test; the final KKT check allows 100 tol.

@@ -49,9 +49,16 @@ def velocity_update(x: ArrayLike, v: ArrayLike, p: ArrayLike, g: ArrayLike, w: f
     [-v_max, v_max] component-wise; x <- x + v.
 
     Args:
-        x, v, p: positions, velocities, personal bests, shape (n, D).
+        x: positions, shape (n, D).
+        v: velocities, shape (n, D).
+        p: personal bests, shape (n, D).
         g: global best, shape (D,).
-        r1, r2: random factors in [0, 1], broadcastable to (n, D).
+        w: inertia weight.
+        b1: learning parameter of individual experience.
+        b2: learning parameter of group experience.
+        r1: random factors in [0, 1], broadcastable to (n, D).
+        r2: random factors in [0, 1], broadcastable to (n, D).
+        v_max: velocity clamp.
 
     Returns:
         (new positions, new velocities).
