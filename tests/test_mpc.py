@@ -390,3 +390,20 @@ def test_bad_settings_raise():
     with pytest.raises(ParameterError) as info:
         MPCGuidance("not settings", 1.0, 0.1)  # type: ignore[arg-type]
     assert info.value.field == "settings"
+
+
+def test_back_ends_agree_on_near_converged_states_where_bounds_are_barely_active():
+    """Near the path, F is tiny and the stability bounds (40) sit at the unconstrained
+    optimum: an interior-point answer must be polished onto the right vertex."""
+    rng = np.random.default_rng(11)
+    fast = MPCGuidance(MPCSettings(Delta_L=0.5), 1.0, 0.1)
+    ref = MPCGuidance(MPCSettings(Delta_L=0.5, backend="cvxpy"), 1.0, 0.1)
+    worst = 0.0
+    for _ in range(300):
+        y_e, z_e = rng.normal(0, 0.5, 2)
+        theta_e, psi_e = rng.normal(0, 0.01, 2)
+        a = fast.command(y_e, z_e, theta_e, psi_e)
+        b = ref.command(y_e, z_e, theta_e, psi_e)
+        assert a.status == b.status == "optimal"
+        worst = max(worst, abs(a.theta_ed - b.theta_ed), abs(a.psi_ed - b.psi_ed))
+    assert worst < 1e-9

@@ -408,8 +408,58 @@ class CvxpyBoxQP:
         if x is None:
             return QPResult((math.nan,) * self.n, str(status), iters, time.perf_counter() - t0)
         x = np.asarray(x, dtype=float)
-        # interior-point answers sit a hair inside/outside the box: clip to it
-        x = np.minimum(np.maximum(x, self.lo.value), self.hi.value)
-        out = "optimal" if status == "optimal" else str(status)
-        return QPResult(tuple(x.tolist()), out, iters, time.perf_counter() - t0,
-                        kkt_residual(E, F, lo, hi, x))
+        # interior-point answers sit a hair inside/outside the box: clip to it, then
+        # polish on the active set they identify (a crossover to the vertex)
+        lo_v, hi_v = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        x = np.minimum(np.maximum(x, lo_v), hi_v)
+        x = polish_on_active_set(E, np.asarray(F, dtype=float), lo_v, hi_v, x)
+        res = kkt_residual(E, F, lo, hi, x)
+        if status != "optimal":
+            out = str(status)
+        else:
+            out = "optimal" if res <= CVXPY_KKT_TOLERANCE else "kkt_check_failed"
+        return QPResult(tuple(x.tolist()), out, iters, time.perf_counter() - t0, res)
+
+
+# The cvxpy answer counts as optimal when its polished KKT residual is below this (the
+# fast solver accepts 100 tol = 1e-7 with its default tol).
+CVXPY_KKT_TOLERANCE = 1e-7
+
+
+def polish_on_active_set(E: np.ndarray, F: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                         x: np.ndarray, band: float = 1e-6) -> np.ndarray:
+    """Snap an approximate minimiser of U^T E U + 2 F^T U on lo <= U <= hi to the vertex
+    of its active set (a crossover step, as interior-point codes do).
+
+    Bounds within ``band`` of x are taken as active, made exact, and the free variables
+    re-solved from E_FF x_F = -(F_F + E_FB x_B); an active bound whose multiplier has the
+    wrong sign (g = E x + F < 0 at a lower bound, > 0 at an upper one) is released and the
+    solve repeated. The polished point is kept only if it is feasible and its KKT residual
+    is no worse than that of x (else x is returned).
+    """
+    fixed = hi - lo <= band * (1.0 + np.abs(lo))  # lo_i = hi_i: never released
+    at_lo = (x - lo <= band * (1.0 + np.abs(lo))) | fixed
+    at_hi = (hi - x <= band * (1.0 + np.abs(hi))) & ~at_lo
+    best = x
+    for _ in range(x.size + 1):
+        bound = at_lo | at_hi
+        free = ~bound
+        xp = np.where(at_lo, lo, np.where(at_hi, hi, x))
+        if free.any():
+            try:
+                rhs = -(F[free] + E[np.ix_(free, bound)] @ xp[bound])
+                xp[free] = np.linalg.solve(E[np.ix_(free, free)], rhs)
+            except np.linalg.LinAlgError:
+                break
+        if np.any(xp < lo) or np.any(xp > hi):
+            break
+        g = E @ xp + F
+        wrong = (np.where(at_lo, np.maximum(-g, 0.0), 0.0)
+                 + np.where(at_hi, np.maximum(g, 0.0), 0.0))
+        wrong[fixed] = 0.0
+        if not np.any(wrong > 0.0):
+            best = xp
+            break
+        i = int(np.argmax(wrong))  # release the worst wrong-signed bound
+        at_lo[i] = at_hi[i] = False
+    return best if kkt_residual(E, F, lo, hi, best) <= kkt_residual(E, F, lo, hi, x) else x
