@@ -15,6 +15,8 @@ wave_mpc        1 m regular wave, MPC with boundary layer Delta_L = 0.5 m
 
 The wave is this package's default regular wave (height 1 m, period 6 s, travelling at
 45 deg, beam-on to the mean course of the default path); the paper gives only the height.
+A base scenario with waves (e.g. irregular, from ``auvlab reproduce --config``) keeps its
+sea for the wave cases; the still-water cases always have none.
 Nothing here is tuned to reproduce the paper's numbers.
 """
 
@@ -43,7 +45,10 @@ def paper_scenario(case: str, waypoints: Sequence[Sequence[float]] | None = None
     changes: dict[str, dict[str, object]] = {"guidance": {}, "waves": {}}
     if waypoints is not None:
         changes["path"] = {"waypoints": tuple(tuple(float(c) for c in p) for p in waypoints)}
-    changes["waves"]["kind"] = "regular" if water == "wave" else "none"
+    if water == "still":
+        changes["waves"]["kind"] = "none"
+    elif sc.waves.kind == "none":
+        changes["waves"]["kind"] = "regular"  # the base's height, period, direction
     if law == "mpc":
         changes["guidance"]["law"] = "mpc"
         changes["guidance"]["mpc"] = {

@@ -15,8 +15,11 @@ name                            definition (units of the signal; rad for angles)
 ==============================  ============================================================
 convergence_time_<e>            first time after which |e| <= band until the end of the
                                 run (s), whole run; ``inf`` if the last sample is outside
-overshoot_<e>                   largest excursion of sign opposite to the initial error,
-                                i.e. max(0, max(-sign(e0) e)), whole run (0 if none)
+                                or the error stays inside for less than ``min_dwell``
+overshoot_<e>                   transient overshoot: before the window starts (whole run
+                                without a window), largest excursion of sign opposite to
+                                the initial error, i.e. max(0, max(-sign(e0) e)) (0 if
+                                none)
 rms_<e>                         RMS of e from convergence_time_<e> to the end of the run;
                                 ``nan`` if the error never converges (undefined)
 rms_window_<e>                  RMS of e over the window
@@ -40,10 +43,11 @@ window_start, window_end        the window actually used (s)
 
 Choices where the paper is silent: convergence is judged on |e| with one ``band`` for the
 position errors (m) and ``angle_band`` for the attitude errors (rad, default = band);
-"RMS after convergence" starts at the convergence time of that error; convergence,
-overshoot, qp statistics and final_time use the whole run, all other statistics the
-window (whole run if ``window is None``). On one window ``is_<d>`` is about the window
-length times ``ms_<d>``, so both give the same reduction; the paper's different figures
+"RMS after convergence" starts at the convergence time of that error; convergence, qp
+statistics and final_time use the whole run, the overshoot the transient before the
+window, all other statistics the window (whole run if ``window is None``). On one
+window ``is_<d>`` is about the window length times ``ms_<d>``, so both give the same
+reduction; the paper's different figures
 (49 % vs 73 %) suggest another reading of one of them, hence ``var_<d>``. See
 docs/metrics.md.
 """
@@ -246,7 +250,8 @@ def _finite_stats_ms(x: FloatArray) -> tuple[float, float]:
 
 def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
                  band: float = 0.1, Delta_L: float = 0.5, *,
-                 angle_band: float | None = None) -> dict[str, float]:
+                 angle_band: float | None = None, min_dwell: float = 5.0,
+                 ) -> dict[str, float]:
     """Every metric of one run as a flat dict; the names and definitions are in the table
     of this module's docstring (and docs/metrics.md).
 
@@ -256,7 +261,10 @@ def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
         band: convergence band of x_e, y_e, z_e (m), > 0.
         Delta_L: boundary-layer half-width (m), > 0; Sec. 5.3 uses 0.5.
         angle_band: convergence band of theta_e, psi_e (rad), default ``band``.
+        min_dwell: an error counts as converged only if it then stays in its band for at
+            least this long (s) before the run ends; else its convergence time is inf.
     """
+    check_nonnegative("min_dwell", min_dwell)
     check_range("band", band, 0.0, math.inf, low_open=True)
     check_range("Delta_L", Delta_L, 0.0, math.inf, low_open=True)
     a_band = band if angle_band is None else check_range("angle_band", angle_band, 0.0,
@@ -269,8 +277,13 @@ def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
         e = traj[name]
         b = band if name in ("x_e", "y_e", "z_e") else a_band
         tc = convergence_time(t, e, b)
+        if t[-1] - tc < min_dwell:
+            tc = math.inf  # entered the band just before the end: not evidence of convergence
         out[f"convergence_time_{name}"] = tc
-        out[f"overshoot_{name}"] = overshoot(t, e)
+        # transient overshoot: before the window (whole run without one), so late ripple
+        # from path curvature or waves is not mistaken for it
+        t_transient = window[0] if window is not None else math.inf
+        out[f"overshoot_{name}"] = overshoot(t[t < t_transient], e[t < t_transient])
         out[f"rms_{name}"] = rms(e[t >= tc]) if math.isfinite(tc) else math.nan
         out[f"rms_window_{name}"] = rms(e[mask])
         out[f"max_abs_window_{name}"] = float(np.max(np.abs(e[mask])))

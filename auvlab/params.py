@@ -238,25 +238,26 @@ class MPCSettings:
     backend: str = "fast"
 
     def __post_init__(self) -> None:
-        check_positive("mpc.T1", self.T1)
-        check_positive("mpc.T2", self.T2)
-        check_int("mpc.Nc", self.Nc, 1, 50)
-        check_int("mpc.Np", self.Np, 1, 200)
+        check_positive("guidance.mpc.T1", self.T1)
+        check_positive("guidance.mpc.T2", self.T2)
+        check_int("guidance.mpc.Nc", self.Nc, 1, 50)
+        check_int("guidance.mpc.Np", self.Np, 1, 200)
         if self.Nc > self.Np:
-            raise ParameterError("mpc.Nc", self.Nc, f"an integer in [1, Np = {self.Np}]")
-        check_positive("mpc.Q_max", self.Q_max)
-        check_nonnegative("mpc.Q_min", self.Q_min)
+            raise ParameterError("guidance.mpc.Nc", self.Nc, f"an integer in [1, Np = {self.Np}]")
+        check_positive("guidance.mpc.Q_max", self.Q_max)
+        check_nonnegative("guidance.mpc.Q_min", self.Q_min)
         if self.Q_min > self.Q_max:
-            raise ParameterError("mpc.Q_min", self.Q_min, f"a number in [0, Q_max = {self.Q_max}]")
-        check_nonnegative("mpc.Q33", self.Q33)
-        check_nonnegative("mpc.Q44", self.Q44)
-        check_positive("mpc.R11", self.R11)
-        check_positive("mpc.R22", self.R22)
-        check_nonnegative("mpc.Delta_L", self.Delta_L)
-        check_range("mpc.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
+            raise ParameterError("guidance.mpc.Q_min", self.Q_min,
+                                 f"a number in [0, Q_max = {self.Q_max}]")
+        check_nonnegative("guidance.mpc.Q33", self.Q33)
+        check_nonnegative("guidance.mpc.Q44", self.Q44)
+        check_positive("guidance.mpc.R11", self.R11)
+        check_positive("guidance.mpc.R22", self.R22)
+        check_nonnegative("guidance.mpc.Delta_L", self.Delta_L)
+        check_range("guidance.mpc.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
                     high_open=True)
-        check_range("mpc.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
-        check_choice("mpc.backend", self.backend, ("fast", "cvxpy"))
+        check_range("guidance.mpc.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
+        check_choice("guidance.mpc.backend", self.backend, ("fast", "cvxpy"))
 
 
 @dataclass(frozen=True)
@@ -269,10 +270,10 @@ class LOSSettings:
     psi_ed_max: float = math.pi / 2
 
     def __post_init__(self) -> None:
-        check_range("los.lookahead", self.lookahead, 0.0, 1e4, low_open=True)
-        check_range("los.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
+        check_range("guidance.los.lookahead", self.lookahead, 0.0, 1e4, low_open=True)
+        check_range("guidance.los.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
                     high_open=True)
-        check_range("los.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
+        check_range("guidance.los.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
 
 
 @dataclass(frozen=True)
@@ -438,7 +439,12 @@ def _apply_overrides(obj: T, values: Mapping[str, Any], prefix: str) -> T:
         if key not in known:
             raise ParameterError(name, value, "a known key: " + ", ".join(sorted(known)))
         current = getattr(obj, key)
-        if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
+        if dataclasses.is_dataclass(current) and isinstance(value, type(current)):
+            changes[key] = value  # a whole section replaced
+        elif dataclasses.is_dataclass(current):
+            if not isinstance(value, Mapping):
+                raise ParameterError(name, value, f"a table of {type(current).__name__} "
+                                     "fields, e.g. [" + name + "]")
             changes[key] = _apply_overrides(current, value, prefix=f"{name}.")
         else:
             changes[key] = _coerce(name, current, value)
@@ -467,9 +473,20 @@ def scenario_from_mapping(data: Mapping[str, Any], base: Scenario | None = None)
 
 def load_scenario(path: str | Path, base: Scenario | None = None) -> Scenario:
     """Read a TOML file of overrides (tables named like Scenario's sections)."""
-    with open(path, "rb") as fh:
-        data = tomllib.load(fh)
-    return scenario_from_mapping(data, base)
+    return scenario_from_mapping(read_toml(path), base)
+
+
+def read_toml(path: str | Path, field_name: str = "config") -> dict[str, Any]:
+    """The tables of a TOML file; an unreadable or malformed file is a ParameterError
+    naming ``field_name`` (the option that gave the path)."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except OSError as exc:
+        raise ParameterError(field_name, str(path),
+                             f"a readable TOML file ({exc.strerror or exc})") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(field_name, str(path), f"valid TOML ({exc})") from exc
 
 
 def _toml_value(v: Any) -> str:

@@ -7,7 +7,7 @@ marks each claim of Sec. 5.2-5.3 reproduced or not, with the numbers.
 :func:`write_outputs` writes the figures, trajectories, ``results.json`` and
 ``results.md``.
 
-Rudder statistics and RMS values are taken over a stated window (default from 30 s,
+Rudder statistics and RMS values are taken over a stated window (default from 60 s,
 after every case has converged in still water, to the end of the shortest run); the
 paper does not say which window it used. On one window the integral of square is the mean
 square times the window length, so the two always give the same MPC-vs-LOS reduction,
@@ -43,6 +43,7 @@ PAPER_MS_REDUCTION = {"delta_s": 49.0, "delta_r": 46.0}  # %, Sec. 5.3
 PAPER_IS_REDUCTION = {"delta_s": 73.0, "delta_r": 71.0}  # %, Sec. 5.3
 PAPER_MPC_STEP_MS = 10.0  # ms, Sec. 6 (Matlab quadprog on an i5-3230M)
 QUANTITATIVE_TOLERANCE = 15.0  # percentage points for "reproduced in number"
+OVERSHOOT_TOLERANCE = 0.05  # m, "no overshoot" = below half the still-water band
 # The paper's planner lets the path graze the seabed (N1 counts only samples inside it);
 # the follower deviates by up to ~0.5 m in waves, so the reference keeps 1 m of water.
 PATH_CLEARANCE = 1.0  # m
@@ -56,7 +57,8 @@ class Claim:
     statement: str
     paper: str
     measured: str
-    verdict: str  # "yes", "direction only" (right sign, number off by > tolerance), "no"
+    # "yes", "yes (vs LOS-1 only)", "direction only" (right sign, number off), or "no"
+    verdict: str
 
 
 @dataclass
@@ -71,6 +73,7 @@ class Reproduction:
     reductions: dict[str, dict[str, float]]
     mpc_timing: dict[str, dict[str, float]]
     claims: list[Claim]
+    wave_description: str = ""
     timings: dict[str, float] = field(default_factory=dict)
 
 
@@ -117,6 +120,14 @@ def _fmt(x: float, digits: int = 2) -> str:
     return "n/a" if not math.isfinite(x) else f"{x:.{digits}f}"
 
 
+def _lower_text(reduction: float) -> str:
+    """'49.0 % lower' for a positive reduction, '12.0 % higher' for a negative one."""
+    if not math.isfinite(reduction):
+        return "n/a"
+    word = "lower" if reduction >= 0 else "higher"
+    return f"{_fmt_percent(abs(reduction))} % {word}"
+
+
 def _fmt_percent(x: float) -> str:
     """A reduction in percent; ratios of two near-zero statistics are shown as a bound."""
     if math.isfinite(x) and abs(x) > 999.0:
@@ -155,7 +166,8 @@ def judge_claims(m: Mapping[str, Mapping[str, float]], red: Mapping[str, Mapping
     claims.append(Claim(
         "5.2", "A small lookahead (LOS-1) is prone to overshoot",
         "LOS-1 overshoots more than LOS-2",
-        f"overshoot LOS-1 {over('still_los1'):.3f} m, LOS-2 {over('still_los2'):.3f} m",
+        f"overshoot before {w0}: LOS-1 {over('still_los1'):.3f} m, "
+        f"LOS-2 {over('still_los2'):.3f} m",
         _yes(over("still_los1") > over("still_los2"))))
     claims.append(Claim(
         "5.2", "A large lookahead (LOS-2) converges slowly", "LOS-2 converges later than LOS-1",
@@ -167,9 +179,9 @@ def judge_claims(m: Mapping[str, Mapping[str, float]], red: Mapping[str, Mapping
         f"LOS-2 {conv('still_los2'):.1f} s",
         _yes(conv("still_mpc") < min(conv("still_los1"), conv("still_los2")))))
     claims.append(Claim(
-        "5.2", "MPC: no overshoot", "overshoot 0",
-        f"MPC overshoot {over('still_mpc'):.3f} m (worst of y_e, z_e)",
-        _yes(over("still_mpc") < 0.05)))
+        "5.2", "MPC: no overshoot", f"overshoot 0 (judged: < {OVERSHOOT_TOLERANCE} m)",
+        f"MPC overshoot {over('still_mpc'):.3f} m (worst of y_e, z_e, before {w0})",
+        _yes(over("still_mpc") < OVERSHOOT_TOLERANCE)))
     k_worst = max(float(max(np.max(trajectories[c]["k_theta"]), np.max(trajectories[c]["k_psi"])))
                   for c in ("still_mpc", "wave_mpc"))
     bound_ok = all(bool(np.all(np.abs(trajectories[c]["theta_ed"]) <= math.pi / 4 + 1e-9)
@@ -204,14 +216,20 @@ def judge_claims(m: Mapping[str, Mapping[str, float]], red: Mapping[str, Mapping
         for rudder, label in (("delta_s", "horizontal"), ("delta_r", "vertical")):
             key = f"{kind}_{rudder}" if kind == "ms" else f"{kind}_{rudder}_whole_run"
             vals = {los: red[los][key] for los in ("wave_los1", "wave_los2")}
-            lower = [v > 0 for v in vals.values()]
-            near = [abs(v - paper_red[rudder]) <= QUANTITATIVE_TOLERANCE for v in vals.values()]
-            verdict = "yes" if any(near) else ("direction only" if all(lower) else "no")
+            near = [name for name, v in (("LOS-1", vals["wave_los1"]),
+                                         ("LOS-2", vals["wave_los2"]))
+                    if abs(v - paper_red[rudder]) <= QUANTITATIVE_TOLERANCE]
+            if len(near) == 2:
+                verdict = "yes"
+            elif near:
+                verdict = f"yes (vs {near[0]} only)"  # the paper does not say which LOS
+            else:
+                verdict = "direction only" if all(v > 0 for v in vals.values()) else "no"
             claims.append(Claim(
                 "5.3", f"MPC lowers the {word} of the {label} rudder angle vs LOS ({span})",
                 f"{paper_red[rudder]:.0f} % lower",
-                f"{_fmt(vals['wave_los1'], 1)} % lower than LOS-1, "
-                f"{_fmt(vals['wave_los2'], 1)} % lower than LOS-2", verdict))
+                f"{_lower_text(vals['wave_los1'])} than LOS-1, "
+                f"{_lower_text(vals['wave_los2'])} than LOS-2", verdict))
     fast, cvx = timing["fast"]["median_ms"], timing["cvxpy"]["median_ms"]
     claims.append(Claim(
         "6", "The MPC guidance step takes under 10 ms", f"< {PAPER_MPC_STEP_MS:.0f} ms (Matlab)",
@@ -286,8 +304,12 @@ def reproduce(
                                sc_mpc.run.u_rd, sc_mpc.run.guidance_period)
     timings["mpc_timing"] = time.perf_counter() - t2
     claims = judge_claims(metrics, reductions, timing, trajectories, window)
+    w = scenarios["wave_mpc"].waves
+    waves = (f"{w.kind}, height {w.height:g} m, period {w.period:g} s, travelling at "
+             f"{math.degrees(w.direction):g} deg" + (f", seed {w.seed}" if w.kind == "irregular"
+                                                    else ""))
     return Reproduction(source, [list(map(float, p)) for p in waypoints], window,
-                        trajectories, metrics, reductions, timing, claims, timings)
+                        trajectories, metrics, reductions, timing, claims, waves, timings)
 
 
 # ----------------------------------------------------------------------------- report
@@ -320,8 +342,8 @@ def markdown_report(r: Reproduction) -> str:
              f"Path: {r.path_source}. Statistics window: {r.window[0]:.0f} s to "
              f"{r.window[1]:.1f} s (the paper does not state its window). Convergence: first time "
              f"after which |e| stays within the band ({CONVERGENCE_BAND} m still water, "
-             f"{WAVE_CONVERGENCE_BAND} m in waves). Wave: 1 m regular, 6 s, travelling at 45 deg."
-             " MS = mean square, IS = integral of square.", "",
+             f"{WAVE_CONVERGENCE_BAND} m in waves). Waves: {r.wave_description}. "
+             "MS = mean square, IS = integral of square.", "",
              "## Cases", "", "| metric | " + " | ".join(PAPER_CASES) + " |",
              "|---|" + "---|" * len(PAPER_CASES)]
     for key, label, digits in ROW_METRICS:
@@ -348,8 +370,8 @@ def markdown_report(r: Reproduction) -> str:
               "", "## Claims", "", "| sec. | claim | paper | measured | reproduced |",
               "|---|---|---|---|---|"]
     for cl in r.claims:
-        lines.append(f"| {cl.section} | {cl.statement} | {cl.paper} | {cl.measured} | "
-                     f"{cl.verdict} |")
+        cells = (cl.section, cl.statement, cl.paper, cl.measured, cl.verdict)
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     lines += ["", f"Rudder reductions within {QUANTITATIVE_TOLERANCE:.0f} percentage points of "
               "the paper's (against either lookahead) count as reproduced; the right sign but a "
               "number further off is 'direction only'. Nothing was tuned to match.", ""]

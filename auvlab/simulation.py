@@ -245,13 +245,13 @@ def simulate(
         if run.stop_at_path_end and x[I_SIGMA] >= loop.path.n_segments:
             stop_reason, reached_end = "path end", True
             break
-        cmd = loop.guidance_step(x)
-        if cmd.status == "failed":
-            qp_failures += 1
         if not all(math.isfinite(v) for v in x):
             stop_reason = f"diverged at t = {t:.1f} s (non-finite state)"
             log.warning("scenario %s %s", scenario.name, stop_reason)
             break
+        cmd = loop.guidance_step(x)
+        if cmd.status == "failed":
+            qp_failures += 1
         loop.derivative(t, x, cmd.theta_ed, cmd.psi_ed, record=record)
         record.update(k_theta=cmd.k_theta, k_psi=cmd.k_psi, qp_time=cmd.solve_time,
                       qp_status=1.0 if cmd.status == "failed" else 0.0,

@@ -81,6 +81,18 @@ def test_every_loop_has_nonpositive_vdot_equal_to_the_closed_form(exact_run):
         rt = r - (-g.k9 * pt) * math.cos(theta)
         vdot_r = (-g.k9 * pt**2 - g.c3 * rt**2 - g.k11 * rec["s3"] ** 2
                   - _eps(rec["s3"], g) * abs(rec["s3"]))
+        # the sliding variables (44), (49), (53) rebuilt from their definitions and the
+        # plant's accelerations, not taken from the controller
+        u_dot, _, _, q_dot, r_dot = loop.plant.accelerations(
+            *x[5:10], theta, x[12], x[13], x[14])
+        assert rec["s1"] == pytest.approx(g.c1 * ut + u_dot, rel=1e-9, abs=1e-12)
+        qt_dot = q_dot - (-g.k6 * q)  # q_d' = -k6 th~' = -k6 (q - q_F), q_F = 0
+        assert rec["s2"] == pytest.approx(g.c2 * qt + qt_dot + tt, rel=1e-9, abs=1e-12)
+        pt_dot = r / math.cos(theta)  # (25) with theta_F = q_F = r_F = 0
+        r_d_dot = -g.k9 * pt_dot * math.cos(theta) + g.k9 * pt * math.sin(theta) * q
+        k_r = pt / math.cos(theta)
+        assert rec["s3"] == pytest.approx(g.c3 * rt + (r_dot - r_d_dot) + k_r, rel=1e-9,
+                                          abs=1e-12)
         for name, expected in (("V_surge", vdot_u), ("V_pitch", vdot_q), ("V_yaw", vdot_r)):
             numeric = _vdot_numeric(loop, t, x, th_ed, ps_ed, name)
             assert expected <= 0.0

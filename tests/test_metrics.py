@@ -171,7 +171,9 @@ def _trajectory() -> tuple[Trajectory, dict[str, float]]:
         "convergence_time_psi_e": 0.0,
         "convergence_time_z_e": 60.0,
         "overshoot_y_e": 0.0,
-        "overshoot_z_e": 0.05,  # the sine after 60 s dips to -0.05
+        # transient overshoot is judged before the window (20 s): z_e is still >= 0.15
+        # there; its dip to -0.05 after 60 s is late ripple, not overshoot
+        "overshoot_z_e": 0.0,
         "rms_psi_e": 0.01,
         "ms_delta_s": 0.005,  # over [20, 100]: 20 whole periods
         "is_delta_s": 0.005 * 80.0,
@@ -214,6 +216,18 @@ def test_case_metrics_on_hand_built_trajectory() -> None:
     # x_e and the rest do not enter the share
     assert m["boundary_layer_share"] == 1.0
     assert m["mpc_step_p95_ms"] == pytest.approx(1.95, rel=1e-3)
+    # without a window the whole run is the transient: the dip counts
+    assert case_metrics(traj, None)["overshoot_z_e"] == pytest.approx(0.05, rel=2e-3)
+
+
+def test_convergence_just_before_the_end_is_not_convergence() -> None:
+    traj, _ = _trajectory()
+    sig = dict(traj.signals)
+    sig["y_e"] = np.where(sig["t"] < 97.0, 1.0, 0.0)  # enters the band 3 s before the end
+    m = case_metrics(Trajectory(sig), (20.0, math.inf), band=0.1)
+    assert m["convergence_time_y_e"] == math.inf and math.isnan(m["rms_y_e"])
+    m = case_metrics(Trajectory(sig), (20.0, math.inf), band=0.1, min_dwell=2.0)
+    assert m["convergence_time_y_e"] == pytest.approx(96.9 + 0.1 * 0.9 / 1.0, abs=1e-9)
 
 
 def test_case_metrics_names_are_stable() -> None:

@@ -383,7 +383,7 @@ def test_bad_guidance_arguments_raise(kwargs, field):
 def test_bad_settings_raise():
     with pytest.raises(ParameterError) as info:
         MPCSettings(Nc=7, Np=6)
-    assert info.value.field == "mpc.Nc"
+    assert info.value.field == "guidance.mpc.Nc"
     with pytest.raises(ParameterError) as info:
         prediction_matrices(np.eye(4), np.zeros((4, 2)), 3, 4)
     assert info.value.field == "Nc"

@@ -27,14 +27,14 @@ def _raises(field, fn, *args, **kwargs):
 
 
 def test_control_horizon_longer_than_prediction_horizon_is_rejected():
-    err = _raises("mpc.Nc", MPCSettings, Nc=7, Np=6)
+    err = _raises("guidance.mpc.Nc", MPCSettings, Nc=7, Np=6)
     assert "Np = 6" in err.allowed
 
 
 @pytest.mark.parametrize("name", ["T1", "T2"])
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan])
 def test_time_constants_must_be_positive(name, value):
-    _raises(f"mpc.{name}", MPCSettings, **{name: value})
+    _raises(f"guidance.mpc.{name}", MPCSettings, **{name: value})
 
 
 def test_nan_waypoint_is_rejected():
@@ -64,7 +64,7 @@ def test_unknown_toml_keys_are_rejected(tmp_path):
 def test_toml_values_are_validated_too(tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text("[guidance.mpc]\nNc = 8\nNp = 6\n")
-    _raises("mpc.Nc", load_scenario, f)
+    _raises("guidance.mpc.Nc", load_scenario, f)
     f.write_text('[waves]\nkind = "tsunami"\n')
     _raises("waves.kind", load_scenario, f)
 
@@ -95,3 +95,14 @@ def test_time_constants_must_exceed_the_guidance_period():
     with pytest.raises(ParameterError) as info:
         Scenario().with_changes(guidance={"mpc": {"T1": 0.05}})
     assert info.value.field == "guidance.mpc.T1"
+
+
+def test_unreadable_or_malformed_toml_and_scalar_sections_are_named(tmp_path):
+    _raises("config", load_scenario, tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[waves\nkind = 1\n")
+    err = _raises("config", load_scenario, bad)
+    assert "valid TOML" in err.allowed
+    bad.write_text("waves = 3\n")
+    err = _raises("waves", load_scenario, bad)
+    assert "WaveSettings" in err.allowed

@@ -22,7 +22,8 @@ def test_reproduce_measures_every_case_and_judges_every_claim(short_reproduction
         for key in ("convergence_time_y_e", "overshoot_z_e", "rms_y_e", "ms_delta_s",
                     "is_delta_r_whole_run", "boundary_layer_share"):
             assert key in m
-    assert {c.verdict for c in r.claims} <= {"yes", "no", "direction only"}
+    assert {c.verdict for c in r.claims} <= {"yes", "no", "direction only",
+                                             "yes (vs LOS-1 only)", "yes (vs LOS-2 only)"}
     assert len(r.claims) == 14
     doc = results_json(r)
     assert set(doc["cases"]) == set(PAPER_CASES)
@@ -43,6 +44,10 @@ def test_claim_verdicts_follow_the_numbers(short_reproduction):
     claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
     ms_s = [c for c in claims if "mean square of the horizontal" in c.statement][0]
     assert ms_s.verdict == "yes"
+    red["wave_los2"]["ms_delta_s"] = 90.0
+    claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
+    ms_s = [c for c in claims if "mean square of the horizontal" in c.statement][0]
+    assert ms_s.verdict == "yes (vs LOS-1 only)"
     for los in ("wave_los1", "wave_los2"):
         red[los]["ms_delta_s"] = 90.0
     claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
@@ -65,6 +70,10 @@ def test_cli_reproduce_writes_every_output(tmp_path, capsys):
     doc = json.loads((out / "results.json").read_text())
     assert set(doc["cases"]) == set(PAPER_CASES)
     md = (out / "results.md").read_text()
+    claims_rows = [ln for ln in md.splitlines() if ln.startswith(("| 5.", "| 6 "))]
+    assert len(claims_rows) == 14
+    for row in claims_rows:  # five cells each: pipes inside a cell are escaped
+        assert len(row.replace("\\|", "").strip("|").split("|")) == 5, row
     assert "| metric | " + " | ".join(PAPER_CASES) + " |" in md
     assert md.count("| 5.3 |") == 5 and "| 6 |" in md
     err = capsys.readouterr().err

@@ -123,3 +123,10 @@ def test_paper_cases_differ_only_where_the_paper_says():
     assert cases["still_mpc"].guidance.mpc.Delta_L == 0.0
     assert cases["wave_mpc"].waves.kind == "regular" and cases["still_mpc"].waves.kind == "none"
     assert len({c.gains for c in cases.values()}) == 1
+
+
+def test_wave_cases_keep_a_base_sea_and_still_cases_have_none():
+    base = Scenario().with_changes(waves={"kind": "irregular", "seed": 9, "height": 0.7})
+    assert paper_scenario("wave_mpc", base=base).waves == base.waves
+    assert paper_scenario("still_los1", base=base).waves.kind == "none"
+    assert paper_scenario("wave_los1").waves.kind == "regular"

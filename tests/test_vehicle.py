@@ -115,3 +115,26 @@ def test_propeller_speed_inverts_the_thrust_law_47():
     X = v.thrust_coefficient * v.water_density * v.prop_diameter**4 * n * n
     assert propeller_speed(X, v) == pytest.approx(600.0)
     assert propeller_speed(-1.0, v) == 0.0
+
+
+def test_coupled_plant_forces_at_one_state_by_hand():
+    """Prestero's 5-DOF right-hand side written out term by term for one state."""
+    v = Remus100()
+    plant = CoupledPlant(v)
+    u, vv, w, q, r, th, X, ds, dr = 1.2, 0.1, -0.05, 0.04, -0.03, 0.2, 5.0, 0.1, -0.2
+    m, zg, W, B = v.mass, v.z_g, v.weight, v.buoyancy
+    Xh = (v.X_uu * u * abs(u) + v.X_wq * w * q + v.X_qq * q * q + v.X_vr * vv * r
+          + v.X_rr * r * r - (W - B) * math.sin(th) + X + m * (vv * r - w * q))
+    Yh = (v.Y_vv * vv * abs(vv) + v.Y_rr * r * abs(r) + v.Y_uv * u * vv + v.Y_ur * u * r
+          + v.Y_uudr * u * u * dr - m * (u * r + zg * q * r))
+    Zh = (v.Z_ww * w * abs(w) + v.Z_qq * q * abs(q) + v.Z_uw * u * w + v.Z_uq * u * q
+          + v.Z_uuds * u * u * ds + (W - B) * math.cos(th) + m * (u * q + zg * q * q))
+    Mh = (v.M_ww * w * abs(w) + v.M_qq * q * abs(q) + v.M_uw * u * w + v.M_uq * u * q
+          + v.M_uuds * u * u * ds - zg * W * math.sin(th) + m * zg * (vv * r - w * q))
+    Nh = (v.N_vv * vv * abs(vv) + v.N_rr * r * abs(r) + v.N_uv * u * vv + v.N_ur * u * r
+          + v.N_uudr * u * u * dr)
+    assert plant.forces(u, vv, w, q, r, th, X, ds, dr) == pytest.approx(
+        (Xh, Yh, Zh, Mh, Nh), rel=1e-13)
+    # the numbers themselves, for the record: surge drag and thrust nearly balance here
+    assert Xh == pytest.approx(-1.62 * 1.44 - 35.5 * -0.002 - 1.93 * 0.0016 + 35.5 * -0.003
+                               - 1.93 * 0.0009 + 5.0 + 30.48 * (-0.003 + 0.002), rel=1e-12)

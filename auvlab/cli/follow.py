@@ -78,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     from auvlab.params import scenario_to_toml
     from auvlab.planning.spline import NaturalCubicSpline
     from auvlab.plotting import case_figure
+    from auvlab.reproduce import CONVERGENCE_BAND, WAVE_CONVERGENCE_BAND, WINDOW_START
     from auvlab.simulation import simulate
 
     sc = scenario_from_args(args)  # every value validated before the run starts
@@ -92,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"auvlab follow: {sc.name}, {sc.guidance.law} guidance, waves {sc.waves.kind}",
           file=sys.stderr)
     traj = simulate(sc, path, progress=progress)
-    window = (min(60.0, float(traj.t[-1]) / 2), float(traj.t[-1]))
-    band = 0.5 if sc.waves.kind != "none" else 0.1
+    window = (min(WINDOW_START, float(traj.t[-1]) / 2), float(traj.t[-1]))
+    band = WAVE_CONVERGENCE_BAND if sc.waves.kind != "none" else CONVERGENCE_BAND
     metrics = case_metrics(traj, window, band=band,
                            Delta_L=sc.guidance.mpc.Delta_L or 0.5)
     out = args.out

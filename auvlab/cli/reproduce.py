@@ -51,6 +51,6 @@ def run(args: argparse.Namespace) -> int:
     print(markdown_report(result))
     verdicts = [c.verdict for c in result.claims]
     print(f"wrote {len(files)} files to {args.out}/ in {time.perf_counter() - start:.1f} s; "
-          f"claims reproduced: {verdicts.count('yes')} of {len(verdicts)} "
+          f"claims reproduced: {sum(v.startswith('yes') for v in verdicts)} of {len(verdicts)} "
           f"({verdicts.count('direction only')} in direction only)", file=sys.stderr)
     return 0
