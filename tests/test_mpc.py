@@ -310,7 +310,7 @@ def test_unconstrained_feedback_gain():
 # --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("backend", ["fast", "cvxpy"])
 def test_command_records_time_status_iterations(backend):
-    g = MPCGuidance(MPCSettings(backend=backend), 1.0, 0.1)
+    g = MPCGuidance(MPCSettings(backend=backend), 1.0, 0.1, keep_history=True)
     c = g.command(3.0, -1.0, 0.2, 0.5)
     assert c.status == "optimal" and c.iterations >= 1 and c.solve_time > 0
     assert g.history == [c] and g.failures == 0
@@ -318,6 +318,9 @@ def test_command_records_time_status_iterations(backend):
     assert g.last_solution[:2] == (c.theta_ed, c.psi_ed)
     g.reset()
     assert g.history == [] and g.last_solution is None
+    quiet = MPCGuidance(MPCSettings(backend=backend), 1.0, 0.1)
+    quiet.command(3.0, -1.0, 0.2, 0.5)
+    assert quiet.history == []
 
 
 def test_failure_mid_run_holds_previous_command(monkeypatch, caplog):

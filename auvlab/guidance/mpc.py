@@ -438,12 +438,16 @@ class MPCGuidance:
 
     Attributes:
         failures: number of failed steps since construction or :meth:`reset`.
-        history: the GuidanceCommand of every step (solve time, status, iterations).
+        history: the GuidanceCommand of every step (solve time, status, iterations) when
+            constructed with ``keep_history=True``; empty otherwise (the simulator records
+            the same numbers in its Trajectory, and long sweeps need not grow a list).
         last_solution: the full U of the last successful step (None before one).
         last_qp: the QPResult(s) of the last step (one per channel for "fast").
     """
 
-    def __init__(self, settings: MPCSettings, u_rd: float, T: float) -> None:
+    def __init__(self, settings: MPCSettings, u_rd: float, T: float, *,
+                 keep_history: bool = False) -> None:
+        self.keep_history = keep_history
         if not isinstance(settings, MPCSettings):
             raise ParameterError("settings", settings, "an MPCSettings instance")
         for name, value in (("u_rd", u_rd), ("T", T)):
@@ -535,5 +539,6 @@ class MPCGuidance:
         k_theta, k_psi = GuidanceCommand.stability_values(y_e, z_e, theta_ed, psi_ed)
         cmd = GuidanceCommand(theta_ed, psi_ed, k_theta, k_psi, solve_time=elapsed,
                               status=status, iterations=int(iterations))
-        self.history.append(cmd)
+        if self.keep_history:
+            self.history.append(cmd)
         return cmd
