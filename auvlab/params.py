@@ -473,7 +473,7 @@ def scenario_from_mapping(data: Mapping[str, Any], base: Scenario | None = None)
 
 def load_scenario(path: str | Path, base: Scenario | None = None) -> Scenario:
     """Read a TOML file of overrides (tables named like Scenario's sections)."""
-    return scenario_from_mapping(read_toml(path), base)
+    return scenario_from_mapping(read_toml(path, "--config"), base)
 
 
 def read_toml(path: str | Path, field_name: str = "config") -> dict[str, Any]:

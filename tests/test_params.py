@@ -98,10 +98,10 @@ def test_time_constants_must_exceed_the_guidance_period():
 
 
 def test_unreadable_or_malformed_toml_and_scalar_sections_are_named(tmp_path):
-    _raises("config", load_scenario, tmp_path / "missing.toml")
+    _raises("--config", load_scenario, tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[waves\nkind = 1\n")
-    err = _raises("config", load_scenario, bad)
+    err = _raises("--config", load_scenario, bad)
     assert "valid TOML" in err.allowed
     bad.write_text("waves = 3\n")
     err = _raises("waves", load_scenario, bad)

@@ -16,12 +16,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from auvlab.errors import ParameterError, check_int
+from auvlab.errors import check_int
 from auvlab.io import save_figure, write_json, write_text
+from auvlab.params import read_toml
 from auvlab.planning.encoding import INITIALISATIONS
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
 from auvlab.planning.report import PAPER_MEAN_FITNESS, compare, markdown_table
@@ -60,13 +60,7 @@ def load_settings(config: Path | None, method: str | None = None,
     """PlannerSettings from a TOML file of overrides, then the command-line choices."""
     data: dict[str, Any] = {}
     if config is not None:
-        try:
-            with open(config, "rb") as fh:
-                data = tomllib.load(fh)
-        except OSError as exc:
-            raise ParameterError("--config", str(config), f"a readable file ({exc})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError("--config", str(config), f"valid TOML ({exc})") from None
+        data = read_toml(config, "--config")
     if method is not None:
         data["method"] = method
     if init is not None:

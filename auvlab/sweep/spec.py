@@ -21,7 +21,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -29,7 +28,7 @@ from typing import Any
 
 from auvlab.errors import ParameterError, check_choice, check_int, check_range
 from auvlab.experiments import LOS1_LOOKAHEAD, LOS2_LOOKAHEAD, WAVE_BOUNDARY_LAYER
-from auvlab.params import Scenario, load_scenario
+from auvlab.params import Scenario, load_scenario, read_toml
 
 #: Scenario sections whose scalar fields can be swept.
 SECTIONS: tuple[str, ...] = ("waves", "plant", "gains", "run", "initial", "vehicle")
@@ -384,14 +383,7 @@ def spec_from_mapping(data: Mapping[str, Any], *, root: Path | None = None) -> S
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read a sweep definition from TOML (see docs/sweep.md)."""
     path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParameterError("--config", str(path), "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError("--config", str(path), f"valid TOML ({exc})") from None
-    return spec_from_mapping(data, root=path.parent)
+    return spec_from_mapping(read_toml(path, "--config"), root=path.parent)
 
 
 def default_spec(samples: int = 8, seed: int = 0, duration: float | None = None) -> SweepSpec:
