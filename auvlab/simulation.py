@@ -28,7 +28,7 @@ from collections.abc import Callable
 import numpy as np
 
 from auvlab.controllers.adsmc import pitch_law, saturated_rate, surge_law, yaw_law
-from auvlab.guidance.command import GuidanceCommand
+from auvlab.guidance.command import GuidanceCommand, GuidanceLaw
 from auvlab.guidance.frenet import frame_rates, frenet_errors
 from auvlab.guidance.los import LOSGuidance
 from auvlab.guidance.virtual_target import (
@@ -55,9 +55,8 @@ I_SIGMA, I_DXP, I_XTAU, I_DS, I_DR = 10, 11, 12, 13, 14
 DIVERGENCE_LIMIT = 1000.0
 
 
-def make_guidance(scenario: Scenario) -> object:
-    """The guidance law of ``scenario.guidance``: an object with ``command(y_e, z_e,
-    theta_e, psi_e) -> GuidanceCommand``, ``reset()`` and a ``failures`` count."""
+def make_guidance(scenario: Scenario) -> GuidanceLaw:
+    """The guidance law of ``scenario.guidance`` (MPC or LOS)."""
     g = scenario.guidance
     if g.law == "los":
         return LOSGuidance(g.los)
@@ -121,7 +120,7 @@ class ClosedLoop:
     def guidance_step(self, x: list[float]) -> GuidanceCommand:
         """The guidance law on the errors at a sample instant."""
         _, y_e, z_e, theta_e, psi_e = self.errors(x)
-        return self.guidance.command(y_e, z_e, theta_e, psi_e)  # type: ignore[attr-defined]
+        return self.guidance.command(y_e, z_e, theta_e, psi_e)
 
     # ------------------------------------------------------------------ dynamics
     def derivative(self, t: float, x: list[float], theta_ed: float, psi_ed: float,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 
 def sign(x: float) -> float:
@@ -41,3 +42,14 @@ class GuidanceCommand:
 
     def is_finite(self) -> bool:
         return math.isfinite(self.theta_ed) and math.isfinite(self.psi_ed)
+
+
+class GuidanceLaw(Protocol):
+    """What the simulator needs of a guidance law (MPC, LOS, or one of your own)."""
+
+    failures: int
+
+    def command(self, y_e: float, z_e: float, theta_e: float, psi_e: float,
+                ) -> GuidanceCommand: ...
+
+    def reset(self) -> None: ...
