@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from auvlab.errors import ParameterError
 from auvlab.io import atomic_open
 
 SIGNALS: tuple[str, ...] = (
@@ -117,8 +118,33 @@ class Trajectory:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:
+        """Read a file written by :meth:`to_csv` (``meta`` is not stored in the CSV).
+
+        Raises:
+            ParameterError: naming the file, row and column of a malformed cell.
+        """
+        rows: list[list[float]] = []
         with open(path, newline="") as fh:
             reader = csv.reader(fh)
-            names = tuple(next(reader))
-            rows = [[float(x) for x in row] for row in reader]
+            names = tuple(next(reader, ()))
+            if not names:
+                raise ParameterError(str(path), "empty file", "a CSV with a header row")
+            for line, row in enumerate(reader, start=2):
+                if len(row) != len(names):
+                    raise ParameterError(f"{path}:{line}", f"{len(row)} cells",
+                                         f"{len(names)} cells, one per column")
+                try:
+                    rows.append([float(x) for x in row])
+                except ValueError:
+                    bad = next(i for i, x in enumerate(row) if not _is_float(x))
+                    raise ParameterError(f"{path}:{line} column {names[bad]}", row[bad],
+                                         "a number") from None
         return cls.from_rows(rows, names)
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

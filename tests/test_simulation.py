@@ -130,3 +130,16 @@ def test_wave_cases_keep_a_base_sea_and_still_cases_have_none():
     assert paper_scenario("wave_mpc", base=base).waves == base.waves
     assert paper_scenario("still_los1", base=base).waves.kind == "none"
     assert paper_scenario("wave_los1").waves.kind == "regular"
+
+
+def test_a_malformed_csv_cell_is_named_by_row_and_column(tmp_path):
+    from auvlab.errors import ParameterError
+
+    f = tmp_path / "bad.csv"
+    f.write_text("t,y_e\n0.0,1.0\n0.1,oops\n")
+    with pytest.raises(ParameterError) as info:
+        Trajectory.from_csv(f)
+    assert "bad.csv:3 column y_e" in info.value.field and info.value.value == "oops"
+    f.write_text("t,y_e\n0.0\n")
+    with pytest.raises(ParameterError, match="2 cells"):
+        Trajectory.from_csv(f)
