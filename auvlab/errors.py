@@ -7,7 +7,7 @@ file or option fails before any work starts with a message a user can act on.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 
 class ParameterError(ValueError):
@@ -78,3 +78,31 @@ def check_choice(field: str, value: str, choices: Iterable[str]) -> str:
     if value not in options:
         raise ParameterError(field, value, "one of " + ", ".join(repr(c) for c in options))
     return value
+
+
+MIN_WAYPOINT_GAP = 1e-6  # m, consecutive waypoints closer than this are "repeated"
+
+
+def check_waypoints(field: str, points: Sequence[Sequence[float]],
+                    ) -> tuple[tuple[float, float, float], ...]:
+    """Waypoints of a spline path: at least 2, three finite coordinates each, no point
+    repeating the one before it (the tridiagonal system (8) would give a zero-length
+    segment). Returns them as a tuple of float triples."""
+    pts: list[tuple[float, float, float]] = []
+    for i, p in enumerate(points):
+        coords = tuple(p)
+        if len(coords) != 3:
+            raise ParameterError(f"{field}[{i}]", coords, "three coordinates [xi, eta, zeta]")
+        try:
+            xyz = tuple(float(c) for c in coords)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{field}[{i}]", coords, "three numbers") from None
+        if not all(math.isfinite(c) for c in xyz):
+            raise ParameterError(f"{field}[{i}]", coords, "finite coordinates")
+        if pts and math.dist(xyz, pts[-1]) < MIN_WAYPOINT_GAP:
+            raise ParameterError(f"{field}[{i}]", coords,
+                                 "a point distinct from the previous waypoint")
+        pts.append(xyz)  # type: ignore[arg-type]
+    if len(pts) < 2:
+        raise ParameterError(field, len(pts), "at least 2 waypoints")
+    return tuple(pts)

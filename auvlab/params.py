@@ -28,6 +28,7 @@ from auvlab.errors import (
     check_nonnegative,
     check_positive,
     check_range,
+    check_waypoints,
 )
 
 DEG = math.pi / 180.0
@@ -351,20 +352,7 @@ class PathSettings:
     waypoints: tuple[tuple[float, float, float], ...] = DEFAULT_WAYPOINTS
 
     def __post_init__(self) -> None:
-        pts = tuple(tuple(float(c) for c in p) for p in self.waypoints)
-        object.__setattr__(self, "waypoints", pts)
-        if len(pts) < 2:
-            raise ParameterError("path.waypoints", len(pts), "at least 2 waypoints")
-        for i, p in enumerate(pts):
-            if len(p) != 3:
-                raise ParameterError(f"path.waypoints[{i}]", p, "three coordinates [xi, eta, zeta]")
-            for c in p:
-                if not math.isfinite(c):
-                    raise ParameterError(f"path.waypoints[{i}]", p, "finite coordinates")
-        for i in range(1, len(pts)):
-            if math.dist(pts[i], pts[i - 1]) < 1e-6:
-                raise ParameterError(f"path.waypoints[{i}]", pts[i],
-                                     "a point distinct from the previous waypoint")
+        object.__setattr__(self, "waypoints", check_waypoints("path.waypoints", self.waypoints))
 
 
 @dataclass(frozen=True)

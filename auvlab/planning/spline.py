@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from auvlab.errors import ParameterError
+from auvlab.errors import ParameterError, check_waypoints
 
 FloatArray = NDArray[np.float64]
 
@@ -175,18 +175,10 @@ class NaturalCubicSpline:
     """
 
     def __init__(self, waypoints: ArrayLike) -> None:
-        pts = np.asarray(waypoints, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 3:
-            raise ParameterError("waypoints", pts.shape, "an array of shape (N_s + 1, 3)")
-        if pts.shape[0] < 2:
-            raise ParameterError("waypoints", pts.shape[0], "at least 2 waypoints")
-        if not np.all(np.isfinite(pts)):
-            raise ParameterError("waypoints", "NaN or inf", "finite coordinates")
-        gaps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        if np.any(gaps < 1e-9):
-            i = int(np.argmax(gaps < 1e-9)) + 1
-            raise ParameterError(f"waypoints[{i}]", pts[i].tolist(),
-                                 "a point distinct from the previous waypoint")
+        raw = np.asarray(waypoints, dtype=float)
+        if raw.ndim != 2 or raw.shape[1] != 3:
+            raise ParameterError("waypoints", raw.shape, "an array of shape (N_s + 1, 3)")
+        pts = np.array(check_waypoints("waypoints", raw.tolist()))
         self.waypoints: FloatArray = pts
         self.coefficients: FloatArray = spline_coefficients(pts)  # (N_s, 4, 3)
         self.n_segments: int = pts.shape[0] - 1
