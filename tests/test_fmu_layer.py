@@ -146,7 +146,7 @@ def test_model_description_content(fmu_path: Path) -> None:
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     assert cs.canHandleVariableCommunicationStepSize
     files = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
-    assert set(files) == {"fmi2_cs.c", "oscillator.c"}
+    assert set(files) == {"fmi2_cs.c", "fmu_core.c", "oscillator.c"}
     assert float(md.defaultExperiment.stepSize) == pytest.approx(H)
     assert float(md.defaultExperiment.stopTime) == pytest.approx(5.0)
     byname = {v.name: v for v in md.modelVariables}

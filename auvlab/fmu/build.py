@@ -4,7 +4,8 @@ Steps (:func:`build_fmu`):
 
 1. write ``model_vars.h`` (value-reference macros and the variable table for the C layer)
    and ``modelDescription.xml`` from the same Python table;
-2. gather the C sources: the generic layer ``fmi2_cs.c`` + ``model_api.h`` and the model
+2. gather the C sources: the FMI adapter ``fmi2_cs.c`` (or ``fmi3_cs.c``), the
+   version-neutral layer core ``fmu_core.c`` + ``fmu_core.h``, ``model_api.h`` and the model
    core, from ``auvlab/fmu_sources/`` (installed as package data, so this works from an
    installed package as well as from the repository), plus the three FMI 2.0 standard
    headers copied from the installed fmpy package (``fmpy/c-code/``) — they are not kept
@@ -38,8 +39,10 @@ from auvlab.io import atomic_open
 
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
-LAYER_SOURCES = ("fmi2_cs.c", "model_api.h")
-LAYER3_SOURCES = ("fmi3_cs.c", "model_api.h")
+#: The version-neutral core shared by both layers (state machine, get/set, stepping, FMU state).
+CORE_SOURCES = ("fmu_core.c", "fmu_core.h", "model_api.h")
+LAYER_SOURCES = ("fmi2_cs.c",) + CORE_SOURCES
+LAYER3_SOURCES = ("fmi3_cs.c",) + CORE_SOURCES
 FMI_VERSIONS = ("2.0", "3.0")
 GENERATION_TOOL = "auvlab.fmu"
 

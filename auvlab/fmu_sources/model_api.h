@@ -1,6 +1,7 @@
 /*
- * model_api.h -- the narrow interface between the generic FMI 2.0 co-simulation layer
- * (fmi2_cs.c) and a model core (e.g. oscillator.c, closed_loop.c).
+ * model_api.h -- the narrow interface between the FMI co-simulation layer (fmu_core.c
+ * with the adapters fmi2_cs.c / fmi3_cs.c) and a model core (e.g. oscillator.c,
+ * closed_loop.c).
  *
  * The layer owns everything FMI: instances, the state machine, value references, start
  * values, logging, FMU state and its serialisation, the mapping of a communication step
