@@ -242,14 +242,7 @@ def model_description(spec: ModelSpec, guid: str, source_files: Sequence[str]) -
     for name in source_files:
         if name.endswith(".c"):
             ET.SubElement(files, "File", {"name": name})
-    used_units = sorted({s.unit for s in scalars if s.unit is not None})
-    if used_units:
-        units = ET.SubElement(root, "UnitDefinitions")
-        for name in used_units:
-            unit = ET.SubElement(units, "Unit", {"name": name})
-            base = {k: (repr(v) if k == "factor" else str(int(v)))
-                    for k, v in UNITS[name].items()}
-            ET.SubElement(unit, "BaseUnit", base)
+    _unit_definitions(root, scalars)
     cats = ET.SubElement(root, "LogCategories")
     for name, text in _LOG_CATEGORIES:
         ET.SubElement(cats, "Category", {"name": name, "description": text})
