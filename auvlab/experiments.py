@@ -30,6 +30,7 @@ from auvlab.params import Scenario
 PAPER_CASES: tuple[str, ...] = (
     "still_mpc", "still_los1", "still_los2", "wave_los1", "wave_los2", "wave_mpc",
 )
+"""The paper's six path-following cases of Sec. 5.2 (still water) and 5.3 (1 m wave)."""
 LOS1_LOOKAHEAD = 5.0  # m, the paper's LOS-1
 LOS2_LOOKAHEAD = 15.0  # m, the paper's LOS-2
 WAVE_BOUNDARY_LAYER = 0.5  # m, Delta_L of Sec. 5.3
@@ -63,5 +64,6 @@ def paper_scenario(case: str, waypoints: Sequence[Sequence[float]] | None = None
 
 def paper_scenarios(waypoints: Sequence[Sequence[float]] | None = None,
                     base: Scenario | None = None) -> dict[str, Scenario]:
-    """All six cases, keyed by case name, in the order of :data:`PAPER_CASES`."""
+    """All six cases, keyed by case name, in the order of
+    [`PAPER_CASES`][auvlab.experiments.PAPER_CASES]."""
     return {case: paper_scenario(case, waypoints, base) for case in PAPER_CASES}

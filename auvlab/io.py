@@ -1,6 +1,7 @@
 """Writing results so that nothing is ever half-written.
 
-Every file auvlab produces goes through :func:`atomic_open`: it is written to a temporary
+Every file auvlab produces goes through [`atomic_open()`][auvlab.io.atomic_open]: it is written to a
+temporary
 file in the destination folder and renamed over the target only once complete, so an
 interrupted run leaves either the old file or the new one, never a truncated one.
 """

@@ -4,10 +4,11 @@ Sec. 5.2 compares how fast and with how much overshoot the errors (20) of MPC an
 converge; Sec. 5.3 reports that, in waves, MPC reduces the mean square of the horizontal
 and vertical rudder angles by 49 % and 46 % and their integral of square by 73 % and 71 %
 against LOS, i.e. ``reduction_percent(mpc, los) = 100 (1 - mpc / los)``. The paper does
-not give the window of those statistics; :func:`case_metrics` takes it as an argument.
+not give the window of those statistics; [`case_metrics()`][auvlab.metrics.case_metrics] takes it as
+an argument.
 
-Small pure functions on arrays, plus :func:`case_metrics`, which turns a
-:class:`~auvlab.trajectory.Trajectory` into a flat ``dict[str, float]`` with these names
+Small pure functions on arrays, plus [`case_metrics()`][auvlab.metrics.case_metrics], which turns a
+[`Trajectory`][auvlab.trajectory.Trajectory] into a flat ``dict[str, float]`` with these names
 (``<e>`` is each of x_e, y_e, z_e, theta_e, psi_e; ``<d>`` each of delta_s, delta_r):
 
 ==============================  ============================================================
@@ -256,7 +257,7 @@ def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
     of this module's docstring (and docs/metrics.md).
 
     Args:
-        traj: the run (signals of :data:`auvlab.trajectory.SIGNALS`).
+        traj: the run (signals of [`auvlab.trajectory.SIGNALS`][auvlab.trajectory.SIGNALS]).
         window: (t_start, t_end) for the window statistics, None = the whole run.
         band: convergence band of x_e, y_e, z_e (m), > 0.
         Delta_L: boundary-layer half-width (m), > 0; Sec. 5.3 uses 0.5.

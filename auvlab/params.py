@@ -5,9 +5,10 @@ REMUS 100 coefficients, the wave period and direction, nor the model uncertainty
 simulated. Those are chosen here, with their source beside each, and every one is a
 parameter (see docs/parameters.md).
 
-A :class:`Scenario` bundles them; it can be read from and written to TOML
-(:func:`load_scenario`, :func:`scenario_to_toml`). Unknown keys and out-of-range values
-raise :class:`~auvlab.errors.ParameterError` naming the field before any work starts.
+A [`Scenario`][auvlab.params.Scenario] bundles them; it can be read from and written to TOML
+([`load_scenario()`][auvlab.params.load_scenario],
+[`scenario_to_toml()`][auvlab.params.scenario_to_toml]). Unknown keys and out-of-range values
+raise [`ParameterError`][auvlab.errors.ParameterError] naming the field before any work starts.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ class Remus100:
 
     Where public copies disagree the choice is noted. The thesis has no linear damping;
     the nominal model (18) takes its linear terms from the speed-dependent lift terms at
-    the design speed (see :class:`NominalModel`).
+    the design speed (see [`NominalModel`][auvlab.vehicle.remus100.NominalModel]).
     """
 
     mass: float = 30.48  # kg, m
@@ -494,7 +495,8 @@ def _toml_value(v: Any) -> str:
 
 
 def scenario_to_toml(scenario: Scenario) -> str:
-    """Every field of ``scenario`` as TOML that :func:`load_scenario` reads back."""
+    """Every field of ``scenario`` as TOML that [`load_scenario()`][auvlab.params.load_scenario]
+    reads back."""
     lines = [f"name = {_toml_value(scenario.name)}"]
 
     def table(prefix: str, obj: Any) -> None:

@@ -1,7 +1,7 @@
 """Figures in the layout of the paper's Fig. 3 and Fig. 4, panels (a)-(r).
 
 Built with matplotlib's object API (no pyplot state, no ``show``): callers save them with
-:func:`auvlab.io.save_figure`.
+[`auvlab.io.save_figure()`][auvlab.io.save_figure].
 """
 
 from __future__ import annotations

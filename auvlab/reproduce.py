@@ -1,10 +1,13 @@
 """Re-run the paper's path-following experiments (Sec. 5.2-5.3) and judge its claims.
 
-:func:`reproduce` plans the reference path (IPSO, seeded; or takes the documented fixed
-path), runs the six cases of :mod:`auvlab.experiments`, computes their metrics
-(:mod:`auvlab.metrics`), times both MPC back ends on the states the MPC actually met, and
+[`reproduce()`][auvlab.reproduce.reproduce] plans the reference path
+(IPSO, seeded; or takes the documented fixed
+path), runs the six cases of [`auvlab.experiments`][auvlab.experiments], computes their metrics
+([`auvlab.metrics`][auvlab.metrics]), times both MPC back ends on the states the MPC actually met,
+and
 marks each claim of Sec. 5.2-5.3 reproduced or not, with the numbers.
-:func:`write_outputs` writes the figures, trajectories, ``results.json`` and
+[`write_outputs()`][auvlab.reproduce.write_outputs] writes the figures, trajectories,
+``results.json`` and
 ``results.md``.
 
 Rudder statistics and RMS values are taken over a stated window (default from 60 s,
@@ -47,6 +50,7 @@ OVERSHOOT_TOLERANCE = 0.05  # m, "no overshoot" = below half the still-water ban
 # The paper's planner lets the path graze the seabed (N1 counts only samples inside it);
 # the follower deviates by up to ~0.5 m in waves, so the reference keeps 1 m of water.
 PATH_CLEARANCE = 1.0  # m
+"""Smallest clearance (m) over the seabed that a planned path must keep to be followed."""
 
 
 @dataclass(frozen=True)
@@ -63,7 +67,7 @@ class Claim:
 
 @dataclass
 class Reproduction:
-    """Everything :func:`reproduce` found."""
+    """Everything [`reproduce()`][auvlab.reproduce.reproduce] found."""
 
     path_source: str
     waypoints: list[list[float]]
@@ -79,7 +83,8 @@ class Reproduction:
 
 def planned_waypoints(seed: int) -> tuple[list[list[float]], str]:
     """IPSO waypoints with the paper's Sec. 5.1 settings and a clearance margin of
-    :data:`PATH_CLEARANCE`; the fixed path if the plan is infeasible."""
+    [`PATH_CLEARANCE`][auvlab.reproduce.PATH_CLEARANCE]; the fixed path if the plan is
+    infeasible."""
     from auvlab.planning.planner import plan_path
     from auvlab.planning.settings import PlannerSettings
 

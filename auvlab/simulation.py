@@ -83,7 +83,8 @@ def nearest_parameter(path: NaturalCubicSpline, point: tuple[float, float, float
 
 class ClosedLoop:
     """One scenario's closed loop: builds the parts once, then evaluates the state
-    derivative (:meth:`derivative`) and the guidance step (:meth:`guidance_step`)."""
+    derivative ([`derivative()`][auvlab.simulation.ClosedLoop.derivative]) and the guidance step
+    ([`guidance_step()`][auvlab.simulation.ClosedLoop.guidance_step])."""
 
     def __init__(self, scenario: Scenario, path: NaturalCubicSpline | None = None) -> None:
         self.scenario = scenario
@@ -127,7 +128,8 @@ class ClosedLoop:
                    record: dict[str, float] | None = None) -> list[float]:
         """x' of the continuous part of the loop under a held guidance command.
 
-        With ``record`` given, every signal of :data:`auvlab.trajectory.SIGNALS` that is a
+        With ``record`` given, every signal of
+        [`auvlab.trajectory.SIGNALS`][auvlab.trajectory.SIGNALS] that is a
         function of (t, x, command) is written into it.
         """
         sc = self.scenario
@@ -213,7 +215,7 @@ def simulate(
     path: NaturalCubicSpline | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> Trajectory:
-    """Run ``scenario`` and return its :class:`~auvlab.trajectory.Trajectory`.
+    """Run ``scenario`` and return its [`Trajectory`][auvlab.trajectory.Trajectory].
 
     The run ends at ``run.duration``, when the virtual target reaches the end of the path
     (if ``run.stop_at_path_end``; the last sample is then the one before it got there), or

@@ -60,6 +60,7 @@ SIGNALS: tuple[str, ...] = (
     "V_surge", "V_pitch", "V_yaw", "u_w", "v_w", "w_w",
     "qp_time", "qp_status", "qp_iterations",
 )
+"""Every logged signal of a run, in column order (units in the signals table)."""
 
 
 @dataclass
@@ -118,7 +119,8 @@ class Trajectory:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:
-        """Read a file written by :meth:`to_csv` (``meta`` is not stored in the CSV).
+        """Read a file written by [`to_csv()`][auvlab.trajectory.Trajectory.to_csv]
+        (``meta`` is not stored in the CSV).
 
         Raises:
             ParameterError: naming the file, row and column of a malformed cell.

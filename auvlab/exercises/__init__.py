@@ -4,7 +4,8 @@
 >>> check_poles([[0.5, 0.0], [0.0, 0.9]], [0.9, 0.5])
 [RIGHT] all 2 poles match the eigenvalues of A.
 
-Reference solutions are in :mod:`auvlab.exercises.solutions` (kept out of the lessons).
+Reference solutions are in [`auvlab.exercises.solutions`][auvlab.exercises.solutions]
+(kept out of the lessons).
 """
 
 from auvlab.exercises.checks import (

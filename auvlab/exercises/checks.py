@@ -2,12 +2,13 @@
 
 Each ``check_<name>(answer, ...)`` takes a student's answer (an array, or a function the
 student wrote), verifies it against an *independent* computation and returns a
-:class:`CheckResult`. A checker never raises on a bad answer and never prints: a wrong
+[`CheckResult`][auvlab.exercises.checks.CheckResult]. A checker never raises on a bad answer and
+never prints: a wrong
 shape, a NaN, a function that raises or returns nonsense all give ``passed=False`` with a
 message and a hint. Any correct answer is accepted: poles in any order, a Lyapunov matrix
 checked through its equation rather than compared with one particular solver's output.
 
-The reference solutions live in :mod:`auvlab.exercises.solutions`.
+The reference solutions live in [`auvlab.exercises.solutions`][auvlab.exercises.solutions].
 """
 
 from __future__ import annotations
@@ -315,7 +316,7 @@ def surge_loop_jacobian(gains: ControllerGains | None = None, u_rd: float = 1.0,
     """Jacobian of the surge loop (44)-(46) on the exact model (18) at trim.
 
     State (u_r, X_tau, d_hat_u); the plant is u_r' = F_u u_r + F_X X_tau (d_u = 0), the
-    controller the library's :func:`~auvlab.controllers.adsmc.surge_law` with the
+    controller the library's [`surge_law()`][auvlab.controllers.adsmc.surge_law] with the
     acceleration measured. Taken by central differences of the library code itself, so
     it is independent of any derivation by hand.
     """
@@ -336,8 +337,8 @@ def pitch_loop_jacobian(gains: ControllerGains | None = None, u_rd: float = 1.0,
     """Jacobian of the pitch loop (48)-(51) on the exact model at theta = theta_ed = 0.
 
     State (theta, q, delta_s, d_hat_q) on a level straight path (theta_F = q_F = 0,
-    theta_e = theta), surge held at u_rd; controller :func:`~auvlab.controllers.adsmc.
-    pitch_law` with the measured pitch acceleration.
+    theta_e = theta), surge held at u_rd; controller
+    [`pitch_law()`][auvlab.controllers.adsmc.pitch_law] with the measured pitch acceleration.
     """
     g = gains or ControllerGains()
     model = NominalModel.from_vehicle(vehicle or Remus100(), u_rd)
@@ -356,7 +357,8 @@ def check_surge_loop_poles(poles: Any, gains: ControllerGains | None = None,
                            tol: float = 1e-4) -> CheckResult:
     """Check the three poles of the linearised surge loop (u~, s1, d~_u) at trim.
 
-    Independent check: the eigenvalues of :func:`surge_loop_jacobian`, a numerical
+    Independent check: the eigenvalues of
+    [`surge_loop_jacobian()`][auvlab.exercises.checks.surge_loop_jacobian], a numerical
     linearisation of the library's surge law on the nominal model.
     """
     g = gains or ControllerGains()

@@ -1,6 +1,7 @@
 """Reference solutions of the lesson exercises (kept out of the lesson text).
 
-Each function is one correct answer; the checkers in :mod:`auvlab.exercises.checks`
+Each function is one correct answer; the checkers in
+[`auvlab.exercises.checks`][auvlab.exercises.checks]
 accept it and any other correct answer.
 """
 
@@ -70,8 +71,10 @@ def surge_loop_matrix(gains: ControllerGains | None = None) -> FloatArray:
 
 
 def surge_loop_poles(gains: ControllerGains | None = None) -> NDArray[np.complex128]:
-    """Poles of :func:`surge_loop_matrix`; they equal the eigenvalues of
-    :func:`auvlab.exercises.checks.surge_loop_jacobian`, the numerical linearisation."""
+    """Poles of [`surge_loop_matrix()`][auvlab.exercises.solutions.surge_loop_matrix]; they equal
+    the eigenvalues of
+    [`auvlab.exercises.checks.surge_loop_jacobian()`][auvlab.exercises.checks.surge_loop_jacobian],
+    the numerical linearisation."""
     return np.linalg.eigvals(surge_loop_matrix(gains)).astype(complex)
 
 

@@ -6,11 +6,12 @@ Layout:
   (the version-neutral layer core), ``fmi2_cs.c``/``fmi3_cs.c`` (thin FMI 2.0/3.0
   co-simulation adapters onto it), ``model_api.h`` (the narrow layer/core interface), model cores
   (``oscillator.c``; the closed loop later), ``boxqp.c``/``boxqp.h`` (exact box-QP solver).
-* :mod:`auvlab.fmu.spec` -- the variable table (single source of truth of value
+* [`auvlab.fmu.spec`][auvlab.fmu.spec] -- the variable table (single source of truth of value
   references, names, units, causality, variability, start values).
-* :mod:`auvlab.fmu.build` -- modelDescription.xml + model_vars.h from the table, compile,
-  zip (:func:`build_fmu`).
-* :mod:`auvlab.fmu.models` -- the exportable models (:data:`MODELS`).
+* [`auvlab.fmu.build`][auvlab.fmu.build] -- modelDescription.xml + model_vars.h from the table,
+compile,
+  zip ([`build_fmu()`][auvlab.fmu.build.build_fmu]).
+* [`auvlab.fmu.models`][auvlab.fmu.models] -- the exportable models ([`MODELS`][auvlab.fmu.MODELS]).
 
 See docs/fmu.md.
 """

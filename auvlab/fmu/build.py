@@ -1,6 +1,6 @@
-"""Build an FMI 2.0 co-simulation FMU from a :class:`~auvlab.fmu.spec.ModelSpec`.
+"""Build an FMI 2.0 co-simulation FMU from a [`ModelSpec`][auvlab.fmu.spec.ModelSpec].
 
-Steps (:func:`build_fmu`):
+Steps ([`build_fmu()`][auvlab.fmu.build.build_fmu]):
 
 1. write ``model_vars.h`` (value-reference macros and the variable table for the C layer)
    and ``modelDescription.xml`` from the same Python table;

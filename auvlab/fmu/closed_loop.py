@@ -1,5 +1,5 @@
 """The variable table of the closed-loop FMU (core ``closed_loop.c``), built from a
-:class:`~auvlab.params.Scenario`.
+[`Scenario`][auvlab.params.Scenario].
 
 Every setting of the scenario that the closed loop uses is a parameter whose start value
 is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
@@ -12,7 +12,8 @@ is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
 * ``initial.surge_given``: false means u_r(0) = u_rd (the scenario's ``surge = None``);
 * the waves as components (``waves.n`` and the arrays ``waves.amplitude[i]``,
   ``waves.omega[i]``, ``waves.wavenumber[i]``, ``waves.phase[i]``, from
-  :func:`auvlab.vehicle.waves.wave_components`), ``waves.direction`` and
+  [`auvlab.vehicle.waves.wave_components()`][auvlab.vehicle.waves.wave_components]),
+  ``waves.direction`` and
   ``waves.water_depth`` (0 = deep water);
 * the waypoints (``path.n`` and the arrays ``path.xi[i]``, ``path.eta[i]``,
   ``path.zeta[i]``).
@@ -20,7 +21,8 @@ is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
 Array capacities are fixed when the FMU is built (at least 16 waypoints and 64 wave
 components, more if the scenario needs them); unused entries are ignored.
 
-Outputs: every signal of :data:`auvlab.trajectory.SIGNALS` except ``t`` (the master's
+Outputs: every signal of [`auvlab.trajectory.SIGNALS`][auvlab.trajectory.SIGNALS] except ``t``
+(the master's
 time), with the same name, plus ``path_end`` and ``qp_failures``.
 """
 

@@ -1,13 +1,18 @@
 """Co-simulate the closed-loop FMU with fmpy and compare it with the Python reference.
 
-:func:`run_fmu` runs a built FMU for a scenario with ``fmpy.simulate_fmu`` (the scenario's
+[`run_fmu()`][auvlab.fmu.cosim.run_fmu] runs a built FMU for a scenario with ``fmpy.simulate_fmu``
+(the scenario's
 settings passed as start values, output interval = guidance period T) and returns a
-:class:`~auvlab.trajectory.Trajectory`; :func:`compare` measures the worst deviation of
-every signal against the Python reference :func:`auvlab.simulation.simulate`;
-:func:`cosim_case` does both for one paper case and writes the reference in the FMI
-cross-check layout (:func:`write_cross_check`).
+[`Trajectory`][auvlab.trajectory.Trajectory]; [`compare()`][auvlab.fmu.cosim.compare] measures the
+worst deviation of
+every signal against the Python reference
+[`auvlab.simulation.simulate()`][auvlab.simulation.simulate];
+[`cosim_case()`][auvlab.fmu.cosim.cosim_case] does both for one paper case and writes the reference
+in the FMI
+cross-check layout ([`write_cross_check()`][auvlab.fmu.cosim.write_cross_check]).
 
-Tolerances (:data:`TOLERANCES`) are absolute, per signal, over the whole run. Both sides
+Tolerances ([`TOLERANCES`][auvlab.fmu.cosim.TOLERANCES]) are absolute, per signal, over the whole
+run. Both sides
 evaluate the same operations in the same order on the same libm, so the measured
 deviations are at round-off level (about 1e-13 m); the tolerances leave room for what is
 not bit-identical (LAPACK's inverse of the mass matrix, numpy's vectorised sums of an
@@ -116,7 +121,7 @@ def run_fmu(fmu_path: str | Path, scenario: Scenario) -> Trajectory:
     scenario's duration (whole periods) with the output interval T; the FMU ends the run
     itself at the path end (FMI 2.0: fmi2Discard + fmi2Terminated; FMI 3.0:
     terminateSimulation), and the extra sample fmpy records then (flagged by the output
-    ``path_end``) is dropped. Returns the signals of :data:`~auvlab.trajectory.SIGNALS`
+    ``path_end``) is dropped. Returns the signals of [`SIGNALS`][auvlab.trajectory.SIGNALS]
     (``t`` = the master's time).
     """
     import fmpy
@@ -140,7 +145,8 @@ def run_fmu(fmu_path: str | Path, scenario: Scenario) -> Trajectory:
 def compare(reference: Trajectory, other: Trajectory,
             tolerances: dict[str, float | None] | None = None) -> list[Deviation]:
     """Worst absolute deviation of every signal of ``reference`` in ``other`` (over the
-    common length; a length mismatch is reported by :attr:`CosimResult.ok`)."""
+    common length; a length mismatch is reported by
+    [`CosimResult.ok`][auvlab.fmu.cosim.CosimResult.ok])."""
     tol = TOLERANCES if tolerances is None else tolerances
     n = min(len(reference), len(other))
     out = []
@@ -196,7 +202,8 @@ def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Pat
     """Run paper case ``case`` in Python and as the FMU, compare, optionally write files.
 
     Args:
-        case: one of :data:`auvlab.experiments.PAPER_CASES` (names the scenario unless
+        case: one of [`auvlab.experiments.PAPER_CASES`][auvlab.experiments.PAPER_CASES]
+        (names the scenario unless
             ``scenario`` is given).
         out_dir: where to write the cross-check files (None: write nothing).
         fmu_path: a built closed-loop FMU (None: build one into ``out_dir`` or a

@@ -1,7 +1,7 @@
-"""The models auvlab can export as FMUs, each a :class:`~auvlab.fmu.spec.ModelSpec`.
+"""The models auvlab can export as FMUs, each a [`ModelSpec`][auvlab.fmu.spec.ModelSpec].
 
 ``closed_loop``: the paper's closed loop (core ``closed_loop.c``, see
-:mod:`auvlab.fmu.closed_loop`), for the default scenario unless one is given.
+[`auvlab.fmu.closed_loop`][auvlab.fmu.closed_loop]), for the default scenario unless one is given.
 
 ``oscillator``: a damped, driven mass-spring oscillator (core ``oscillator.c``), the small
 model that proves the generic FMI layer in the tests.

@@ -1,6 +1,7 @@
 """A thin fmpy FMU2Slave wrapper for stepping an FMU by hand and reading its log.
 
-:class:`LoggedSlave` instantiates an extracted FMI 2.0 co-simulation FMU with a logger
+[`LoggedSlave`][auvlab.fmu.slave.LoggedSlave] instantiates an extracted FMI 2.0 co-simulation FMU
+with a logger
 callback that keeps every message (status, category, text), sets parameters by name,
 initialises and steps. The tests use it to drive instances side by side, save and
 restore FMU states and check the messages of refused calls.

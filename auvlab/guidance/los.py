@@ -7,7 +7,8 @@ the path tangent, which in {SF} gives the desired approach angles
     theta_ed =  atan(z_e / Delta)     (pitch up when deeper than the path, z_e > 0)
 
 clipped to the same bounds (36) as the MPC. It returns a GuidanceCommand like
-:class:`auvlab.guidance.mpc.MPCGuidance`, so it plugs in where the MPC does. The paper's
+[`auvlab.guidance.mpc.MPCGuidance`][auvlab.guidance.mpc.MPCGuidance], so it plugs in where the MPC
+does. The paper's
 LOS-1 and LOS-2 use Delta = 5 m and 15 m.
 """
 
@@ -21,7 +22,7 @@ from auvlab.params import LOSSettings
 
 
 class LOSGuidance:
-    """Stateless LOS law with the :class:`MPCGuidance` interface."""
+    """Stateless LOS law with the [`MPCGuidance`][auvlab.guidance.mpc.MPCGuidance] interface."""
 
     def __init__(self, settings: LOSSettings) -> None:
         self.settings = settings

@@ -13,19 +13,26 @@ theta_ed_0, psi_ed_0, theta_ed_1, psi_ed_1, ...).
 
 Constraints: the box (36)-(37) bounds every move, and the stability conditions (40) only
 fix the sign of the *first* move's theta_ed and psi_ed. Both are therefore bounds on U
-(:func:`move_bounds`) and (43) is a strictly convex box-constrained QP.
+([`move_bounds()`][auvlab.guidance.mpc.move_bounds]) and (43) is a strictly convex box-constrained
+QP.
 
 Two paths build and solve it:
 
-* the reference path (numpy matrices: :func:`model_matrices`, :func:`prediction_matrices`,
-  :func:`weight_matrices`, :func:`qp_matrices`, :func:`move_bounds`, collected by
-  :func:`build_qp`), solved by cvxpy (``backend="cvxpy"``);
-* the fast path (``backend="fast"``, :func:`decoupled_qp`): A_k, B_k, Q and R are such that
+* the reference path
+(numpy matrices: [`model_matrices()`][auvlab.guidance.mpc.model_matrices],
+  [`prediction_matrices()`][auvlab.guidance.mpc.prediction_matrices],
+  [`weight_matrices()`][auvlab.guidance.mpc.weight_matrices],
+  [`qp_matrices()`][auvlab.guidance.mpc.qp_matrices],
+  [`move_bounds()`][auvlab.guidance.mpc.move_bounds], collected by
+  [`build_qp()`][auvlab.guidance.mpc.build_qp]), solved by cvxpy (``backend="cvxpy"``);
+* the fast path (``backend="fast"``, [`decoupled_qp()`][auvlab.guidance.mpc.decoupled_qp]): A_k,
+B_k, Q and R are such that
   the vertical pair (z_e, theta_e; input theta_ed) and the lateral pair (y_e, psi_e; input
   psi_ed) never interact - A_k is block-diagonal after reordering and Q, R are diagonal -
   so E has no theta/psi cross terms and (43) splits exactly into two Nc-variable box QPs.
   Each is built from the impulse and free responses of a 2-state system with plain float
-  loops and solved by :func:`auvlab.guidance.qp.solve_box_qp`. Same minimiser, ~100x
+  loops and solved by [`auvlab.guidance.qp.solve_box_qp()`][auvlab.guidance.qp.solve_box_qp]. Same
+  minimiser, ~100x
   faster than cvxpy, and the loops map one-to-one onto C.
 """
 
@@ -349,7 +356,7 @@ class FastQPBuilder:
     (Q11, Q44, R22), |psi_ed| <= psi_ed_max. The full E and F of (43) are these
     interleaved (theta moves at even, psi moves at odd indices of U) with zero cross
     terms, because A_k couples z_e only to theta_e and y_e only to psi_e and Q, R are
-    diagonal; the bounds are those of :func:`move_bounds`.
+    diagonal; the bounds are those of [`move_bounds()`][auvlab.guidance.mpc.move_bounds].
     """
 
     def __init__(self, settings: MPCSettings, u_rd: float, T: float) -> None:
@@ -387,7 +394,8 @@ class FastQPBuilder:
 def decoupled_qp(settings: MPCSettings, u_rd: float, T: float, y_e: float, z_e: float,
                  theta_e: float, psi_e: float) -> tuple[ChannelQP, ChannelQP]:
     """(vertical, lateral) channel QPs whose minimisers, interleaved, minimise (43).
-    One-off convenience around :class:`FastQPBuilder` (which stores the constants)."""
+    One-off convenience around [`FastQPBuilder`][auvlab.guidance.mpc.FastQPBuilder]
+    (which stores the constants)."""
     return FastQPBuilder(settings, u_rd, T).build(y_e, z_e, theta_e, psi_e)
 
 
@@ -426,18 +434,20 @@ def unconstrained_feedback_gain(settings: MPCSettings, u_rd: float, T: float,
 class MPCGuidance:
     """Receding-horizon LTV-MPC guidance (31)-(43), sampled every T.
 
-    Each :meth:`command` rebuilds A_k at the measured (theta_e, psi_e), the weights (42)
+    Each [`command()`][auvlab.guidance.mpc.MPCGuidance.command] rebuilds A_k at the measured
+    (theta_e, psi_e), the weights (42)
     and bounds (36)-(40) at (y_e, z_e), solves (43) and returns the first move
     (theta_ed, psi_ed) of U.
 
     Failure handling: if the QP solver raises, returns a non-optimal status or a
     non-finite answer (or the state itself is not finite), a warning is logged on
     ``auvlab.guidance.mpc``, the previous command is held (zero before the first
-    success), the status is "failed" and :attr:`failures` is incremented. A NaN is never
+    success), the status is "failed" and `failures` is incremented. A NaN is never
     returned.
 
     Attributes:
-        failures: number of failed steps since construction or :meth:`reset`.
+        failures: number of failed steps since construction or
+            [`reset()`][auvlab.guidance.mpc.MPCGuidance.reset].
         history: the GuidanceCommand of every step (solve time, status, iterations) when
             constructed with ``keep_history=True``; empty otherwise (the simulator records
             the same numbers in its Trajectory, and long sweeps need not grow a list).
@@ -502,7 +512,8 @@ class MPCGuidance:
     def solve(self, y_e: float, z_e: float, theta_e: float, psi_e: float,
               ) -> tuple[tuple[float, ...], str, int]:
         """Build and solve (43) once with the configured back end: (U, status, iters).
-        Raises whatever the back end raises; :meth:`command` is the safe wrapper."""
+        Raises whatever the back end raises; [`command()`][auvlab.guidance.mpc.MPCGuidance.command]
+        is the safe wrapper."""
         if not all(math.isfinite(v) for v in (y_e, z_e, theta_e, psi_e)):
             raise SolverError(f"non-finite MPC state {(y_e, z_e, theta_e, psi_e)}")
         if self.backend == "fast":

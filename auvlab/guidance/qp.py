@@ -1,7 +1,7 @@
 """QP back ends for the MPC guidance law: the box-constrained QP (43).
 
 With the box (36)-(37) and the stability conditions (40) written as bounds on the first
-move (see :func:`auvlab.guidance.mpc.move_bounds`), problem (43) is
+move (see [`auvlab.guidance.mpc.move_bounds()`][auvlab.guidance.mpc.move_bounds]), problem (43) is
 
     minimise   U^T E U + 2 F^T U     subject to   lo <= U <= hi,
 
@@ -9,14 +9,17 @@ with E symmetric positive definite (E = Theta^T Qbar Theta + Rbar, Rbar > 0). It
 strictly convex, so it has exactly one minimiser, and two exact solvers must agree on it to
 round-off. Two back ends are offered:
 
-* :func:`solve_box_qp` - a primal active-set method written with plain loops over Python
+* [`solve_box_qp()`][auvlab.guidance.qp.solve_box_qp] - a primal active-set method written with
+plain loops over Python
   floats (no numpy), so that it ports line by line to C. It terminates exactly at the KKT
   point (the last iterate is the solution of a linear system on the final active set) and
   checks the KKT residual before it reports ``"optimal"``.
-* :class:`CvxpyBoxQP` - the readable reference: a cvxpy problem built once with
+* [`CvxpyBoxQP`][auvlab.guidance.qp.CvxpyBoxQP] - the readable reference: a cvxpy problem built once
+with
   ``cp.Parameter``s (DPP-compliant), re-solved with new data every step.
 
-Both return a :class:`QPResult` carrying the solution, status, iteration count and the
+Both return a [`QPResult`][auvlab.guidance.qp.QPResult] carrying the solution, status, iteration
+count and the
 wall time of the solve.
 """
 
@@ -52,7 +55,8 @@ class QPResult:
         iterations: active-set iterations (one per linear solve on a working set) for the
             fast solver; the solver's iteration count for cvxpy.
         solve_time: wall time of the solve in seconds.
-        kkt_residual: scaled KKT residual of ``x`` (see :func:`kkt_residual`).
+        kkt_residual: scaled KKT residual of ``x``
+            (see [`kkt_residual()`][auvlab.guidance.qp.kkt_residual]).
     """
 
     x: tuple[float, ...]
@@ -152,7 +156,8 @@ def _kkt_residual(E: Sequence[Sequence[float]], F: Sequence[float], lo: Sequence
 
 def _kkt_from_gradient(g: Sequence[float], scale: float, lo: Sequence[float],
                        hi: Sequence[float], x: Sequence[float]) -> float:
-    """The KKT residual of :func:`kkt_residual` given g = E x + F and its scale."""
+    """The KKT residual of [`kkt_residual()`][auvlab.guidance.qp.kkt_residual] given g = E x + F and
+    its scale."""
     worst = 0.0
     for i in range(len(x)):
         xi = x[i]
@@ -185,7 +190,8 @@ def solve_box_qp(E: Any, F: Any, lo: Any, hi: Any, *, x0: Any = None,
                  max_iter: int | None = None, tol: float = 1e-9) -> QPResult:
     """Exact minimiser of U^T E U + 2 F^T U subject to lo <= U <= hi (E SPD), eq. (43).
 
-    Converts the data to lists of floats, runs :func:`active_set_box_qp` and times it.
+    Converts the data to lists of floats, runs
+    [`active_set_box_qp()`][auvlab.guidance.qp.active_set_box_qp] and times it.
     See there for the algorithm.
 
     Args:
@@ -346,7 +352,8 @@ class CvxpyBoxQP:
         minimise  sum_squares(Lt @ U) + 2 F @ U   s.t.  lo <= U <= hi
 
     (U^T E U = ||L^T U||^2). ``Lt``, ``F``, ``lo`` and ``hi`` are Parameters; each
-    :meth:`solve` sets their values and re-solves, so cvxpy canonicalises only once.
+    [`solve()`][auvlab.guidance.qp.CvxpyBoxQP.solve] sets their values and re-solves, so cvxpy
+    canonicalises only once.
     Infinite bounds are replaced by +-1e6.
 
     Args:

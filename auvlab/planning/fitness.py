@@ -13,11 +13,11 @@ omega = 0, d_omega, ..., 1 on every segment (N_s / d_omega + 1 points, knots cou
 * N2 -- samples whose curvature exceeds c_max.
 
 All arithmetic uses the spline code the path follower uses, vectorised over any leading
-batch axes. The samples come from :func:`~auvlab.planning.spline.sample_linear`, i.e.
+batch axes. The samples come from [`sample_linear()`][auvlab.planning.spline.sample_linear], i.e.
 ``sample_batch(spline_coefficients(P))`` precomputed as one matrix per derivative order
 (the spline is linear in its waypoints; the matrices are built by those two functions and
 the tests check both routes agree), and the curvature from
-:func:`~auvlab.planning.spline.curvature`. ``reference=True`` takes the direct route.
+[`curvature()`][auvlab.planning.spline.curvature]. ``reference=True`` takes the direct route.
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def evaluate_paths(waypoints: ArrayLike, seabed: Seabed, d_omega: float = 0.02,
     """Fitness (14) of every path in a batch of waypoint sets (..., N_s + 1, 3).
 
     No loop over paths: the whole swarm is one array computation. ``planar`` and
-    ``reference`` as in :func:`sample_paths`.
+    ``reference`` as in [`sample_paths()`][auvlab.planning.fitness.sample_paths].
     """
     pos, kappa = sample_paths(waypoints, d_omega, planar=planar, reference=reference)
     return score_samples(pos, kappa, seabed, c_max, clearance)

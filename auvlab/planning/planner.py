@@ -1,7 +1,7 @@
 """IPSO-SP path planning (Sec. 2.3): encode (12)-(13), optimise (9)-(11) on fitness (14),
 re-check the winner densely.
 
-:func:`plan_path` is the one entry point the rest of auvlab needs::
+[`plan_path()`][auvlab.planning.planner.plan_path] is the one entry point the rest of auvlab needs::
 
     result = plan_path(PlannerSettings(), seed=0)
     result.waypoints          # (N_s + 1, 3), endpoints included
@@ -183,7 +183,8 @@ class PlanBatch:
 
 def plan_many(settings: PlannerSettings, seeds: Sequence[int],
               progress: Callable[[int, PlanResult], None] | None = None) -> PlanBatch:
-    """Run :func:`plan_path` for every seed; ``progress(i, result)`` after each run."""
+    """Run [`plan_path()`][auvlab.planning.planner.plan_path] for every seed;
+    ``progress(i, result)`` after each run."""
     seeds = list(seeds)
     if not seeds:
         raise ParameterError("seeds", seeds, "at least one seed")

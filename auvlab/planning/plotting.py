@@ -30,7 +30,7 @@ def _grid(settings: PlannerSettings, results: Sequence[PlanResult], n: int = 121
 
 def plot_plans(results: Sequence[PlanResult], settings: PlannerSettings,
                title: str | None = None, highlight: PlanResult | None = None) -> Figure:
-    """Figure of ``results`` (e.g. the runs of :func:`~auvlab.planning.planner.plan_many`).
+    """Figure of ``results`` (e.g. the runs of [`plan_many()`][auvlab.planning.planner.plan_many]).
 
     ``highlight`` (default: the lowest fitness) is drawn thicker and labelled.
     """

@@ -3,11 +3,14 @@ with Steps 1-9 of Sec. 2.3.3.
 
 The pieces are pure functions so they can be checked by hand:
 
-* :func:`velocity_update` -- eq. (9) with the V_max clamp, random factors passed in;
-* :func:`roulette_probabilities` -- eq. (10); :func:`roulette_pick` draws from them;
-* :func:`crossover` -- eq. (11) on adjacent pairs.
+* [`velocity_update()`][auvlab.planning.pso.velocity_update] -- eq. (9) with the V_max clamp, random
+factors passed in;
+* [`roulette_probabilities()`][auvlab.planning.pso.roulette_probabilities] -- eq. (10);
+[`roulette_pick()`][auvlab.planning.pso.roulette_pick] draws from them;
+* [`crossover()`][auvlab.planning.pso.crossover] -- eq. (11) on adjacent pairs.
 
-:func:`run_pso` and :func:`run_ipso` minimise any batch objective ``f(X) -> fitness``
+[`run_pso()`][auvlab.planning.pso.run_pso] and [`run_ipso()`][auvlab.planning.pso.run_ipso] minimise
+any batch objective ``f(X) -> fitness``
 (X of shape (n, D)); the planner passes eq. (14). Every random number comes from the
 ``numpy.random.Generator`` handed in, so a seed fixes the whole run.
 

@@ -1,8 +1,9 @@
 """Settings of the IPSO-SP planner (Sec. 2.3.3 Step 1, values of Sec. 5.1), validated.
 
 Every field is checked when the object is built, so a bad value stops before any work with
-a :class:`~auvlab.errors.ParameterError` naming the field and the accepted range.
-:func:`settings_from_mapping` reads overrides (e.g. a TOML table); unknown keys are errors.
+a [`ParameterError`][auvlab.errors.ParameterError] naming the field and the accepted range.
+[`settings_from_mapping()`][auvlab.planning.settings.settings_from_mapping] reads overrides
+(e.g. a TOML table); unknown keys are errors.
 """
 
 from __future__ import annotations

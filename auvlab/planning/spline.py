@@ -6,8 +6,11 @@ the tridiagonal system (8) (natural end conditions (7)), the coefficients follow
 
 A point on the path is addressed by the global parameter ``sigma = k + omega`` in
 [0, N_s]; everything here accepts scalar or array ``sigma``. The same code serves the
-planner (whole swarms of waypoint sets at once, :func:`spline_coefficients` and
-:func:`sample_batch`) and path following (:class:`NaturalCubicSpline`).
+planner
+(whole swarms of waypoint sets at once,
+[`spline_coefficients()`][auvlab.planning.spline.spline_coefficients] and
+[`sample_batch()`][auvlab.planning.spline.sample_batch]) and path following
+([`NaturalCubicSpline`][auvlab.planning.spline.NaturalCubicSpline]).
 """
 
 from __future__ import annotations
@@ -116,7 +119,8 @@ def sample_batch(coeffs: ArrayLike, d_omega: float, orders: tuple[int, ...] = (0
     shared knots counted once.
 
     Args:
-        coeffs: shape (..., N_s, 4, dim) from :func:`spline_coefficients`.
+        coeffs: shape (..., N_s, 4, dim) from
+            [`spline_coefficients()`][auvlab.planning.spline.spline_coefficients].
         d_omega: sampling interval of omega (the paper's 0.02).
         orders: which derivatives to return (0 = position).
 
@@ -262,7 +266,8 @@ def _sampling_matrices(n_segments: int, d_omega: float, orders: tuple[int, ...])
 
 def sampling_matrices(n_segments: int, d_omega: float,
                       orders: tuple[int, ...] = (0, 1, 2)) -> FloatArray:
-    """The sampling of :func:`sample_batch` as matrices acting on the waypoints.
+    """The sampling of [`sample_batch()`][auvlab.planning.spline.sample_batch] as matrices acting on
+    the waypoints.
 
     The natural spline (4), (8) is linear in the waypoints, so the samples of every order
     are ``S[order] @ points``: ``sample_batch(spline_coefficients(P), d_omega, orders)[i]``
@@ -282,7 +287,8 @@ def sampling_matrices(n_segments: int, d_omega: float,
 def sample_linear(points: ArrayLike, d_omega: float, orders: tuple[int, ...] = (0, 1, 2),
                   ) -> list[FloatArray]:
     """Same result as ``sample_batch(spline_coefficients(points), d_omega, orders)``,
-    computed with :func:`sampling_matrices`; shapes (..., N_s / d_omega + 1, dim)."""
+    computed with [`sampling_matrices()`][auvlab.planning.spline.sampling_matrices]; shapes
+    (..., N_s / d_omega + 1, dim)."""
     p = np.asarray(points, dtype=float)
     mats = sampling_matrices(p.shape[-2] - 1, d_omega, orders)
     return [m @ p for m in mats]

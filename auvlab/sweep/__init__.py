@@ -4,10 +4,10 @@
 >>> spec = default_spec(samples=8, seed=1)                    # doctest: +SKIP
 >>> outcome = run_sweep(spec, "results/sweep", backend=make_backend(2))  # doctest: +SKIP
 
-Modules: :mod:`~auvlab.sweep.spec` (definition, TOML), :mod:`~auvlab.sweep.cases`
-(samples, case ids), :mod:`~auvlab.sweep.worker` (one case), :mod:`~auvlab.sweep.backends`
-(serial, process pool, Dask), :mod:`~auvlab.sweep.table` (CSV),
-:mod:`~auvlab.sweep.engine` (resumable runs), :mod:`~auvlab.sweep.report` (summary,
+Modules: [`spec`][auvlab.sweep.spec] (definition, TOML), [`cases`][auvlab.sweep.cases]
+(samples, case ids), [`worker`][auvlab.sweep.worker] (one case), [`backends`][auvlab.sweep.backends]
+(serial, process pool, Dask), [`table`][auvlab.sweep.table] (CSV),
+[`engine`][auvlab.sweep.engine] (resumable runs), [`report`][auvlab.sweep.report] (summary,
 figures). See docs/sweep.md.
 """
 

@@ -1,9 +1,9 @@
 """Where cases run: in this process, on a local process pool, or on a Dask cluster.
 
-A backend maps :func:`~auvlab.sweep.worker.execute_case` over cases and yields the
+A backend maps [`execute_case()`][auvlab.sweep.worker.execute_case] over cases and yields the
 results in completion order; the table is ordered by case afterwards, so every backend
 gives the same table. Dask (``pip install auvlab[dask]``) is imported only by
-:class:`DaskBackend`.
+[`DaskBackend`][auvlab.sweep.backends.DaskBackend].
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class SerialBackend:
 
 
 class ProcessBackend:
-    """A local :class:`concurrent.futures.ProcessPoolExecutor` (default: all cores).
+    """A local `concurrent.futures.ProcessPoolExecutor` (default: all cores).
 
     At most ``2 * workers`` cases are in flight, so an interruption loses only those.
     """
@@ -76,7 +76,7 @@ class ProcessBackend:
 
 class DaskBackend:
     """A Dask distributed cluster: the scheduler at ``address``, or, with ``address=None``,
-    a :class:`distributed.LocalCluster` started for the sweep and closed after it."""
+    a `distributed.LocalCluster` started for the sweep and closed after it."""
 
     def __init__(self, address: str | None = None, n_workers: int | None = None,
                  processes: bool = True) -> None:

@@ -1,4 +1,4 @@
-"""Expanding a :class:`~auvlab.sweep.spec.SweepSpec` into cases, each a Scenario.
+"""Expanding a [`SweepSpec`][auvlab.sweep.spec.SweepSpec] into cases, each a Scenario.
 
 Environments ("settings") come first: the points of a grid, or ``samples`` random draws.
 Random draws are reproducible from ``(sweep seed, sample index, parameter name)`` alone --

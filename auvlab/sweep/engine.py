@@ -3,7 +3,7 @@
 ``run_sweep(spec, out)`` writes
 
 * ``out/sweep.csv`` -- one row per finished case, in case order (see
-  :mod:`auvlab.sweep.table`); rewritten atomically after every finished case, so an
+  [`auvlab.sweep.table`][auvlab.sweep.table]); rewritten atomically after every finished case, so an
   interruption loses at most the cases that were running;
 * ``out/timing.csv`` -- wall times per case (kept out of sweep.csv, which is
   byte-identical for the same definition whatever the backend or history);
@@ -14,7 +14,7 @@ Resuming: rows already in ``sweep.csv`` whose ``case_id`` belongs to the sweep a
 and not recomputed (failed ones too, unless ``retry_failed``). Rows whose id is *not*
 part of the sweep -- the definition, base scenario, metric settings or package version
 changed -- are never reused: they are moved to ``out/sweep.stale.csv`` and counted in
-:attr:`SweepOutcome.stale`.
+[`SweepOutcome.stale`][auvlab.sweep.engine.SweepOutcome.stale].
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ class SweepProgress:
 
 @dataclass(frozen=True)
 class SweepOutcome:
-    """What :func:`run_sweep` did."""
+    """What [`run_sweep()`][auvlab.sweep.engine.run_sweep] did."""
 
     rows: list[dict[str, str]]  # the table, in case order
     csv_path: Path
@@ -90,7 +90,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
         out: the folder to write into (created).
         backend: where to run (default: serially in this process).
         evaluate: the case runner, ``evaluate(case) -> {column: value}``; the default
-            simulates and computes :func:`auvlab.metrics.case_metrics`. Must be a
+            simulates and computes [`auvlab.metrics.case_metrics()`][auvlab.metrics.case_metrics].
+            Must be a
             module-level function for process and Dask backends.
         progress: called after each finished case (and once before the first).
         retry_failed: recompute cases recorded as failed.

@@ -2,7 +2,8 @@
 
 Statistics use the ``ok`` rows with a finite value. The paired reduction of a metric is,
 for each environment (``setting_id``) run with both variants,
-``reduction_percent(mpc, los) = 100 (1 - mpc / los)`` (:mod:`auvlab.metrics`), summarised
+``reduction_percent(mpc, los) = 100 (1 - mpc / los)`` ([`auvlab.metrics`][auvlab.metrics]),
+summarised
 by its median and IQR over environments, with the share of environments where MPC is lower.
 """
 

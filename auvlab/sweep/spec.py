@@ -1,8 +1,10 @@
 """What a sweep is: parameter axes, guidance variants, run and metric settings.
 
-A :class:`SweepSpec` is built from a mapping (a TOML file, :func:`load_sweep`) or with
-:func:`default_spec`; everything is validated when it is built, so a bad range fails with a
-:class:`~auvlab.errors.ParameterError` naming the key before any simulation starts.
+A [`SweepSpec`][auvlab.sweep.spec.SweepSpec] is built from a mapping
+(a TOML file, [`load_sweep()`][auvlab.sweep.spec.load_sweep]) or with
+[`default_spec()`][auvlab.sweep.spec.default_spec]; everything is validated when it is built, so a
+bad range fails with a
+[`ParameterError`][auvlab.errors.ParameterError] naming the key before any simulation starts.
 
 Each parameter of a scenario section (``waves``, ``plant``, ``gains``, ``run``,
 ``initial``, ``vehicle``) is given as
@@ -95,7 +97,8 @@ class GuidanceVariant:
 
 @dataclass(frozen=True)
 class MetricSettings:
-    """Arguments of :func:`auvlab.metrics.case_metrics` used for every case."""
+    """Arguments of [`auvlab.metrics.case_metrics()`][auvlab.metrics.case_metrics] used for every
+    case."""
 
     window: tuple[float, float] | None = (20.0, math.inf)  # s; None = whole run
     band: float = 0.1  # m
@@ -135,7 +138,8 @@ DEFAULT_VARIANTS: tuple[GuidanceVariant, ...] = (
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep definition; :func:`auvlab.sweep.cases.build_cases` expands it."""
+    """A validated sweep definition;
+    [`auvlab.sweep.cases.build_cases()`][auvlab.sweep.cases.build_cases] expands it."""
 
     axes: tuple[Axis, ...]
     variants: tuple[GuidanceVariant, ...] = DEFAULT_VARIANTS

@@ -3,7 +3,8 @@
 Rows are ``dict[str, str]`` both when fresh and when read back, so a resumed sweep and a
 fresh one produce the same bytes. Floats are written with ``repr`` (shortest round-trip
 form; ``nan``/``inf`` as such), booleans as ``true``/``false``, "not applicable" as an
-empty cell. Columns, in order: :data:`ID_COLUMNS`, the parameter columns, ``status``,
+empty cell. Columns, in order: [`ID_COLUMNS`][auvlab.sweep.table.ID_COLUMNS], the parameter columns,
+``status``,
 ``error``, then the outputs (run facts, metrics) in the order the first case that has
 them returned them.
 """
@@ -86,7 +87,8 @@ def write_rows(path: str | Path, rows: Sequence[Mapping[str, str]],
 
 
 def read_rows(path: str | Path) -> list[dict[str, str]]:
-    """Rows of a table written by :func:`write_rows`, empty cells left out; [] if absent."""
+    """Rows of a table written by [`write_rows()`][auvlab.sweep.table.write_rows], empty cells left
+    out; [] if absent."""
     path = Path(path)
     if not path.is_file():
         return []

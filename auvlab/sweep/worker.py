@@ -1,7 +1,9 @@
-"""What runs on a worker: one case in, one :class:`CaseResult` out.
+"""What runs on a worker: one case in, one [`CaseResult`][auvlab.sweep.worker.CaseResult] out.
 
-:func:`execute_case` wraps an *evaluator* -- by default :func:`simulate_case`, which runs
-the closed loop and :func:`auvlab.metrics.case_metrics` -- and turns any exception into
+[`execute_case()`][auvlab.sweep.worker.execute_case] wraps an *evaluator* -- by default
+[`simulate_case()`][auvlab.sweep.worker.simulate_case], which runs
+the closed loop and [`auvlab.metrics.case_metrics()`][auvlab.metrics.case_metrics] -- and turns any
+exception into
 an ``error`` result carrying the message, so a failed case is recorded, never dropped.
 Both are module-level functions so that process pools and Dask can ship them.
 """

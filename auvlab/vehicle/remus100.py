@@ -2,11 +2,12 @@
 
 Two models live here:
 
-* :class:`NominalModel` is eq. (18): decoupled first-order channels
+* [`NominalModel`][auvlab.vehicle.remus100.NominalModel] is eq. (18): decoupled first-order channels
   ``u_r' = F_u u_r + F_X X_tau + d_u`` ... ``r' = F_r r + F_N k_delta delta_r + d_r``.
   The ADSMC controllers are designed on it, and it is also a plant option
   (``plant.model = "nominal"``: d = 0, the "exact model").
-* :class:`CoupledPlant` is the vehicle the controllers actually fly: Prestero's 5-DOF
+* [`CoupledPlant`][auvlab.vehicle.remus100.CoupledPlant] is the vehicle the controllers actually
+fly: Prestero's 5-DOF
   equations with the rigid-body Coriolis terms of a body whose centre of gravity sits
   z_g below the centre of buoyancy, the added-mass coupling (X_wq, X_vr, Y_rdot, ...),
   body lift and Munk moments (Y_uv, M_uw, N_uv, ...), fin lift forces (Y_uudr, Z_uuds)

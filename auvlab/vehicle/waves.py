@@ -3,7 +3,7 @@
 The paper (Sec. 3.1, eq. 15) adds a wave velocity v_w = [u_w, v_w, w_w] in {I} to the
 vehicle's position rate, bounded by |v_w| <= v_w_bar; Sec. 5.3 says only "wave height 1 m".
 Everything else (period, direction, spectrum, depth) is this package's choice, set by
-:class:`auvlab.params.WaveSettings` and explained in docs/waves.md.
+[`auvlab.params.WaveSettings`][auvlab.params.WaveSettings] and explained in docs/waves.md.
 
 Frame: {I} with xi, eta horizontal and zeta = depth, positive DOWN. A long-crested sea of
 N components travelling TO the direction beta (from the xi axis toward eta) has
@@ -41,7 +41,7 @@ from auvlab.params import GRAVITY, WaveSettings
 
 FloatArray = NDArray[np.float64]
 
-#: Discretisations of an irregular sea, see :func:`wave_components`.
+#: Discretisations of an irregular sea, see `wave_components()`.
 BINNINGS: tuple[str, ...] = ("equal-area", "equal-spacing")
 
 # Equal-spacing bins cover the spectrum between these energy quantiles.
@@ -129,7 +129,8 @@ def jonswap(omega: ArrayLike, hs: float, tp: float, gamma: float = 3.3) -> Float
 
     A_gamma is DNV's normalisation that keeps the zeroth moment close to Hs^2 / 16 (within
     about 1 % for 1 <= gamma <= 7); gamma = 1 is Pierson-Moskowitz. The components built by
-    :func:`wave_components` use this shape but are scaled to Hs^2 / 16 exactly.
+    [`wave_components()`][auvlab.vehicle.waves.wave_components] use this shape but are scaled to
+    Hs^2 / 16 exactly.
     """
     w = np.asarray(omega, dtype=float)
     wp = 2.0 * math.pi / tp
@@ -163,7 +164,8 @@ def _energy_quantile(q: FloatArray, settings: WaveSettings) -> FloatArray:
 # --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class WaveComponents:
-    """The sinusoids of a long-crested sea: everything :class:`WaveField` (and the C FMU)
+    """The sinusoids of a long-crested sea: everything [`WaveField`][auvlab.vehicle.waves.WaveField]
+    (and the C FMU)
     needs. Tuples, so the record is immutable, hashable and comparable.
 
     amplitude a_i (m), omega omega_i (rad/s), wavenumber k_i (rad/m), phase phi_i (rad);
@@ -259,7 +261,8 @@ _ZERO = (0.0, 0.0, 0.0)
 
 
 class WaveField:
-    """Linear (Airy) wave kinematics of a set of :class:`WaveComponents`.
+    """Linear (Airy) wave kinematics of a set of
+    [`WaveComponents`][auvlab.vehicle.waves.WaveComponents].
 
     ``velocity`` is the hot path (4 calls per RK4 step): plain-float math for zero or one
     component, one vectorised numpy pass over the components otherwise.
@@ -294,7 +297,8 @@ class WaveField:
     @classmethod
     def from_settings(cls, settings: WaveSettings, *, binning: str = "equal-area",
                       ) -> WaveField:
-        """The field of ``settings`` (see :func:`wave_components`)."""
+        """The field of ``settings``
+        (see [`wave_components()`][auvlab.vehicle.waves.wave_components])."""
         return cls(wave_components(settings, binning=binning))
 
     @property
@@ -345,7 +349,8 @@ class WaveField:
 
     def velocity_many(self, t: ArrayLike, xi: ArrayLike, eta: ArrayLike, zeta: ArrayLike,
                       ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """:meth:`velocity` over arrays (broadcast together); returns (u_w, v_w, w_w)."""
+        """[`velocity()`][auvlab.vehicle.waves.WaveField.velocity] over arrays (broadcast together);
+        returns (u_w, v_w, w_w)."""
         tt, x, y, z = np.broadcast_arrays(*(np.asarray(v, dtype=float)
                                             for v in (t, xi, eta, zeta)))
         z = np.clip(z, 0.0, self._depth)
