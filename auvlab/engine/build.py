@@ -1,0 +1,179 @@
+"""Building the compiled closed loop behind ``--engine c`` and caching it.
+
+The library is compiled from the FMU's own model core (``closed_loop.c`` with
+``boxqp.c``, paper eqs. (1)-(55) in C, see [`auvlab.fmu.closed_loop`][auvlab.fmu.closed_loop])
+and the small driver ``engine_run.c`` that runs a whole case, all from
+``auvlab/fmu_sources/``, plus the generated ``model_vars.h`` of a closed-loop variable
+table with fixed array capacities (waypoints and wave components; the smallest power of
+two >= 16 / >= 64 that holds the scenario, so one library serves nearly every case).
+
+Cache. The library lives in ``<cache>/engine/<key>/libauvlab_engine<ext>``, where
+``<cache>`` is ``$AUVLAB_CACHE_DIR``, else ``$XDG_CACHE_HOME/auvlab``, else
+``~/.cache/auvlab``, and ``<key>`` is a hash of every source text, the generated header,
+the compiler (resolved path, size, modification time) and the flags. A build compiles
+into a temporary file in the key's folder and renames it into place, so two processes
+building at once, or a build killed half-way, never leave a partial library behind.
+
+Compiler: ``$CC`` when set (it must exist: ``CC=/nonexistent`` means "no compiler"),
+otherwise ``cc``, then ``gcc``; the flags are the FMU's (``-O2 -std=c99
+-ffp-contract=off -fvisibility=hidden``, ``-lm``), so the numbers are the FMU's.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+#: Source files of the library, from auvlab/fmu_sources/ (the FMU's core and the driver).
+SOURCES: tuple[str, ...] = ("engine_run.c", "closed_loop.c", "boxqp.c", "boxqp.h",
+                            "model_api.h")
+#: Translation units compiled (closed_loop.c is included by engine_run.c).
+UNITS: tuple[str, ...] = ("engine_run.c", "boxqp.c")
+FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off",
+                          "-fvisibility=hidden", "-Wall", "-Wextra")
+LIBS: tuple[str, ...] = ("-lm",)
+#: Bumped when the Python side changes how it calls the library.
+ABI = 1
+CACHE_ENV = "AUVLAB_CACHE_DIR"
+MIN_PATH_CAPACITY = 16
+MIN_WAVE_CAPACITY = 64
+
+
+class EngineUnavailableError(RuntimeError):
+    """The C engine cannot be built or loaded here; the message says why (one line)."""
+
+
+@dataclass(frozen=True)
+class BuildPlan:
+    """What one library is made of: sources, flags, compiler and its cache location."""
+
+    capacities: tuple[int, int]
+    texts: dict[str, str]
+    compiler: tuple[str, ...]
+    key: str
+    library: Path
+
+
+def cache_dir() -> Path:
+    """The cache root (``$AUVLAB_CACHE_DIR``, ``$XDG_CACHE_HOME/auvlab`` or
+    ``~/.cache/auvlab``)."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "auvlab"
+
+
+def find_c_compiler() -> tuple[str, ...]:
+    """The compiler command: ``$CC`` if set (it must exist), else ``cc``, else ``gcc``.
+
+    Raises:
+        EngineUnavailableError: no usable compiler.
+    """
+    cc = os.environ.get("CC")
+    if cc is not None and cc.strip():
+        parts = shlex.split(cc)
+        exe = shutil.which(parts[0])
+        if exe is None:
+            raise EngineUnavailableError(f"the C compiler CC={cc} was not found")
+        return (exe, *parts[1:])
+    for name in ("cc", "gcc"):
+        exe = shutil.which(name)
+        if exe:
+            return (exe,)
+    raise EngineUnavailableError("no C compiler found (set CC, or install cc/gcc)")
+
+
+def library_suffix() -> str:
+    return {"Darwin": ".dylib", "Windows": ".dll"}.get(platform.system(), ".so")
+
+
+def capacities_for(n_waypoints: int, n_waves: int) -> tuple[int, int]:
+    """Array capacities of the library that runs a scenario with these sizes."""
+    def bucket(n: int, minimum: int) -> int:
+        cap = minimum
+        while cap < n:
+            cap *= 2
+        return cap
+    return bucket(n_waypoints, MIN_PATH_CAPACITY), bucket(n_waves, MIN_WAVE_CAPACITY)
+
+
+def _header(capacities: tuple[int, int]) -> str:
+    from auvlab.fmu.build import vars_header
+    from auvlab.fmu.closed_loop import closed_loop_spec, closed_loop_variables
+    from auvlab.params import Scenario
+
+    sc = Scenario()
+    spec = closed_loop_spec(sc)
+    spec = replace(spec, variables=closed_loop_variables(
+        sc, path_capacity=capacities[0], wave_capacity=capacities[1]))
+    return vars_header(spec, "{auvlab-engine}")
+
+
+def plan_build(capacities: tuple[int, int]) -> BuildPlan:
+    """The sources, compiler and cache path of the library with ``capacities``.
+
+    Raises:
+        EngineUnavailableError: no compiler, or a source file is missing.
+    """
+    from auvlab.fmu.build import sources_dir
+
+    src = sources_dir()
+    texts: dict[str, str] = {}
+    for name in SOURCES:
+        path = src / name
+        if not path.is_file():
+            raise EngineUnavailableError(f"C source {path} is missing")
+        texts[name] = path.read_text()
+    texts["model_vars.h"] = _header(capacities)
+    compiler = find_c_compiler()
+    st = os.stat(compiler[0])
+    h = hashlib.sha256()
+    h.update(f"abi {ABI}\n{sys.platform} {platform.machine()}\n".encode())
+    h.update(("compiler " + " ".join(compiler) + f" {st.st_size} {st.st_mtime_ns}\n").encode())
+    h.update(("flags " + " ".join(FLAGS + LIBS) + "\n").encode())
+    for name in sorted(texts):
+        h.update(f"--{name}--\n".encode())
+        h.update(texts[name].encode())
+    key = h.hexdigest()[:24]
+    lib = cache_dir() / "engine" / key / f"libauvlab_engine{library_suffix()}"
+    return BuildPlan(capacities, texts, compiler, key, lib)
+
+
+def build_library(plan: BuildPlan) -> Path:
+    """Compile ``plan`` into its cache path (atomically) unless it is already there.
+
+    Raises:
+        EngineUnavailableError: the folder is not writable or the compiler failed.
+    """
+    if plan.library.is_file():
+        return plan.library
+    folder = plan.library.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix="auvlab-engine-") as tmp:
+            for name, text in plan.texts.items():
+                Path(tmp, name).write_text(text)
+            fd, out = tempfile.mkstemp(dir=folder, prefix=".build-", suffix=".tmp")
+            os.close(fd)
+            try:
+                cmd = [*plan.compiler, *FLAGS, f"-I{tmp}",
+                       *(str(Path(tmp, u)) for u in UNITS), "-o", out, *LIBS]
+                proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+                if proc.returncode != 0:
+                    first = (proc.stderr.strip().splitlines() or ["(no output)"])[0]
+                    raise EngineUnavailableError(f"compiling the C engine failed: {first}")
+                os.chmod(out, 0o755)
+                os.replace(out, plan.library)
+            finally:
+                Path(out).unlink(missing_ok=True)
+    except OSError as exc:
+        raise EngineUnavailableError(f"cannot build the C engine in {folder}: {exc}") from exc
+    return plan.library

@@ -1,0 +1,180 @@
+"""The compiled closed loop, loaded in-process with ctypes, and one run on it.
+
+[`simulate_c()`][auvlab.engine.core.simulate_c] is
+[`auvlab.simulation.simulate()`][auvlab.simulation.simulate] on the C core of the FMU: the
+same cascade (spline (1)-(8), REMUS 100 (15)-(18), waves, Frenet errors (20)-(25),
+virtual target (26)-(30), LTV-MPC (31)-(43) or LOS, ADSMC (44)-(55), RK4 with the
+guidance command held over each T), the same stop rules (duration, path end, position
+error beyond 1 km, non-finite state) and the same
+[`Trajectory`][auvlab.trajectory.Trajectory] with the same ``meta``. Only ``qp_time``
+differs in meaning: the C core measures CPU time of the guidance step.
+
+Each process loads each library once ([`load_library()`][auvlab.engine.core.load_library]
+keeps a handle per array capacity), so the workers of a sweep pay for loading once.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from auvlab.engine.build import (
+    EngineUnavailableError,
+    build_library,
+    capacities_for,
+    plan_build,
+)
+from auvlab.params import Scenario
+from auvlab.planning.spline import NaturalCubicSpline
+from auvlab.trajectory import SIGNALS, Trajectory
+
+log = logging.getLogger(__name__)
+
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+_INT_P = ctypes.POINTER(ctypes.c_int)
+_MESSAGE_SIZE = 4096
+_REASONS = {0: "duration", 1: "path end"}
+
+
+class EngineError(RuntimeError):
+    """The C core refused a scenario (its message names the parameter)."""
+
+
+@dataclass
+class Library:
+    """A loaded engine library: its path, entry point and variable layout."""
+
+    path: Path
+    capacities: tuple[int, int]
+    entry: Callable[..., int]
+    counts: tuple[int, int, int]  # Real, Integer, Boolean values
+    out_index: np.ndarray  # index in the Real array of each of SIGNALS[1:]
+
+
+_LOADED: dict[tuple[int, int], Library] = {}
+
+
+def _table(scenario: Scenario, capacities: tuple[int, int]):  # -> list[Scalar]
+    from auvlab.fmu.closed_loop import MODEL_IDENTIFIER, closed_loop_variables
+    from auvlab.fmu.spec import ModelSpec, expand
+
+    variables = closed_loop_variables(scenario, path_capacity=capacities[0],
+                                      wave_capacity=capacities[1])
+    return expand(ModelSpec(MODEL_IDENTIFIER, "", (), variables))
+
+
+def load_library(capacities: tuple[int, int] = capacities_for(0, 0)) -> Library:
+    """The engine library with these array capacities, built on first use and loaded
+    once per process.
+
+    Raises:
+        EngineUnavailableError: it cannot be built (no compiler, compile error) or loaded.
+    """
+    lib = _LOADED.get(capacities)
+    if lib is not None:
+        return lib
+    plan = plan_build(capacities)
+    path = build_library(plan)
+    try:
+        cdll = ctypes.CDLL(str(path))
+        entry = cdll.auvlab_engine_run
+    except (OSError, AttributeError) as exc:
+        raise EngineUnavailableError(f"cannot load the C engine {path}: {exc}") from exc
+    entry.restype = ctypes.c_int
+    entry.argtypes = [_DOUBLE_P, ctypes.c_int, _INT_P, ctypes.c_int, _INT_P, ctypes.c_int,
+                      _INT_P, ctypes.c_int, ctypes.c_int, _DOUBLE_P, _INT_P, _DOUBLE_P,
+                      ctypes.c_char_p, ctypes.c_int]
+    scalars = _table(Scenario(), capacities)
+    counts = tuple(sum(1 for s in scalars if s.type == t) for t in ("Real", "Integer", "Boolean"))
+    real_index = {s.name: s.index for s in scalars if s.type == "Real"}
+    out_index = np.array([real_index[n] for n in SIGNALS[1:]], dtype=np.intc)
+    lib = Library(path, capacities, entry, counts, out_index)  # type: ignore[arg-type]
+    _LOADED[capacities] = lib
+    return lib
+
+
+def _values(scenario: Scenario, lib: Library) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    real = np.zeros(lib.counts[0])
+    integer = np.zeros(lib.counts[1], dtype=np.intc)
+    boolean = np.zeros(lib.counts[2], dtype=np.intc)
+    arrays = {"Real": real, "Integer": integer, "Boolean": boolean}
+    for s in _table(scenario, lib.capacities):
+        if s.causality == "parameter":
+            arrays[s.type][s.index] = s.start
+    return real, integer, boolean
+
+
+def _ptr(a: np.ndarray, kind: type) -> object:
+    return a.ctypes.data_as(ctypes.POINTER(kind))
+
+
+def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
+               progress: Callable[[float, float], None] | None = None) -> Trajectory:
+    """Run ``scenario`` on the compiled C core; the same result as
+    [`auvlab.simulation.simulate()`][auvlab.simulation.simulate] (to round-off).
+
+    Args:
+        scenario: the experiment.
+        path: only its length is used (``meta["path_length"]``); the C core builds the
+            spline (1)-(8) from ``scenario.path.waypoints`` itself.
+        progress: called once, as ``progress(t_end, duration)``, after the run (it takes
+            milliseconds).
+
+    Raises:
+        EngineUnavailableError: the library cannot be built or loaded here.
+        EngineError: the C core refused the scenario (message names the parameter).
+        ParameterError: the scenario exceeds the C core's limits (e.g. mpc.Nc > 16).
+    """
+    from auvlab.vehicle.waves import wave_components
+
+    run = scenario.run
+    n_waves = len(wave_components(scenario.waves)) if scenario.waves.kind != "none" else 0
+    lib = load_library(capacities_for(len(scenario.path.waypoints), n_waves))
+    real, integer, boolean = _values(scenario, lib)
+    T = run.guidance_period
+    n_steps = int(math.floor(run.duration / T + 1e-9))
+    width = len(SIGNALS)
+    rows = np.empty((n_steps + 1, width))
+    info = np.zeros(4, dtype=np.intc)
+    final = np.zeros(2)
+    message = ctypes.create_string_buffer(_MESSAGE_SIZE)
+    rc = lib.entry(_ptr(real, ctypes.c_double), real.size, _ptr(integer, ctypes.c_int),
+                   integer.size, _ptr(boolean, ctypes.c_int), boolean.size,
+                   _ptr(lib.out_index, ctypes.c_int), lib.out_index.size, n_steps + 1,
+                   _ptr(rows, ctypes.c_double), _ptr(info, ctypes.c_int),
+                   _ptr(final, ctypes.c_double), message, _MESSAGE_SIZE)
+    if rc == -1:
+        text = message.value.decode(errors="replace").strip() or "refused the scenario"
+        raise EngineError(f"C engine: {text}")
+    if rc != 0:
+        raise EngineUnavailableError(f"the C engine {lib.path} failed with code {rc}")
+    n, failures, reason, at_end = (int(x) for x in info)
+    if reason == 2:
+        stop_reason = f"diverged at t = {final[1]:.1f} s"
+    elif reason == 3:
+        stop_reason = f"diverged at t = {final[1]:.1f} s (non-finite state)"
+    else:
+        stop_reason = _REASONS[reason]
+    if reason in (2, 3):
+        log.warning("scenario %s %s", scenario.name, stop_reason)
+    if failures:
+        log.warning("scenario %s: %d guidance steps failed (previous command held)",
+                    scenario.name, failures)
+    data = rows[:n]
+    spline = path if path is not None else NaturalCubicSpline(scenario.path.waypoints)
+    reached = bool(at_end) or bool(final[0] >= len(scenario.path.waypoints) - 1)
+    meta = {
+        "scenario": scenario.name, "guidance": scenario.guidance.law,
+        "qp_failures": failures, "stop_reason": stop_reason,
+        "reached_path_end": reached, "final_time": float(data[-1, 0]) if n else 0.0,
+        "path_length": spline.length(),
+    }
+    if progress is not None and n:
+        progress(float(data[-1, 0]), run.duration)
+    return Trajectory({name: data[:, i].copy() for i, name in enumerate(SIGNALS)}, meta)
