@@ -1,0 +1,106 @@
+"""The exercise machinery: verdicts, tiered hints per diagnosed mistake, reveals, progress.
+
+A throw-away exercise ("_demo" style names are not allowed, so it is called
+``zz_core_demo``) is registered for these tests and removed afterwards.
+"""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from auvlab.errors import ParameterError
+from auvlab.teaching import check, core, hint, progress, reset_progress, store
+from auvlab.teaching.answers import as_array, call, match_sets
+
+
+@pytest.fixture()
+def demo():
+    @core.exercise("zz_core_demo", lesson=99, title="square a number",
+                   hints=("general 1", "general 2"),
+                   mistakes={"doubled": ("you doubled", "x * x, not x + x", "last one")})
+    def _check(answer):
+        value, bad = call(answer, "your function", 3.0)
+        if bad:
+            return bad
+        arr, bad = as_array(value, "the square")
+        if bad:
+            return bad
+        if float(arr) == 6.0:
+            return core.wrong("f(3) = 6, expected 9.", "doubled")
+        if float(arr) != 9.0:
+            return core.wrong(f"f(3) = {float(arr)}, expected 9.", "other")
+        return core.right("f(3) = 9.")
+
+    core.exercises()
+    yield "zz_core_demo"
+    core._REGISTRY.pop("zz_core_demo", None)
+
+
+def test_right_and_wrong_verdicts_record_attempts(demo):
+    wrong = check(demo, lambda x: x + x)
+    assert not wrong and wrong.mistake == "doubled"
+    assert "Hint 1/3: you doubled" in str(wrong) and 'hint("zz_core_demo", 2)' in str(wrong)
+    good = check(demo, lambda x: x * x)
+    assert good and str(good).startswith("[RIGHT]")
+    row = next(r for r in progress().rows if r.name == demo)
+    assert row.solved and row.attempts == 2 and row.status == "solved (2 attempts)"
+
+
+def test_hints_follow_the_last_mistake_and_tier_up(demo):
+    assert "general 1" in hint(demo)                      # nothing diagnosed yet
+    check(demo, lambda x: x + x)
+    assert "Hint 2/3" in hint(demo, 2) and "x * x" in hint(demo, 2)
+    last = hint(demo, 7)
+    assert "last one" in last and 'reveal("zz_core_demo")' in last
+    with pytest.raises(ParameterError, match="level"):
+        hint(demo, 0)
+
+
+def test_common_mistakes_get_their_own_hints(demo):
+    assert check(demo, "not a function").mistake == "not_callable"
+    assert check(demo, lambda x: 1 / 0).mistake == "raised"
+    assert check(demo, lambda x: float("nan")).mistake == "nan"
+    assert check(demo, lambda x: None).mistake == "none"
+    assert check(demo, lambda x: "nine").mistake == "not_numeric"
+    hints = {check(demo, a).hint for a in ("s", lambda x: 1 / 0, lambda x: float("nan"))}
+    assert len(hints) == 3
+
+
+def test_unknown_exercise_names_the_known_ones(demo):
+    with pytest.raises(ParameterError, match="zz_core_demo"):
+        check("no_such_exercise", 1)
+
+
+def test_progress_file_is_json_in_the_data_dir_and_survives_a_new_session(demo):
+    check(demo, lambda x: x * x)
+    path = store.progress_file()
+    assert str(path).startswith(os.environ["AUVLAB_DATA_DIR"])
+    data = json.loads(path.read_text())
+    assert data["exercises"][demo]["solved"] is True
+    store._MEMORY.clear()                                   # a new Python session
+    assert next(r for r in progress().rows if r.name == demo).solved
+    reset_progress()
+    assert not next(r for r in progress().rows if r.name == demo).attempts
+
+
+def test_an_unwritable_data_dir_keeps_progress_for_the_session(demo, tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    monkeypatch.setenv("AUVLAB_DATA_DIR", str(blocker / "sub"))  # a folder under a file
+    assert check(demo, lambda x: x * x)
+    assert next(r for r in progress().rows if r.name == demo).solved
+
+
+def test_a_corrupt_progress_file_starts_afresh(demo):
+    store.progress_file().parent.mkdir(parents=True, exist_ok=True)
+    store.progress_file().write_text("{not json")
+    assert check(demo, lambda x: x * x)
+    assert json.loads(store.progress_file().read_text())["exercises"][demo]["solved"]
+
+
+def test_match_sets_pairs_in_any_order():
+    assert match_sets(np.array([1, 2, 3j]), np.array([3j, 1, 2])) == 0.0
+    assert match_sets(np.array([1.0]), np.array([1.0, 2.0])) == float("inf")
+    assert match_sets(np.array([1.1]), np.array([1.0])) == pytest.approx(0.05)
