@@ -1,7 +1,8 @@
 """Figures in the layout of the paper's Fig. 3 and Fig. 4, panels (a)-(r).
 
 Built with matplotlib's object API (no pyplot state, no ``show``): callers save them with
-[`auvlab.io.save_figure()`][auvlab.io.save_figure].
+[`auvlab.io.save_figure()`][auvlab.io.save_figure]. Margins and gaps are fixed fractions of
+the figure (no constrained layout: its solver was about half the cost of saving a figure).
 """
 
 from __future__ import annotations
@@ -40,8 +41,9 @@ def case_figure(trajectories: Mapping[str, Trajectory], path: NaturalCubicSpline
                 title: str = "") -> Figure:
     """Fig. 3/4-style figure: (a) 3-D view, (b) horizontal plane, (c) vertical plane
     (depth along track), then the 15 time series (d)-(r), every case overlaid."""
-    fig = Figure(figsize=(16, 19), constrained_layout=True)
-    grid = fig.add_gridspec(6, 3)
+    fig = Figure(figsize=(16, 19))
+    grid = fig.add_gridspec(6, 3, left=0.05, right=0.985, bottom=0.03,
+                            top=0.955 if title else 0.975, wspace=0.24, hspace=0.42)
     sig = np.linspace(0.0, path.sigma_end, 400)
     ref = path.position(sig)
     labels = list(trajectories)
@@ -83,7 +85,9 @@ def case_figure(trajectories: Mapping[str, Trajectory], path: NaturalCubicSpline
 
 def rudder_bar_figure(stats: Mapping[str, Mapping[str, float]], title: str = "") -> Figure:
     """Bar chart of the rudder mean square and integral of square per case."""
-    fig = Figure(figsize=(10, 4), constrained_layout=True)
+    fig = Figure(figsize=(10, 4))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.2, top=0.86 if title else 0.94,
+                        wspace=0.28)
     names = list(stats)
     x = np.arange(len(names))
     for k, (key, label) in enumerate((("ms", "mean square (rad^2)"),

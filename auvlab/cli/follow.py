@@ -7,6 +7,7 @@ import math
 import sys
 from pathlib import Path
 
+from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
 from auvlab.experiments import PAPER_CASES
 
 
@@ -32,6 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, help="run length cap (s)")
     p.add_argument("--out", type=Path, default=Path("results/follow"),
                    help="output folder (default results/follow)")
+    add_engine_option(p)
+    add_figures_option(p)
     p.set_defaults(func=run)
 
 
@@ -73,15 +76,15 @@ def scenario_from_args(args: argparse.Namespace):  # -> Scenario
 
 
 def run(args: argparse.Namespace) -> int:
+    from auvlab.engine import simulate
     from auvlab.io import save_figure, write_json, write_text
     from auvlab.metrics import case_metrics
     from auvlab.params import scenario_to_toml
     from auvlab.planning.spline import NaturalCubicSpline
-    from auvlab.plotting import case_figure
     from auvlab.reproduce import CONVERGENCE_BAND, WAVE_CONVERGENCE_BAND, WINDOW_START
-    from auvlab.simulation import simulate
 
     sc = scenario_from_args(args)  # every value validated before the run starts
+    engine = choose_engine(args)
     path = NaturalCubicSpline(sc.path.waypoints)
     last = [-10.0]
 
@@ -90,9 +93,9 @@ def run(args: argparse.Namespace) -> int:
             last[0] = t
             print(f"  t = {t:5.0f} s / {duration:.0f} s", file=sys.stderr, flush=True)
 
-    print(f"auvlab follow: {sc.name}, {sc.guidance.law} guidance, waves {sc.waves.kind}",
-          file=sys.stderr)
-    traj = simulate(sc, path, progress=progress)
+    print(f"auvlab follow: {sc.name}, {sc.guidance.law} guidance, waves {sc.waves.kind}, "
+          f"{engine} engine", file=sys.stderr)
+    traj = simulate(sc, path, progress=progress, engine=engine)
     window = (min(WINDOW_START, float(traj.t[-1]) / 2), float(traj.t[-1]))
     band = WAVE_CONVERGENCE_BAND if sc.waves.kind != "none" else CONVERGENCE_BAND
     metrics = case_metrics(traj, window, band=band,
@@ -102,12 +105,16 @@ def run(args: argparse.Namespace) -> int:
     write_json(out / "metrics.json", {"scenario": sc.name, "window": window, "band": band,
                                       "metrics": metrics, "meta": traj.meta})
     write_text(out / "scenario.toml", scenario_to_toml(sc))
-    save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png", dpi=80)
+    written = ["trajectory.csv", "metrics.json", "scenario.toml"]
+    if not args.no_figures:
+        from auvlab.plotting import case_figure
+
+        save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png", dpi=80)
+        written.append("follow.png")
     print(f"stopped: {traj.meta['stop_reason']} at t = {traj.meta['final_time']:.1f} s; "
           f"QP failures: {traj.meta['qp_failures']}")
     for key in ("convergence_time_y_e", "convergence_time_z_e", "rms_window_y_e",
                 "rms_window_z_e", "ms_delta_s", "ms_delta_r", "propulsive_energy"):
         print(f"  {key:24s} {metrics[key]:.6g}")
-    print(f"wrote {out}/trajectory.csv, metrics.json, scenario.toml, follow.png",
-          file=sys.stderr)
+    print(f"wrote {out}/" + ", ".join(written), file=sys.stderr)
     return 0

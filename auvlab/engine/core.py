@@ -55,6 +55,7 @@ class Library:
     entry: Callable[..., int]
     counts: tuple[int, int, int]  # Real, Integer, Boolean values
     out_index: np.ndarray  # index in the Real array of each of SIGNALS[1:]
+    first: dict[str, tuple[str, int]]  # parameter name -> (type, index of element 0)
 
 
 _LOADED: dict[tuple[int, int], Library] = {}
@@ -94,7 +95,11 @@ def load_library(capacities: tuple[int, int] = capacities_for(0, 0)) -> Library:
     counts = tuple(sum(1 for s in scalars if s.type == t) for t in ("Real", "Integer", "Boolean"))
     real_index = {s.name: s.index for s in scalars if s.type == "Real"}
     out_index = np.array([real_index[n] for n in SIGNALS[1:]], dtype=np.intc)
-    lib = Library(path, capacities, entry, counts, out_index)  # type: ignore[arg-type]
+    first: dict[str, tuple[str, int]] = {}
+    for s in scalars:
+        if s.causality == "parameter":
+            first.setdefault(s.name.partition("[")[0], (s.type, s.index))
+    lib = Library(path, capacities, entry, counts, out_index, first)  # type: ignore[arg-type]
     _LOADED[capacities] = lib
     return lib
 
@@ -104,10 +109,33 @@ def _values(scenario: Scenario, lib: Library) -> tuple[np.ndarray, np.ndarray, n
     integer = np.zeros(lib.counts[1], dtype=np.intc)
     boolean = np.zeros(lib.counts[2], dtype=np.intc)
     arrays = {"Real": real, "Integer": integer, "Boolean": boolean}
-    for s in _table(scenario, lib.capacities):
-        if s.causality == "parameter":
-            arrays[s.type][s.index] = s.start
+    from auvlab.fmu.closed_loop import closed_loop_variables
+
+    # the same table as the FMU's start values (auvlab.fmu.cosim.start_values), written
+    # straight into the value arrays at the layout of the loaded library
+    for var in closed_loop_variables(scenario, path_capacity=lib.capacities[0],
+                                     wave_capacity=lib.capacities[1]):
+        if var.causality != "parameter":
+            continue
+        kind, index = lib.first[var.name]
+        if var.size == 1:
+            arrays[kind][index] = var.start
+        else:
+            arrays[kind][index:index + var.size] = var.start
     return real, integer, boolean
+
+
+_LENGTHS: dict[tuple[tuple[float, float, float], ...], float] = {}
+
+
+def _path_length(waypoints: tuple[tuple[float, float, float], ...]) -> float:
+    """NaturalCubicSpline(waypoints).length(), remembered (sweep cases share paths)."""
+    length = _LENGTHS.get(waypoints)
+    if length is None:
+        if len(_LENGTHS) > 64:
+            _LENGTHS.clear()
+        length = _LENGTHS[waypoints] = NaturalCubicSpline(waypoints).length()
+    return length
 
 
 def _ptr(a: np.ndarray, kind: type) -> object:
@@ -167,13 +195,13 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
         log.warning("scenario %s: %d guidance steps failed (previous command held)",
                     scenario.name, failures)
     data = rows[:n]
-    spline = path if path is not None else NaturalCubicSpline(scenario.path.waypoints)
     reached = bool(at_end) or bool(final[0] >= len(scenario.path.waypoints) - 1)
     meta = {
         "scenario": scenario.name, "guidance": scenario.guidance.law,
         "qp_failures": failures, "stop_reason": stop_reason,
         "reached_path_end": reached, "final_time": float(data[-1, 0]) if n else 0.0,
-        "path_length": spline.length(),
+        "path_length": path.length() if path is not None else
+        _path_length(tuple(map(tuple, scenario.path.waypoints))),
     }
     if progress is not None and n:
         progress(float(data[-1, 0]), run.duration)

@@ -37,7 +37,9 @@ def plot_plans(results: Sequence[PlanResult], settings: PlannerSettings,
     if not results:
         raise ValueError("nothing to plot")
     best = highlight or min(results, key=lambda r: r.fitness)
-    fig = Figure(figsize=(13, 9.5), layout="constrained")
+    fig = Figure(figsize=(13, 9.5))  # fixed margins: constrained layout was ~half the save
+    fig.subplots_adjust(left=0.06, right=0.97, bottom=0.06, top=0.92, wspace=0.22,
+                        hspace=0.28)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     axh = fig.add_subplot(2, 2, 2)
     axc = fig.add_subplot(2, 2, 3)
