@@ -5,6 +5,7 @@ site_dir: build/site  # /build/ is git-ignored
 strict: true
 theme:
   name: material
+  font: false  # no Google Fonts: the site needs no network at view time
   features:
     - navigation.sections
 markdown_extensions:
@@ -13,8 +14,16 @@ markdown_extensions:
   - pymdownx.arithmatex:
       generic: true
   - pymdownx.superfences
+# MathJax from npm (package.json, `npm ci`), copied to assets/mathjax/ by the hook below;
+# the config must come first. Lesson pages use the same loader (the hook removes the one
+# mkdocs-jupyter writes).
 extra_javascript:
   - javascripts/mathjax-config.js
+  - assets/mathjax/tex-chtml.js
+extra_css:
+  - stylesheets/maths.css
+hooks:
+  - docs/hooks/mathjax.py
 plugins:
   - search
   - mkdocstrings:
@@ -29,12 +38,19 @@ plugins:
             members_order: source
   - mkdocs-jupyter:
       include: ["lessons/[0-9]*.py"]
-      execute: false
+      # run every lesson at build time (python3 kernel, cwd = repo root; the hook sets
+      # AUVLAB_HEADLESS, AUVLAB_LESSON_OUTPUT and the inline backend); a lesson that raises
+      # fails the build. The cache is keyed on the lesson's text: an unchanged lesson is
+      # not re-run by a local rebuild (CI starts clean).
+      execute: true
+      kernel_name: python3
+      allow_errors: false
       cache_dir: build/mkdocs-jupyter-cache  # git-ignored
       include_source: true
       ignore_h1_titles: false
 exclude_docs: |
   scripts/
+  hooks/
   lessons/__pycache__/
 nav:
   - Home: index.md
