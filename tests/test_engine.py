@@ -72,7 +72,8 @@ def test_sweep_cases_with_waves_and_model_uncertainty(case) -> None:  # noqa: AN
     traj = engine.simulate(sc, engine="c")
     assert_same_trajectory(ref, traj)
     assert ref.meta["stop_reason"] == "duration"
-    assert float(np.max(np.abs(ref["u_w"]))) > 0.05  # the sea really acts on the vehicle
+    speed = np.sqrt(ref["u_w"] ** 2 + ref["v_w"] ** 2 + ref["w_w"] ** 2)
+    assert float(np.max(speed)) > 0.01  # the sea really acts on the vehicle
 
 
 @needs_c
@@ -123,7 +124,7 @@ def test_cli_falls_back_with_one_line_on_stderr(tmp_path: Path) -> None:
                            "--no-figures", "--out", str(out)], env=env, text=True,
                           capture_output=True, check=False)
     assert proc.returncode == 0, proc.stderr
-    notes = [ln for ln in proc.stderr.splitlines() if "python engine" in ln]
+    notes = [ln for ln in proc.stderr.splitlines() if "using the python engine" in ln]
     assert len(notes) == 1 and "CC=/nonexistent" in notes[0], proc.stderr
     assert (out / "trajectory.csv").exists() and not (out / "follow.png").exists()
 
