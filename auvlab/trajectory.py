@@ -1,39 +1,9 @@
 """The record of one closed-loop run: every signal of the paper's Fig. 3 (a)-(r) and more,
 sampled at each guidance instant t_k = k T.
 
-Signals (SI units, rad) are named as in the paper:
-
-=============  ==========================================================================
-name           meaning
-=============  ==========================================================================
-t              time (s)
-xi eta zeta    vehicle position in {I} (m), zeta = depth
-theta psi      pitch and yaw (rad)
-u_r v_r w_r    relative surge, sway, heave velocities (m/s)
-q r            pitch and yaw rates (rad/s)
-x_e y_e z_e    Serret-Frenet position errors (20) (m)
-theta_e psi_e  attitude errors (20) (rad)
-theta_ed       desired approach angles from the guidance law (rad), held over [t_k, t_k+T)
-psi_ed
-k_theta k_psi  stability-condition values of (39)-(40), <= 0 when the condition holds
-u_F            virtual-target speed (29) (m/s)
-sigma          path parameter k + omega of the virtual target
-xi_P eta_P     virtual-target position (m)
-zeta_P
-theta_F psi_F  path tangent angles at the target (rad)
-X_tau          propeller thrust (N)
-n_p            propeller speed (47) (rpm)
-delta_s        horizontal (stern-plane) rudder angle (rad)
-delta_r        vertical rudder angle (rad)
-d_hat_x        observer estimate (26) (m/s)
-d_hat_u d_hat_q d_hat_r   ADSMC adaptive estimates (46), (51), (55)
-s1 s2 s3       sliding variables (44), (49), (53)
-V_surge V_pitch V_yaw     Lyapunov functions (45), (50), (54) of the three loops
-u_w v_w w_w    wave orbital velocity at the vehicle in {I} (m/s)
-qp_time        wall time of the guidance step (s)
-qp_status      0 = solved, 1 = failed (previous command held)
-qp_iterations  active-set iterations of the QP (0 for LOS)
-=============  ==========================================================================
+Signals (SI units, angles in rad) are named as in the paper; their units, descriptions and
+symbols are in one table, [`SIGNAL_INFO`][auvlab.trajectory.SIGNAL_INFO], which the CSV,
+pandas and xarray exports, the FMU's output variables and figure labels all read.
 """
 
 from __future__ import annotations
@@ -51,16 +21,76 @@ from numpy.typing import NDArray
 from auvlab.errors import ParameterError
 from auvlab.io import atomic_open
 
-SIGNALS: tuple[str, ...] = (
-    "t", "xi", "eta", "zeta", "theta", "psi", "u_r", "v_r", "w_r", "q", "r",
-    "x_e", "y_e", "z_e", "theta_e", "psi_e", "theta_ed", "psi_ed", "k_theta", "k_psi",
-    "u_F", "sigma", "xi_P", "eta_P", "zeta_P", "theta_F", "psi_F",
-    "X_tau", "n_p", "delta_s", "delta_r",
-    "d_hat_x", "d_hat_u", "d_hat_q", "d_hat_r", "s1", "s2", "s3",
-    "V_surge", "V_pitch", "V_yaw", "u_w", "v_w", "w_w",
-    "qp_time", "qp_status", "qp_iterations",
-)
-"""Every logged signal of a run, in column order (units in the signals table)."""
+
+@dataclass(frozen=True)
+class Signal:
+    """What one logged signal is: SI unit ("" when dimensionless or mixed), description
+    and its LaTeX symbol in the paper's notation."""
+
+    unit: str
+    description: str
+    symbol: str
+
+    def label(self) -> str:
+        """Axis label for a figure, e.g. ``$y_e$ (m)``."""
+        return f"${self.symbol}$" + (f" ({self.unit})" if self.unit else "")
+
+
+SIGNAL_INFO: dict[str, Signal] = {
+    "t": Signal("s", "time", "t"),
+    "xi": Signal("m", "vehicle position xi in {I}", r"\xi"),
+    "eta": Signal("m", "vehicle position eta in {I}", r"\eta"),
+    "zeta": Signal("m", "vehicle depth zeta in {I} (positive down)", r"\zeta"),
+    "theta": Signal("rad", "pitch angle", r"\theta"),
+    "psi": Signal("rad", "yaw angle", r"\psi"),
+    "u_r": Signal("m/s", "relative surge velocity", r"u_r"),
+    "v_r": Signal("m/s", "relative sway velocity", r"v_r"),
+    "w_r": Signal("m/s", "relative heave velocity", r"w_r"),
+    "q": Signal("rad/s", "pitch rate", r"q"),
+    "r": Signal("rad/s", "yaw rate", r"r"),
+    "x_e": Signal("m", "along-track Serret-Frenet error (20)", r"x_e"),
+    "y_e": Signal("m", "cross-track Serret-Frenet error (20)", r"y_e"),
+    "z_e": Signal("m", "vertical Serret-Frenet error (20)", r"z_e"),
+    "theta_e": Signal("rad", "pitch error angle (20)", r"\theta_e"),
+    "psi_e": Signal("rad", "yaw error angle (20)", r"\psi_e"),
+    "theta_ed": Signal("rad", "desired pitch approach angle held on [t_k, t_k+T)", r"\theta_{ed}"),
+    "psi_ed": Signal("rad", "desired yaw approach angle held on [t_k, t_k+T)", r"\psi_{ed}"),
+    "k_theta": Signal("rad", "stability condition (39)-(40), <= 0 when it holds", r"k_\theta"),
+    "k_psi": Signal("rad", "stability condition (39)-(40), <= 0 when it holds", r"k_\psi"),
+    "u_F": Signal("m/s", "virtual-target speed (29)", r"u_F"),
+    "sigma": Signal("", "path parameter k + omega of the virtual target", r"\sigma"),
+    "xi_P": Signal("m", "virtual-target position xi", r"\xi_P"),
+    "eta_P": Signal("m", "virtual-target position eta", r"\eta_P"),
+    "zeta_P": Signal("m", "virtual-target depth", r"\zeta_P"),
+    "theta_F": Signal("rad", "path pitch angle at the target", r"\theta_F"),
+    "psi_F": Signal("rad", "path heading at the target", r"\psi_F"),
+    "X_tau": Signal("N", "propeller thrust", r"X_\tau"),
+    "n_p": Signal("rpm", "propeller speed (47)", r"n_p"),
+    "delta_s": Signal("rad", "stern-plane (horizontal rudder) angle", r"\delta_s"),
+    "delta_r": Signal("rad", "vertical rudder angle", r"\delta_r"),
+    "d_hat_x": Signal("m/s", "observer estimate (26)", r"\hat d_x"),
+    "d_hat_u": Signal("m/s2", "surge adaptive estimate (46)", r"\hat d_u"),
+    "d_hat_q": Signal("rad/s2", "pitch adaptive estimate (51)", r"\hat d_q"),
+    "d_hat_r": Signal("rad/s2", "yaw adaptive estimate (55)", r"\hat d_r"),
+    "s1": Signal("", "surge sliding variable (44)", r"s_1"),
+    "s2": Signal("", "pitch sliding variable (49)", r"s_2"),
+    "s3": Signal("", "yaw sliding variable (53)", r"s_3"),
+    "V_surge": Signal("", "Lyapunov function of the surge loop (45)", r"V_2"),
+    "V_pitch": Signal("", "Lyapunov function of the pitch loop (50)", r"V_4"),
+    "V_yaw": Signal("", "Lyapunov function of the yaw loop (54)", r"V_6"),
+    "u_w": Signal("m/s", "wave orbital velocity xi component", r"u_w"),
+    "v_w": Signal("m/s", "wave orbital velocity eta component", r"v_w"),
+    "w_w": Signal("m/s", "wave orbital velocity zeta component (down)", r"w_w"),
+    "qp_time": Signal("s", "time of the guidance step (Python: wall, C: CPU)", r"t_{QP}"),
+    "qp_status": Signal("", "0 = solved, 1 = failed (last command held)", r"\mathrm{status}"),
+    "qp_iterations": Signal("", "active-set iterations of the QP (0: LOS)", r"n_{\mathrm{iter}}"),
+}
+"""The one table of logged signals (column order, unit, description, symbol); the FMU's
+outputs, the CSV/pandas/xarray exports and figure labels all read it."""
+
+SIGNALS: tuple[str, ...] = tuple(SIGNAL_INFO)
+"""Every logged signal of a run, in column order (units in
+[`SIGNAL_INFO`][auvlab.trajectory.SIGNAL_INFO])."""
 
 
 @dataclass
@@ -99,6 +129,42 @@ class Trajectory:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every signal of this run ("" when dimensionless; "?" when unknown)."""
+        return {n: SIGNAL_INFO[n].unit if n in SIGNAL_INFO else "?" for n in self.signals}
+
+    def to_pandas(self) -> Any:
+        """The signals as a ``pandas.DataFrame`` indexed by time ``t`` (s).
+
+        Units are in ``df.attrs["units"]`` (per column) and ``meta`` in
+        ``df.attrs["meta"]``. Needs pandas (``pip install "auvlab[data]"``).
+        """
+        pd = _optional("pandas")
+        frame = pd.DataFrame({n: v for n, v in self.signals.items() if n != "t"},
+                             index=pd.Index(self.t, name="t"))
+        frame.attrs["units"] = {n: u for n, u in self.units.items()}
+        frame.attrs["meta"] = dict(self.meta)
+        return frame
+
+    def to_xarray(self) -> Any:
+        """The signals as an ``xarray.Dataset`` on the time coordinate ``t`` (s).
+
+        Every variable carries ``units`` and ``long_name`` attributes (CF style); the
+        dataset's attributes hold ``meta`` (values that are not numbers or text are given
+        as text). Needs xarray (``pip install "auvlab[data]"``).
+        """
+        xr = _optional("xarray")
+        variables = {
+            n: ("t", v, {"units": self.units[n],
+                         "long_name": SIGNAL_INFO[n].description if n in SIGNAL_INFO else n})
+            for n, v in self.signals.items() if n != "t"}
+        attrs = {k: v if isinstance(v, int | float | str) and not isinstance(v, bool)
+                 else str(v) for k, v in self.meta.items()}
+        return xr.Dataset(variables, coords={"t": ("t", self.t, {"units": "s",
+                                                                   "long_name": "time"})},
+                          attrs=attrs)
 
     def window(self, t_start: float, t_end: float = math.inf) -> Trajectory:
         """The samples with t_start <= t <= t_end."""
@@ -150,3 +216,12 @@ def _is_float(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def _optional(module: str) -> Any:
+    """Import an optional dependency or say which extra installs it."""
+    try:
+        return __import__(module)
+    except ImportError as exc:
+        raise ImportError(f"{module} is needed for this export: pip install "
+                          f"\"auvlab[data]\" (or pip install {module})") from exc

@@ -34,7 +34,7 @@ import math
 from auvlab.errors import ParameterError
 from auvlab.fmu.spec import ModelSpec, Variable
 from auvlab.params import Scenario
-from auvlab.trajectory import SIGNALS
+from auvlab.trajectory import SIGNAL_INFO, SIGNALS
 from auvlab.vehicle.waves import wave_components
 
 MODEL_IDENTIFIER = "auvlab_closed_loop"
@@ -43,56 +43,6 @@ MIN_WAVES = 64
 #: The FMU's box-QP size limit on mpc.Nc (boxqp.h BOXQP_MAX_N).
 MAX_NC = 16
 MAX_NP = 200
-
-#: Unit and description of each output signal.
-OUTPUTS: dict[str, tuple[str | None, str]] = {
-    "xi": ("m", "vehicle position xi in {I}"),
-    "eta": ("m", "vehicle position eta in {I}"),
-    "zeta": ("m", "vehicle depth zeta in {I} (positive down)"),
-    "theta": ("rad", "pitch angle"),
-    "psi": ("rad", "yaw angle"),
-    "u_r": ("m/s", "relative surge velocity"),
-    "v_r": ("m/s", "relative sway velocity"),
-    "w_r": ("m/s", "relative heave velocity"),
-    "q": ("rad/s", "pitch rate"),
-    "r": ("rad/s", "yaw rate"),
-    "x_e": ("m", "along-track Serret-Frenet error (20)"),
-    "y_e": ("m", "cross-track Serret-Frenet error (20)"),
-    "z_e": ("m", "vertical Serret-Frenet error (20)"),
-    "theta_e": ("rad", "pitch error angle (20)"),
-    "psi_e": ("rad", "yaw error angle (20)"),
-    "theta_ed": ("rad", "desired pitch approach angle (held over [t_k, t_k + T))"),
-    "psi_ed": ("rad", "desired yaw approach angle (held over [t_k, t_k + T))"),
-    "k_theta": ("rad", "stability-condition value (39)-(40), <= 0 when it holds"),
-    "k_psi": ("rad", "stability-condition value (39)-(40), <= 0 when it holds"),
-    "u_F": ("m/s", "virtual-target speed (29)"),
-    "sigma": (None, "path parameter k + omega of the virtual target"),
-    "xi_P": ("m", "virtual-target position xi"),
-    "eta_P": ("m", "virtual-target position eta"),
-    "zeta_P": ("m", "virtual-target depth"),
-    "theta_F": ("rad", "path pitch angle at the target"),
-    "psi_F": ("rad", "path heading at the target"),
-    "X_tau": ("N", "propeller thrust"),
-    "n_p": ("rpm", "propeller speed (47)"),
-    "delta_s": ("rad", "stern-plane (horizontal rudder) angle"),
-    "delta_r": ("rad", "vertical rudder angle"),
-    "d_hat_x": ("m/s", "observer estimate (26)"),
-    "d_hat_u": ("m/s2", "surge adaptive estimate (46)"),
-    "d_hat_q": ("rad/s2", "pitch adaptive estimate (51)"),
-    "d_hat_r": ("rad/s2", "yaw adaptive estimate (55)"),
-    "s1": (None, "surge sliding variable (44)"),
-    "s2": (None, "pitch sliding variable (49)"),
-    "s3": (None, "yaw sliding variable (53)"),
-    "V_surge": (None, "Lyapunov function of the surge loop (45)"),
-    "V_pitch": (None, "Lyapunov function of the pitch loop (50)"),
-    "V_yaw": (None, "Lyapunov function of the yaw loop (54)"),
-    "u_w": ("m/s", "wave orbital velocity xi component"),
-    "v_w": ("m/s", "wave orbital velocity eta component"),
-    "w_w": ("m/s", "wave orbital velocity zeta component (down)"),
-    "qp_time": ("s", "CPU time of the guidance step (not comparable with Python)"),
-    "qp_status": (None, "0 = solved, 1 = failed (previous command held)"),
-    "qp_iterations": (None, "active-set iterations of the QP (0 for LOS)"),
-}
 
 _VEHICLE_UNITS = {
     "mass": "kg", "weight": "N", "buoyancy": "N", "length": "m", "diameter": "m",
@@ -233,7 +183,7 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
     for name in SIGNALS:
         if name == "t":
             continue
-        unit, text = OUTPUTS[name]
+        unit, text = SIGNAL_INFO[name].unit or None, SIGNAL_INFO[name].description
         out.append(Variable(name, unit=unit, description=text))
     out += [
         Variable("path_end", type="Boolean", variability="discrete",

@@ -17,6 +17,7 @@ import math
 import re
 from dataclasses import dataclass, field
 
+from auvlab import __version__
 from auvlab.errors import ParameterError
 
 TYPES = ("Real", "Integer", "Boolean")
@@ -106,7 +107,7 @@ class ModelSpec:
     start_time: float = 0.0
     stop_time: float = 10.0
     step_size: float = 0.1
-    version: str = "0.1.0"
+    version: str = __version__
     author: str = "auvlab developers"
     extra_headers: tuple[str, ...] = field(default_factory=tuple)
 
