@@ -1,0 +1,230 @@
+"""Lesson 02 exercises: the fitness (14) and the roulette probability (10).
+
+* ``path_fitness(points, seabed_depth, kappa, c_max)`` -- F = L (1 + N1 + N2) of eq. (14)
+  from sampled points, the water depth under each sample and the sampled curvature;
+  checked against a direct computation (written here, not the library's
+  ``score_samples``) on splines through random waypoints over the paper's seabed (58):
+  feasible ones, ones that cross the hills and ones that break the curvature limit.
+* ``roulette_probabilities(fitness)`` -- P_i of eq. (10), checked against the closed form
+  and the property that the probabilities sum to 1 and favour lower (better) fitness.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auvlab.planning.seabed import Seabed
+from auvlab.planning.spline import NaturalCubicSpline
+from auvlab.teaching.answers import as_array, as_float, call
+from auvlab.teaching.core import Outcome, exercise, right, wrong
+
+FloatArray = NDArray[np.float64]
+FitnessParts = tuple[FloatArray, FloatArray, FloatArray, float]
+
+
+def fitness_cases(seed: int = 7) -> list[tuple[str, FitnessParts]]:
+    """Sampled test paths for eq. (14): (label, (points, seabed depth, curvature, c_max)).
+
+    Splines through waypoints over the paper's seabed (58), sampled at d_omega = 0.02 with
+    [`NaturalCubicSpline.sample`][auvlab.planning.spline.NaturalCubicSpline.sample]: a
+    feasible detour, the straight line through the hills, a zig-zag that breaks the
+    curvature limit, and random 3-D paths whose depth varies.
+    """
+    rng = np.random.default_rng(seed)
+    seabed = Seabed()
+    start, end = np.array([0.0, -10.0, 5.0]), np.array([100.0, -100.0, 5.0])
+    sets = {
+        "a detour around the hills": np.array([start, [15, -30, 5], [33, -43, 5],
+                                               [55, -65, 5], [73, -87, 5], end]),
+        "the straight line": np.linspace(start, end, 6),
+        "a zig-zag": np.array([start, [20, -20, 5], [25, -45, 5], [50, -40, 5],
+                               [55, -70, 5], [80, -75, 5], end]),
+    }
+    for i in range(3):
+        inner = np.linspace(start, end, 6)[1:-1] + rng.normal(0.0, [8.0, 8.0, 2.0], (4, 3))
+        inner[:, 2] = np.clip(inner[:, 2], 1.0, 9.0)
+        sets[f"random 3-D path {i + 1}"] = np.vstack([start, inner, end])
+    cases = []
+    for label, wp in sets.items():
+        _, pos, kappa = NaturalCubicSpline(wp).sample(0.02)
+        depth = seabed.depth(pos[:, 0], pos[:, 1])
+        cases.append((label, (pos, np.asarray(depth, dtype=float), kappa, 0.1)))
+    return cases
+
+
+def _fitness(pos: FloatArray, depth: FloatArray, kappa: FloatArray, c_max: float, *,
+             length: str = "polyline", inside: str = "deeper", count: str = "count",
+             one: bool = True) -> float:
+    """Eq. (14) computed directly, with switches that reproduce common mistakes."""
+    step = np.diff(pos, axis=0)
+    if length == "polyline":
+        L = float(np.sum(np.sqrt(np.sum(step**2, axis=1))))
+    elif length == "squared":
+        L = float(np.sum(step**2))
+    else:  # chord
+        L = float(np.linalg.norm(pos[-1] - pos[0]))
+    zeta = pos[:, 2]
+    n1 = float(np.count_nonzero(zeta > depth if inside == "deeper" else zeta < depth))
+    if count == "count":
+        n2 = float(np.count_nonzero(kappa > c_max))
+    else:  # summed curvature of the violating samples
+        n2 = float(np.sum(kappa[kappa > c_max]))
+    return L * ((1.0 if one else 0.0) + n1 + n2)
+
+
+_FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
+    "inside_inequality": lambda *a: _fitness(*a, inside="shallower"),
+    "missing_one": lambda *a: _fitness(*a, one=False),
+    "curvature_summed": lambda *a: _fitness(*a, count="sum"),
+    "length_chord": lambda *a: _fitness(*a, length="chord"),
+    "length_squared": lambda *a: _fitness(*a, length="squared"),
+}
+
+
+@exercise(
+    "path_fitness", lesson=2,
+    title="The fitness (14), F = L (1 + N1 + N2), from sampled points",
+    hints=(
+        "Three ingredients: the length L of the polyline through the samples, the number "
+        "N1 of samples inside the seabed, the number N2 of samples curved more than c_max.",
+        "np.diff(points, axis=0) gives the steps between samples; np.count_nonzero counts "
+        "the samples where a condition holds.",
+        "Depth is positive down: a sample is inside the seabed when it is deeper than the "
+        "water there. The factor multiplying L is 1 + N1 + N2.",
+    ),
+    mistakes={
+        "inside_inequality": (
+            "You counted the samples that are in open water as collisions. In this paper "
+            "depth zeta is positive *down*, so 'inside the seabed' means deeper than the "
+            "water depth zeta^e under the point.",
+            "n_i^o = 1 when zeta_i^s > zeta_i^e: compare the sample's depth with the water "
+            "depth, in that direction.",
+        ),
+        "missing_one": (
+            "A feasible path (N1 = N2 = 0) gets fitness 0 from your formula -- every "
+            "feasible path would tie, whatever its length. The penalty *multiplies* the "
+            "length, it does not replace it.",
+            "F = L x (1 + N1 + N2): for a feasible path F is simply its length.",
+        ),
+        "curvature_summed": (
+            "N2 is a *count* of samples whose curvature exceeds c_max, not a sum of "
+            "curvatures: (14) counts violations, like N1 counts collisions.",
+            "Each sample contributes n_i^c = 0 or 1: count where kappa > c_max.",
+        ),
+        "length_chord": (
+            "L is the length of the path, not the straight-line distance from its start to "
+            "its end: a detour must cost more than the straight line.",
+            "Sum the lengths of the steps between consecutive samples.",
+        ),
+        "length_squared": (
+            "Your L adds squared step lengths: each step contributes its Euclidean length "
+            "sqrt(dxi^2 + deta^2 + dzeta^2).",
+            "Take the square root per step, then sum over the steps.",
+        ),
+        "other": (
+            "The fitness does not match eq. (14). Compute L, N1 and N2 separately for one "
+            "path and print them.",
+            "L uses all three coordinates; N1 and N2 are counts over all N_s / d_omega + 1 "
+            "samples, end points included.",
+        ),
+    },
+)
+def _check_fitness(answer: Any) -> Outcome:
+    cases = fitness_cases()
+    suspects = set(_FITNESS_VARIANTS)
+    first_bad: str | None = None
+    for label, (pos, depth, kappa, c_max) in cases:
+        out, bad = call(answer, "path_fitness", pos.copy(), depth.copy(), kappa.copy(), c_max)
+        if bad:
+            return bad
+        F, bad = as_float(out, "F")
+        if bad:
+            return bad
+        assert F is not None
+        want = _fitness(pos, depth, kappa, c_max)
+        if not np.isclose(F, want, rtol=1e-9, atol=1e-9) and first_bad is None:
+            first_bad = f"for {label} your F = {F:.6g}, eq. (14) gives {want:.6g}."
+        suspects &= {k for k, f in _FITNESS_VARIANTS.items()
+                     if np.isclose(F, f(pos, depth, kappa, c_max), rtol=1e-9, atol=1e-9)}
+    if first_bad is None:
+        return right(f"F = L (1 + N1 + N2) right on {len(cases)} paths: feasible ones, ones "
+                     f"through the seabed and ones over the curvature limit.")
+    return wrong(first_bad, sorted(suspects)[0] if suspects else "other")
+
+
+_ROULETTE_CASES: tuple[FloatArray, ...] = (
+    np.array([151.2, 141.4]),
+    np.array([120.0, 480.0, 150.0, 3000.0]),
+    np.array([141.4, 150.3, 142.0, 160.8, 1200.5, 141.9, 155.0, 170.2, 800.0, 146.6]),
+    np.array([10.0, 10.0, 10.0]),
+)
+
+
+@exercise(
+    "roulette_probabilities", lesson=2,
+    title="The IPSO selection probability (10) of every global particle",
+    hints=(
+        "Eq. (10): each particle's share of the total fitness, subtracted from 1, then "
+        "normalised by the number of particles minus one.",
+        "With S = sum of all fitness values and n particles, the n numbers 1 - f_i / S add "
+        "up to n - 1: that is why (10) divides by n - 1.",
+        "Vectorise: f / f.sum() gives all the shares at once. Check that your "
+        "probabilities sum to 1 and that the best (lowest) fitness gets the largest one.",
+    ),
+    mistakes={
+        "rewards_worse": (
+            "Your probabilities grow with the fitness, but the fitness (14) is minimised: a "
+            "*lower* value is better and must be picked more often.",
+            "Eq. (10) subtracts each particle's share of the total from 1.",
+        ),
+        "not_normalised": (
+            "Your probabilities do not sum to 1: the numbers 1 - f_i / S still need the "
+            "normalising factor of (10).",
+            "Add up 1 - f_i / S over all n particles by hand: the total is n - 1.",
+        ),
+        "divide_by_n": (
+            "Close, but the probabilities sum to (n - 1)/n, not 1: the normaliser in (10) is "
+            "one less than the number of particles.",
+            "sum_i (1 - f_i / S) = n - 1, so divide by that.",
+        ),
+        "inverse_fitness": (
+            "Yours is a valid roulette (proportional to 1/f), but not the paper's rule: "
+            "(10) is linear in each particle's share of the total fitness, and so only "
+            "mildly selective.",
+            "Start from the share f_i / S of particle i and follow (10) literally.",
+        ),
+        "other": (
+            "The probabilities do not match (10). Try two particles with fitness 1 and 3 "
+            "by hand: (10) gives 3/4 and 1/4.",
+        ),
+    },
+)
+def _check_roulette(answer: Any) -> Outcome:
+    variants = {
+        "rewards_worse": lambda f: f / f.sum(),
+        "not_normalised": lambda f: 1.0 - f / f.sum(),
+        "divide_by_n": lambda f: (1.0 - f / f.sum()) / f.size,
+        "inverse_fitness": lambda f: (1.0 / f) / np.sum(1.0 / f),
+    }
+    for f in _ROULETTE_CASES:
+        out, bad = call(answer, "roulette_probabilities", f.copy())
+        if bad:
+            return bad
+        P, bad = as_array(out, "P", f.shape)
+        if bad:
+            return bad
+        assert P is not None
+        want = (1.0 - f / f.sum()) / (f.size - 1)
+        if np.allclose(P, want, rtol=1e-10, atol=1e-12):
+            continue
+        shown = f"for fitness {f.tolist()} your P = {np.round(P, 4).tolist()}"
+        for key, g in variants.items():
+            if np.allclose(P, g(f), rtol=1e-10, atol=1e-12):
+                return wrong(shown + ".", key)
+        return wrong(shown + f", (10) gives {np.round(want, 4).tolist()}.", "other")
+    return right("P_i of (10) right for swarms of 2 to 10 particles; they sum to 1 and the "
+                 "lowest fitness gets the largest probability.")

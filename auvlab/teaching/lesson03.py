@@ -1,0 +1,277 @@
+"""Lesson 03 exercises and helpers: model quantities of the REMUS 100 model (15)-(18).
+
+* ``trim_thrust(vehicle, u)`` -- the thrust X_tau that holds the surge speed u in (18)
+  with d_u = 0; checked against a root of the library's surge acceleration found by
+  ``scipy.optimize.brentq`` (no formula involved), at several speeds (one astern) and on
+  two vehicles.
+* ``pitch_mode(vehicle, u_rd)`` -- natural frequency and damping ratio of the pitch
+  channel of (18) linearised about level flight at u_rd; checked against the eigenvalues
+  of a finite-difference Jacobian of the library's model.
+
+[`pitch_state_space()`][auvlab.teaching.lesson03.pitch_state_space] gives the lesson the
+linearised pitch dynamics of either model (nominal (18) or the coupled plant) as a
+``control.StateSpace`` by finite differences, so a pole-zero map can be drawn without
+writing the closed form the exercise asks for.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from auvlab.params import Remus100
+from auvlab.teaching.answers import as_float, as_pair, call
+from auvlab.teaching.core import Outcome, exercise, right, wrong
+from auvlab.vehicle.remus100 import CoupledPlant, NominalModel
+
+FloatArray = NDArray[np.float64]
+
+
+def _surge_acceleration(vehicle: Remus100, u: float, X_tau: float) -> float:
+    model = NominalModel.from_vehicle(vehicle, u_rd=abs(u) if u else 1.0)
+    return model.accelerations(u, 0.0, 0.0, 0.0, 0.0, 0.0, X_tau, 0.0, 0.0)[0]
+
+
+def _trim_by_root(vehicle: Remus100, u: float) -> float:
+    """X_tau with u' = 0 in (18), found numerically (independent of any formula)."""
+    return float(brentq(lambda X: _surge_acceleration(vehicle, u, X), -500.0, 500.0,
+                        xtol=1e-12))
+
+
+_TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
+    (Remus100(), 1.0),
+    (Remus100(), 0.5),
+    (replace(Remus100(), X_uu=-2.5, X_udot=-2.0), 1.8),
+    (Remus100(), -0.6),
+)
+
+
+@exercise(
+    "trim_thrust", lesson=3,
+    title="The trim thrust that holds a surge speed in model (18)",
+    hints=(
+        "Trim means the surge speed does not change: set u_r' = 0 in the first line of "
+        "(18) (with d_u = 0) and solve for X_tau.",
+        "F_u and F_X share the denominator m - X_udot, so the mass drops out: the thrust "
+        "balances the drag force. The nominal model has X_u = 0.",
+        "Drag always opposes the motion, so it is written with |u_r| (X_u|u| u_r |u_r|); the "
+        "thrust must be its negative. Read the coefficient as vehicle.X_uu.",
+    ),
+    mistakes={
+        "sign": (
+            "Your thrust has the wrong sign: it pushes backwards at forward speed. X_uu is "
+            "negative (drag), so the thrust that cancels the drag is -X_uu u|u|.",
+            "In trim, F_u u_r + F_X X_tau = 0, so X_tau = -F_u u_r / F_X.",
+        ),
+        "per_mass": (
+            "Your value is an acceleration, not a force: you kept the factor "
+            "1 / (m - X_udot) that F_u and F_X share. A thrust is in newtons.",
+            "Divide -F_u u_r by F_X: the mass cancels.",
+        ),
+        "linear_drag": (
+            "Your thrust grows linearly with speed, but the REMUS drag is quadratic: "
+            "X_u|u| u_r |u_r|, i.e. F_u u_r with F_u = X_u|u| |u_r| / (m - X_udot).",
+            "Doubling the speed must quadruple the trim thrust.",
+        ),
+        "abs_missing": (
+            "Right at forward speed, wrong astern: with u_r < 0 the drag pushes forward, so "
+            "the trim thrust is negative. u_r^2 loses the sign, u_r |u_r| keeps it.",
+            "Use abs(u) once, not u**2.",
+        ),
+        "other": (
+            "The thrust does not hold the speed. Evaluate u_r' of (18) with your thrust: it "
+            "should be 0.",
+        ),
+    },
+)
+def _check_trim(answer: Any) -> Outcome:
+    for vehicle, u in _TRIM_CASES:
+        out, bad = call(answer, "trim_thrust", vehicle, u)
+        if bad:
+            return bad
+        X, bad = as_float(out, "X_tau")
+        if bad:
+            return bad
+        assert X is not None
+        want = _trim_by_root(vehicle, u)
+        if math.isclose(X, want, rel_tol=1e-6, abs_tol=1e-9):
+            continue
+        drag = vehicle.X_uu * u * abs(u)
+        variants = {
+            "sign": drag,
+            "per_mass": -drag / (vehicle.mass - vehicle.X_udot),
+            "linear_drag": -vehicle.X_uu * u,
+            "abs_missing": -vehicle.X_uu * u * u,
+        }
+        where = f"at u_r = {u} m/s (X_uu = {vehicle.X_uu}) your X_tau = {X:.4g}"
+        for key, value in variants.items():
+            if math.isclose(X, value, rel_tol=1e-6, abs_tol=1e-9):
+                return wrong(where + ".", key)
+        return wrong(where + f", which leaves u_r' = {_surge_acceleration(vehicle, u, X):.3g} "
+                             "m/s^2.", "other")
+    return right("X_tau holds the speed at 0.5, 1.0 and 1.8 m/s and astern, on two vehicles.")
+
+
+def _jacobian(f: Any, x0: FloatArray, h: float = 1e-9) -> FloatArray:
+    cols = []
+    for i in range(x0.size):
+        e = np.zeros_like(x0)
+        e[i] = h
+        cols.append((np.asarray(f(x0 + e)) - np.asarray(f(x0 - e))) / (2 * h))
+    return np.array(cols).T
+
+
+def pitch_state_space(vehicle: Remus100, u_rd: float, model: str = "nominal",
+                      ) -> control.StateSpace:
+    """Linearised pitch dynamics about level flight at u_rd, input delta_s (rad), output
+    theta (rad), by central finite differences of the model's accelerations.
+
+    ``model="nominal"``: eq. (18), states (theta, q). ``model="coupled"``: the coupled
+    plant with the surge speed held at u_rd, states (w_r, q, theta) -- heave couples into
+    pitch through the Munk moment M_uw u w and the added-mass terms. theta' = q (eq. 15
+    with zero roll).
+    """
+    if model == "nominal":
+        nom = NominalModel.from_vehicle(vehicle, u_rd)
+
+        def f(x: FloatArray) -> list[float]:
+            th, q, ds = x
+            acc = nom.accelerations(u_rd, 0.0, 0.0, q, 0.0, th, 0.0, ds, 0.0)
+            return [q, acc[3]]
+
+        J = _jacobian(f, np.zeros(3))
+        return control.ss(J[:, :2], J[:, 2:], [[1.0, 0.0]], [[0.0]])
+    if model == "coupled":
+        cpl = CoupledPlant(vehicle)
+
+        def g(x: FloatArray) -> list[float]:
+            w, q, th, ds = x
+            acc = cpl.accelerations(u_rd, 0.0, w, q, 0.0, th, 0.0, ds, 0.0)
+            return [acc[2], acc[3], q]
+
+        J = _jacobian(g, np.zeros(4))
+        return control.ss(J[:, :3], J[:, 3:], [[0.0, 0.0, 1.0]], [[0.0]])
+    raise ValueError(f"model must be 'nominal' or 'coupled', not {model!r}")
+
+
+def _mode_from_eigenvalues(vehicle: Remus100, u_rd: float) -> tuple[float, float]:
+    lam = np.linalg.eigvals(pitch_state_space(vehicle, u_rd).A)
+    wn = float(np.sqrt(np.prod(lam).real))  # lambda1 lambda2 = omega_n^2
+    zeta = float(-np.sum(lam).real / (2.0 * wn))  # lambda1 + lambda2 = -2 zeta omega_n
+    return wn, zeta
+
+
+_PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
+    (Remus100(), 1.0),
+    (Remus100(), 0.5),
+    (Remus100(), 1.6),
+    (replace(Remus100(), z_g=0.03, M_uq=-3.0, I_yy=2.8), 1.2),
+)
+
+
+@exercise(
+    "pitch_mode", lesson=3,
+    title="Natural frequency and damping of the linearised pitch channel of (18)",
+    hints=(
+        "Linearise the pitch line of (18) about theta = 0, q = 0 at the design speed: with "
+        "theta' = q it is a second-order system in theta. Compare it with "
+        "theta'' + 2 zeta omega_n theta' + omega_n^2 theta = (input).",
+        "sin(theta) ~ theta in M_HS = -z_g G sin(theta); F_q at q = 0 keeps only the linear "
+        "damping M_q = M_uq u_rd; F_M = 1 / (I_y - M_qdot) (the added inertia counts).",
+        "omega_n^2 is F_M times the restoring stiffness z_g G; 2 zeta omega_n is -F_q(0). "
+        "G is vehicle.weight. Return the pair (omega_n in rad/s, zeta).",
+    ),
+    mistakes={
+        "added_inertia": (
+            "Your frequency uses the rigid-body inertia I_yy alone. Water moves with the "
+            "vehicle when it pitches: (18) divides by I_y - M_qdot (the paper prints "
+            "'I_y - M_q', meaning the added inertia).",
+            "F_M = 1 / (vehicle.I_yy - vehicle.M_qdot); M_qdot is negative, so the total "
+            "inertia is larger.",
+        ),
+        "missing_inertia": (
+            "Your omega_n^2 is a moment per radian, not an angular acceleration per radian: "
+            "the restoring stiffness must be divided by the pitch inertia, as F_M does.",
+            "omega_n = sqrt(F_M z_g G).",
+        ),
+        "omega_squared": (
+            "You returned omega_n^2 where omega_n is asked for (rad/s).",
+            "Take the square root of the stiffness over the inertia.",
+        ),
+        "damping_factor": (
+            "Your damping ratio is twice too large: the damping term of the standard form "
+            "is 2 zeta omega_n theta'.",
+            "zeta = -F_q(0) / (2 omega_n).",
+        ),
+        "damping_sign": (
+            "Your damping ratio is negative, which would mean an unstable, growing "
+            "oscillation. F_q(0) = M_uq u_rd / (I_y - M_qdot) is negative (damping): "
+            "zeta = -F_q(0) / (2 omega_n) > 0.",
+            "Check the sign convention: theta'' - F_q theta' + ... = 0.",
+        ),
+        "design_speed": (
+            "Right at 1 m/s only: the linear pitch damping of the nominal model is the lift "
+            "term at the design speed, M_q = M_uq u_rd, so it scales with u_rd.",
+            "Use u_rd in F_q; the restoring moment does not depend on speed.",
+        ),
+        "omega_other": (
+            "omega_n is off. Write the linearised pitch equation theta'' = a theta' + b theta "
+            "+ ... and identify omega_n^2 = -b.",
+        ),
+        "zeta_other": (
+            "omega_n is right, zeta is off. Identify 2 zeta omega_n with minus the "
+            "coefficient of theta' in theta'' = ...",
+        ),
+    },
+)
+def _check_pitch(answer: Any) -> Outcome:
+    for vehicle, u in _PITCH_CASES:
+        out, bad = call(answer, "pitch_mode", vehicle, u)
+        if bad:
+            return bad
+        pair, bad = as_pair(out, "(omega_n, zeta)")
+        if bad:
+            return bad
+        assert pair is not None
+        wn, bad = as_float(pair[0], "omega_n")
+        if bad:
+            return bad
+        zeta, bad = as_float(pair[1], "zeta")
+        if bad:
+            return bad
+        assert wn is not None and zeta is not None
+        want_wn, want_zeta = _mode_from_eigenvalues(vehicle, u)
+        where = f"at u_rd = {u} m/s"
+        inertia = vehicle.I_yy - vehicle.M_qdot
+        stiffness = vehicle.z_g * vehicle.weight
+        if not math.isclose(wn, want_wn, rel_tol=1e-4):
+            variants = {
+                "added_inertia": math.sqrt(stiffness / vehicle.I_yy),
+                "missing_inertia": math.sqrt(stiffness),
+                "omega_squared": stiffness / inertia,
+            }
+            for key, value in variants.items():
+                if math.isclose(wn, value, rel_tol=1e-4):
+                    return wrong(f"{where} your omega_n = {wn:.4g} rad/s.", key)
+            return wrong(f"{where} your omega_n = {wn:.4g} rad/s is off.", "omega_other")
+        if math.isclose(zeta, want_zeta, rel_tol=1e-4):
+            continue
+        F_q = vehicle.M_uq * u / inertia
+        variants = {
+            "damping_factor": -F_q / want_wn,
+            "damping_sign": F_q / (2.0 * want_wn),
+            "design_speed": -vehicle.M_uq / inertia / (2.0 * want_wn),
+        }
+        for key, value in variants.items():
+            if math.isclose(zeta, value, rel_tol=1e-4):
+                return wrong(f"{where} omega_n is right, your zeta = {zeta:.4g}.", key)
+        return wrong(f"{where} omega_n is right, your zeta = {zeta:.4g} is off.",
+                     "zeta_other")
+    return right("(omega_n, zeta) match the eigenvalues of the linearised (18) at four "
+                 "speeds and on a second vehicle.")
