@@ -1,0 +1,147 @@
+"""Lesson 04's exercises: the worked solution is RIGHT, typical wrong answers each get
+their own diagnosis and hint."""
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from auvlab.guidance.mpc import prediction_matrices
+from auvlab.teaching import check, exercises
+from auvlab.teaching.core import solution_code
+
+
+def _solution(name):
+    ns = {}
+    exec(compile(solution_code(name), name, "exec"), ns)
+    return ns[name]
+
+
+def _distinct(name, answers):
+    """Each wrong answer is diagnosed with its expected key; keys and hints differ."""
+    hints = {}
+    for key, answer in answers.items():
+        result = check(name, answer)
+        assert not result.passed, key
+        assert result.mistake == key, (key, str(result))
+        hints[key] = result.hint
+    assert len(set(hints.values())) == len(hints)
+    return hints
+
+
+# -- guidance_model_matrices ----------------------------------------------------------
+def _ab(kind):
+    good = _solution("guidance_model_matrices")
+
+    def f(th, ps, u, T, T1, T2):
+        A, B = good(th, ps, u, T, T1, T2)
+        A, B = A.copy(), B.copy()
+        if kind == "z_row_sign":
+            A[1, 2] = -A[1, 2]
+        elif kind == "missing_T":
+            A = np.eye(4) + (A - np.eye(4)) / T
+            B = B / T
+        elif kind == "switch_inverted":
+            k_y = math.cos(th) * (math.sin(ps) / ps if abs(ps) <= math.pi / 12 and ps else 1.0)
+            k_z = math.sin(th) / th if abs(th) <= math.pi / 12 and th else 1.0
+            A[0, 3], A[1, 2] = T * u * k_y, -T * u * k_z
+        elif kind == "lag_sign":
+            A[2, 2], A[3, 3] = 1 + T / T1, 1 + T / T2
+        elif kind == "transpose":
+            A = A.T
+        elif kind == "k_y_without_cos":
+            A[0, 3] /= math.cos(th)
+        return A, B
+    return f
+
+
+def test_model_matrices_solution_and_mistakes():
+    assert check("guidance_model_matrices", _solution("guidance_model_matrices"))
+    kinds = ("z_row_sign", "missing_T", "switch_inverted", "lag_sign", "transpose",
+             "k_y_without_cos")
+    _distinct("guidance_model_matrices", {k: _ab(k) for k in kinds})
+
+
+def test_model_matrices_common_mistakes():
+    assert check("guidance_model_matrices", None).mistake == "not_callable"
+    assert check("guidance_model_matrices", lambda *a: np.eye(4)).mistake == "pair"
+
+    def skeleton(*a):
+        raise NotImplementedError("your code here")
+    assert check("guidance_model_matrices", skeleton).mistake == "raised"
+
+
+# -- guidance_poles -------------------------------------------------------------------
+def _poles(kind):
+    good = _solution("guidance_poles")
+
+    def f(th, ps, u, T, T1, T2):
+        pc, pd = good(th, ps, u, T, T1, T2)
+        if kind == "euler_poles":
+            return pc, 1 + pc * T
+        if kind == "swapped":
+            return pd, pc
+        if kind == "missing_T":
+            return pc, np.exp(pc)
+        if kind == "time_constant":
+            return np.array([0, 0, -T1, -T2]), pd
+        if kind == "pole_count":
+            return pc[np.abs(pc) > 1e-9], pd
+        if kind == "pole_sign":
+            return -pc, pd
+    return f
+
+
+def test_poles_solution_and_mistakes():
+    assert check("guidance_poles", _solution("guidance_poles"))
+    kinds = ("euler_poles", "swapped", "missing_T", "time_constant", "pole_count",
+             "pole_sign")
+    _distinct("guidance_poles", {k: _poles(k) for k in kinds})
+
+
+# -- mpc_feedback_gain ----------------------------------------------------------------
+def _gain(kind):
+    def f(A, B, Q, R, Np, Nc):
+        nu = B.shape[1]
+        Psi, Theta = prediction_matrices(A, B, Np, Nc, hold_last_move=kind == "held_moves")
+        Qb, Rb = np.kron(np.eye(Np), Q), np.kron(np.eye(Nc), R)
+        E = Theta.T @ Qb @ Theta + (0 if kind == "no_R" else Rb)
+        G = Theta.T @ Qb @ Psi
+        full = np.linalg.solve(E, G)
+        return {"feedback_sign": -full[:nu], "all_moves": full, "transpose": full[:nu].T,
+                "factor_two": 0.5 * full[:nu], "no_R": full[:nu], "held_moves": full[:nu],
+                "last_move": full[-nu:], "no_inverse": G[:nu]}[kind]
+    return f
+
+
+def test_gain_solution_and_mistakes():
+    assert check("mpc_feedback_gain", _solution("mpc_feedback_gain"))
+    kinds = ("feedback_sign", "all_moves", "transpose", "factor_two", "no_R", "held_moves",
+             "last_move", "no_inverse")
+    _distinct("mpc_feedback_gain", {k: _gain(k) for k in kinds})
+
+
+# -- closed_loop_time_constants -------------------------------------------------------
+def _taus(kind):
+    def f(A, B, K, T):
+        M = A if kind == "open_loop" else (A + B @ K if kind == "feedback_sign" else A - B @ K)
+        z = np.abs(control.poles(control.ss(M, B, np.eye(len(A)), 0 * B, dt=T)))
+        with np.errstate(divide="ignore"):
+            tau = -T / np.log(z)
+        return {"samples_not_seconds": tau / T, "euler_approx": T / (1 - z),
+                "log_base": -T / np.log10(z), "rate": 1 / tau}.get(kind, tau)
+    return f
+
+
+def test_time_constants_solution_and_mistakes():
+    assert check("closed_loop_time_constants", _solution("closed_loop_time_constants"))
+    kinds = ("samples_not_seconds", "euler_approx", "log_base", "rate", "open_loop",
+             "feedback_sign")
+    _distinct("closed_loop_time_constants", {k: _taus(k) for k in kinds})
+
+
+@pytest.mark.parametrize("name", ["guidance_model_matrices", "guidance_poles",
+                                  "mpc_feedback_gain", "closed_loop_time_constants"])
+def test_lesson04_exercises_registered(name):
+    assert exercises()[name].lesson == 4
