@@ -43,7 +43,7 @@ def case_figure(trajectories: Mapping[str, Trajectory], path: NaturalCubicSpline
     (depth along track), then the 15 time series (d)-(r), every case overlaid."""
     fig = Figure(figsize=(16, 19))
     grid = fig.add_gridspec(6, 3, left=0.05, right=0.985, bottom=0.03,
-                            top=0.955 if title else 0.975, wspace=0.24, hspace=0.42)
+                            top=0.945 if title else 0.975, wspace=0.24, hspace=0.42)
     sig = np.linspace(0.0, path.sigma_end, 400)
     ref = path.position(sig)
     labels = list(trajectories)
@@ -61,10 +61,14 @@ def case_figure(trajectories: Mapping[str, Trajectory], path: NaturalCubicSpline
         axh.plot(tr["xi"], tr["eta"], ls, lw=1.2, label=name)
         axv.plot(tr["xi"], tr["zeta"], ls, lw=1.2, label=name)
     ax3.invert_zaxis()
-    ax3.set(xlabel="xi (m)", ylabel="eta (m)", zlabel="zeta (m)", title="(a) 3-D")
-    axh.set(xlabel="xi (m)", ylabel="eta (m)", title="(b) horizontal plane", aspect="equal")
+    # titles at a fixed height (y=1): matplotlib then skips re-placing them per draw
+    ax3.set(xlabel="xi (m)", ylabel="eta (m)", zlabel="zeta (m)")
+    ax3.set_title("(a) 3-D", y=1.0)
+    axh.set(xlabel="xi (m)", ylabel="eta (m)", aspect="equal")
+    axh.set_title("(b) horizontal plane", y=1.0)
     axv.invert_yaxis()
-    axv.set(xlabel="xi (m)", ylabel="zeta, depth (m)", title="(c) vertical plane")
+    axv.set(xlabel="xi (m)", ylabel="zeta, depth (m)")
+    axv.set_title("(c) vertical plane", y=1.0)
     axh.legend(fontsize=8)
 
     for j, (letter, signal, ylabel, scale) in enumerate(TIME_PANELS):
@@ -76,7 +80,8 @@ def case_figure(trajectories: Mapping[str, Trajectory], path: NaturalCubicSpline
             if signal == "k_theta":
                 ax.plot(tr.t, tr["k_psi"] * scale, ls, lw=0.8, alpha=0.6)
         ax.axhline(0.0, color="0.6", lw=0.6)
-        ax.set(xlabel="t (s)", ylabel=ylabel, title=f"({letter}) {signal}")
+        ax.set(xlabel="t (s)", ylabel=ylabel)
+        ax.set_title(f"({letter}) {signal}", y=1.0)
         ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
@@ -98,6 +103,7 @@ def rudder_bar_figure(stats: Mapping[str, Mapping[str, float]], title: str = "")
         ax.set_xticks(x, names, rotation=20)
         ax.set(ylabel=label)
         ax.legend()
+        ax.set_title("")
     if title:
         fig.suptitle(title)
     return fig

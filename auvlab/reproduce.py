@@ -3,9 +3,12 @@
 [`reproduce()`][auvlab.reproduce.reproduce] plans the reference path
 (IPSO, seeded; or takes the documented fixed
 path), runs the six cases of [`auvlab.experiments`][auvlab.experiments], computes their metrics
-([`auvlab.metrics`][auvlab.metrics]), times both MPC back ends on the states the MPC actually met,
-and
-marks each claim of Sec. 5.2-5.3 reproduced or not, with the numbers.
+([`auvlab.metrics`][auvlab.metrics]) and marks each claim of Sec. 5.2-5.3 reproduced or not,
+with the numbers. The cases run on either engine ([`auvlab.engine`][auvlab.engine]: the
+compiled C core or the Python reference); one case is also run on the other engine and
+their largest difference reported. The MPC step time is taken from the runs themselves;
+both MPC back ends are timed on the states the MPC actually met only when asked
+(``time_solvers=True``, ``auvlab reproduce --time-solvers``).
 [`write_outputs()`][auvlab.reproduce.write_outputs] writes the figures, trajectories,
 ``results.json`` and
 ``results.md``.
@@ -30,13 +33,13 @@ from typing import Any
 
 import numpy as np
 
+from auvlab.errors import ParameterError
 from auvlab.experiments import PAPER_CASES, WAVE_BOUNDARY_LAYER, paper_scenarios
 from auvlab.guidance.mpc import MPCGuidance
 from auvlab.io import save_figure, write_json, write_text
 from auvlab.metrics import case_metrics, reduction_percent
 from auvlab.params import DEFAULT_WAYPOINTS, MPCSettings, Scenario
 from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.simulation import simulate
 from auvlab.trajectory import Trajectory
 
 WINDOW_START = 60.0  # s, start of the window of the rudder and RMS statistics
@@ -79,6 +82,8 @@ class Reproduction:
     claims: list[Claim]
     wave_description: str = ""
     timings: dict[str, float] = field(default_factory=dict)
+    engine: str = "python"
+    engine_comparison: dict[str, Any] = field(default_factory=dict)
 
 
 def planned_waypoints(seed: int) -> tuple[list[list[float]], str]:
@@ -119,6 +124,65 @@ def time_mpc_backends(states: np.ndarray, settings: MPCSettings, u_rd: float, T:
     out["agreement"] = {"max_abs_first_move_difference": float(
         np.max(np.abs(moves["fast"] - moves["cvxpy"])))}
     return out
+
+
+#: Case run on both engines by default, and how much of it (s); None = the whole case.
+COMPARE_CASE = "wave_mpc"
+COMPARE_DURATION = 20.0
+_POSITION_SIGNALS = ("xi", "eta", "zeta", "x_e", "y_e", "z_e", "xi_P", "eta_P", "zeta_P")
+
+
+def run_timing(trajectories: Mapping[str, Trajectory], engine: str,
+               ) -> dict[str, dict[str, float]]:
+    """The MPC step time (ms) as the runs measured it (``qp_time`` of the MPC cases:
+    wall time of the Python step, CPU time of the C step), in the layout of
+    [`time_mpc_backends()`][auvlab.reproduce.time_mpc_backends]; cvxpy is not timed."""
+    times = np.concatenate([trajectories[c]["qp_time"] for c in ("still_mpc", "wave_mpc")]) * 1e3
+    nan = math.nan
+    return {"fast": {"median_ms": float(np.median(times)),
+                     "p95_ms": float(np.percentile(times, 95)), "steps": int(times.size),
+                     "failures": int(sum(trajectories[c].meta.get("qp_failures", 0)
+                                         for c in ("still_mpc", "wave_mpc"))),
+                     "source": f"the runs ({engine} engine)"},
+            "cvxpy": {"median_ms": nan, "p95_ms": nan, "steps": 0, "failures": 0,
+                      "source": "not timed (auvlab reproduce --time-solvers)"},
+            "agreement": {"max_abs_first_move_difference": nan}}
+
+
+def compare_engines(case: str, scenario: Scenario, path: NaturalCubicSpline,
+                    trajectory: Trajectory, engine: str,
+                    duration: float | None = COMPARE_DURATION) -> dict[str, Any]:
+    """Run ``case`` on the engine other than ``engine`` (for ``duration`` s, None = the
+    whole case) and return the largest absolute differences from ``trajectory`` on their
+    common time grid: over the positions (m) and per signal (``qp_time`` excluded).
+
+    If the other engine is the C one and cannot be built here, the reason is returned
+    instead of the numbers.
+    """
+    from auvlab.engine import EngineUnavailableError
+    from auvlab.engine import simulate as run_on
+
+    other = "python" if engine == "c" else "c"
+    sc = scenario
+    if duration is not None and duration < scenario.run.duration:
+        sc = scenario.with_changes(run={"duration": duration})
+    t0 = time.perf_counter()
+    try:
+        ref = run_on(sc, path, engine=other)
+    except EngineUnavailableError as exc:
+        return {"case": case, "engines": [engine, other], "available": False, "reason": str(exc)}
+    seconds = time.perf_counter() - t0
+    n = min(len(ref), len(trajectory))
+    if not np.array_equal(ref.t[:n], trajectory.t[:n]):
+        raise RuntimeError("the two engines sampled different time grids")
+    diffs = {name: float(np.max(np.abs(ref[name][:n] - trajectory[name][:n]))) if n else 0.0
+             for name in trajectory.names if name not in ("t", "qp_time")}
+    return {"case": case, "engines": [engine, other], "available": True,
+            "span_s": [0.0, float(ref.t[n - 1]) if n else 0.0], "samples": n,
+            "max_abs_position_difference_m": max(diffs[s] for s in _POSITION_SIGNALS),
+            "max_abs_difference": max(diffs.values()),
+            "worst_signal": max(diffs, key=lambda k: diffs[k]),
+            "per_signal": diffs, "other_engine_wall_s": seconds}
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -236,10 +300,12 @@ def judge_claims(m: Mapping[str, Mapping[str, float]], red: Mapping[str, Mapping
                 f"{_lower_text(vals['wave_los1'])} than LOS-1, "
                 f"{_lower_text(vals['wave_los2'])} than LOS-2", verdict))
     fast, cvx = timing["fast"]["median_ms"], timing["cvxpy"]["median_ms"]
+    timed = [x for x in (fast, cvx) if math.isfinite(x)]
+    cvx_text = f"cvxpy {cvx:.2f} ms" if math.isfinite(cvx) else "cvxpy not timed"
     claims.append(Claim(
         "6", "The MPC guidance step takes under 10 ms", f"< {PAPER_MPC_STEP_MS:.0f} ms (Matlab)",
-        f"median: fast back end {fast:.3f} ms, cvxpy {cvx:.2f} ms",
-        _yes(max(fast, cvx) < PAPER_MPC_STEP_MS)))
+        f"median: fast back end {fast:.3f} ms, {cvx_text}",
+        _yes(bool(timed) and max(timed) < PAPER_MPC_STEP_MS)))
     return claims
 
 
@@ -248,6 +314,8 @@ def reproduce(
     window_start: float = WINDOW_START, base: Scenario | None = None,
     progress: Callable[[str, float, float], None] | None = None,
     on_case_done: Callable[[str, float], None] | None = None,
+    engine: str = "python", time_solvers: bool = False,
+    compare_case: str | None = COMPARE_CASE, compare_duration: float | None = COMPARE_DURATION,
 ) -> Reproduction:
     """Run the six cases and judge the paper's claims.
 
@@ -259,7 +327,21 @@ def reproduce(
         base: the scenario the cases are derived from (gains, vehicle, waves...).
         progress: ``progress(case, t, duration)`` during each run.
         on_case_done: ``on_case_done(case, seconds)`` after each run.
+        engine: ``"python"`` (the reference) or ``"c"`` (the FMU's core, auvlab.engine).
+        time_solvers: time both MPC back ends on the states the MPC met (seconds);
+            otherwise the step time is the one the runs measured.
+        compare_case: the case also run on the other engine (None: no comparison).
+        compare_duration: how much of it (s; None = the whole case).
     """
+    from auvlab.engine import ENGINES
+    from auvlab.engine import simulate as run_on
+
+    if engine not in ENGINES:
+        raise ParameterError("engine", engine, "'c' or 'python'")
+    if compare_case is not None and compare_case not in PAPER_CASES:
+        raise ParameterError("compare_case", compare_case, "one of " + ", ".join(PAPER_CASES))
+    if compare_duration is not None and not compare_duration > 0:
+        raise ParameterError("compare_duration", compare_duration, "a number of seconds > 0")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     if fixed_path:
@@ -275,7 +357,7 @@ def reproduce(
     for case, sc in scenarios.items():
         t1 = time.perf_counter()
         cb = (lambda t, d, _c=case: progress(_c, t, d)) if progress else None
-        trajectories[case] = simulate(sc, path, progress=cb)
+        trajectories[case] = run_on(sc, path, progress=cb, engine=engine)
         timings[case] = time.perf_counter() - t1
         if on_case_done:
             on_case_done(case, timings[case])
@@ -299,22 +381,33 @@ def reproduce(
                             "ms_delta_s_whole_run", "ms_delta_r_whole_run",
                             "is_delta_s_whole_run", "is_delta_r_whole_run",
                             "rms_window_y_e", "rms_window_z_e", "propulsive_energy")}
-    mpc_states = []
-    for case in ("still_mpc", "wave_mpc"):
-        tr = trajectories[case]
-        mpc_states.append(np.column_stack([tr[s] for s in ("y_e", "z_e", "theta_e", "psi_e")]))
-    t2 = time.perf_counter()
-    sc_mpc = scenarios["wave_mpc"]
-    timing = time_mpc_backends(np.vstack(mpc_states)[::4], sc_mpc.guidance.mpc,
-                               sc_mpc.run.u_rd, sc_mpc.run.guidance_period)
-    timings["mpc_timing"] = time.perf_counter() - t2
+    if time_solvers:
+        mpc_states = []
+        for case in ("still_mpc", "wave_mpc"):
+            tr = trajectories[case]
+            mpc_states.append(np.column_stack([tr[s] for s in
+                                               ("y_e", "z_e", "theta_e", "psi_e")]))
+        t2 = time.perf_counter()
+        sc_mpc = scenarios["wave_mpc"]
+        timing = time_mpc_backends(np.vstack(mpc_states)[::4], sc_mpc.guidance.mpc,
+                                   sc_mpc.run.u_rd, sc_mpc.run.guidance_period)
+        timings["mpc_timing"] = time.perf_counter() - t2
+    else:
+        timing = run_timing(trajectories, engine)
+    comparison: dict[str, Any] = {}
+    if compare_case is not None:
+        t3 = time.perf_counter()
+        comparison = compare_engines(compare_case, scenarios[compare_case], path,
+                                     trajectories[compare_case], engine, compare_duration)
+        timings["engine_comparison"] = time.perf_counter() - t3
     claims = judge_claims(metrics, reductions, timing, trajectories, window)
     w = scenarios["wave_mpc"].waves
     waves = (f"{w.kind}, height {w.height:g} m, period {w.period:g} s, travelling at "
              f"{math.degrees(w.direction):g} deg" + (f", seed {w.seed}" if w.kind == "irregular"
                                                     else ""))
     return Reproduction(source, [list(map(float, p)) for p in waypoints], window,
-                        trajectories, metrics, reductions, timing, claims, waves, timings)
+                        trajectories, metrics, reductions, timing, claims, waves, timings,
+                        engine, comparison)
 
 
 # ----------------------------------------------------------------------------- report
@@ -365,13 +458,21 @@ def markdown_report(r: Reproduction) -> str:
                                   ("wave_los1", "wave_los2", "still_los1", "still_los2"))
                      + " |")
     f, c = r.mpc_timing["fast"], r.mpc_timing["cvxpy"]
-    lines += ["", "## MPC step time (build + solve, on the states met in the runs)", "",
-              "| back end | median (ms) | p95 (ms) | paper |", "|---|---|---|---|",
-              f"| fast (exact active set) | {f['median_ms']:.4f} | {f['p95_ms']:.4f} | < 10 |",
-              f"| cvxpy (Parameters, CLARABEL) | {c['median_ms']:.3f} | {c['p95_ms']:.3f} "
-              "| < 10 |",
-              "", "Largest difference of the two back ends' first moves: "
-              f"{r.mpc_timing['agreement']['max_abs_first_move_difference']:.2e} rad.",
+    lines += ["", "## MPC step time (build + solve, on the states met in the runs)", ""]
+    if math.isfinite(c["median_ms"]):
+        lines += ["| back end | median (ms) | p95 (ms) | paper |", "|---|---|---|---|",
+                  f"| fast (exact active set) | {f['median_ms']:.4f} | {f['p95_ms']:.4f} "
+                  "| < 10 |",
+                  f"| cvxpy (Parameters, CLARABEL) | {c['median_ms']:.3f} | {c['p95_ms']:.3f} "
+                  "| < 10 |",
+                  "", "Largest difference of the two back ends' first moves: "
+                  f"{r.mpc_timing['agreement']['max_abs_first_move_difference']:.2e} rad."]
+    else:
+        lines += ["| back end | median (ms) | p95 (ms) | paper |", "|---|---|---|---|",
+                  f"| fast, as measured in the runs ({r.engine} engine) | "
+                  f"{f['median_ms']:.4f} | {f['p95_ms']:.4f} | < 10 |",
+                  "", "The back ends were not timed separately (run with --time-solvers)."]
+    lines += ["", "## Engines", "", engine_text(r),
               "", "## Claims", "", "| sec. | claim | paper | measured | reproduced |",
               "|---|---|---|---|---|"]
     for cl in r.claims:
@@ -383,6 +484,23 @@ def markdown_report(r: Reproduction) -> str:
     return "\n".join(lines)
 
 
+def engine_text(r: Reproduction) -> str:
+    """One paragraph: which engine ran the cases and how far the other one was."""
+    cmp_ = r.engine_comparison
+    head = f"The cases ran on the {r.engine} engine."
+    if not cmp_:
+        return head + " No case was run on the other engine."
+    other = cmp_["engines"][1]
+    if not cmp_.get("available"):
+        return head + f" The {other} engine could not run {cmp_['case']}: {cmp_['reason']}"
+    return (head + f" {cmp_['case']} was also run on the {other} engine over "
+            f"{cmp_['span_s'][0]:g}-{cmp_['span_s'][1]:g} s ({cmp_['samples']} samples): "
+            "largest difference of the positions "
+            f"{cmp_['max_abs_position_difference_m']:.2e} m, of any signal "
+            f"{cmp_['max_abs_difference']:.2e} ({cmp_['worst_signal']}; qp_time not "
+            "compared).")
+
+
 def results_json(r: Reproduction) -> dict[str, Any]:
     return {
         "path": {"source": r.path_source, "waypoints": r.waypoints},
@@ -392,12 +510,28 @@ def results_json(r: Reproduction) -> dict[str, Any]:
         "mpc_timing": r.mpc_timing,
         "claims": [asdict(c) for c in r.claims],
         "meta": {c: tr.meta for c, tr in r.trajectories.items()},
+        "engine": r.engine,
+        "engine_comparison": r.engine_comparison,
         "wall_time_s": r.timings,
     }
 
 
-def write_outputs(r: Reproduction, out: str | Path) -> list[Path]:
-    """Figures (PNG), trajectories (CSV), results.json and results.md in ``out``."""
+def write_outputs(r: Reproduction, out: str | Path, *, figures: bool = True) -> list[Path]:
+    """Figures (PNG, unless ``figures=False``), trajectories (CSV), results.json and
+    results.md in ``out``."""
+    out = Path(out)
+    written = []
+    if figures:
+        written += write_figures(r, out)
+    for case, tr in r.trajectories.items():
+        written.append(tr.to_csv(out / "trajectories" / f"{case}.csv"))
+    written.append(write_json(out / "results.json", results_json(r)))
+    written.append(write_text(out / "results.md", markdown_report(r)))
+    return written
+
+
+def write_figures(r: Reproduction, out: str | Path) -> list[Path]:
+    """The Fig. 3 / Fig. 4 figures and the rudder statistics (PNG) in ``out``."""
     from auvlab.plotting import case_figure, rudder_bar_figure
 
     out = Path(out)
@@ -412,8 +546,4 @@ def write_outputs(r: Reproduction, out: str | Path) -> list[Path]:
     written.append(save_figure(rudder_bar_figure(
         {c: r.metrics[c] for c in PAPER_CASES}, "Rudder statistics over the window"),
         out / "rudder_statistics.png", dpi=90))
-    for case, tr in r.trajectories.items():
-        written.append(tr.to_csv(out / "trajectories" / f"{case}.csv"))
-    written.append(write_json(out / "results.json", results_json(r)))
-    written.append(write_text(out / "results.md", markdown_report(r)))
     return written

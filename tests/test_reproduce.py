@@ -106,3 +106,39 @@ def test_cli_rejects_unknown_toml_keys(tmp_path, capsys):
     cfg.write_text("[gains]\nk99 = 1.0\n")
     assert main(["follow", "--config", str(cfg), "--out", str(tmp_path / "x")]) == 2
     assert "gains.k99" in capsys.readouterr().err
+
+
+def test_reproduce_reports_the_engine_difference(short_reproduction):
+    r = short_reproduction
+    cmp_ = r.engine_comparison
+    assert r.engine == "python" and cmp_["case"] == "wave_mpc"
+    if not cmp_["available"]:  # no C compiler here: the reason is reported instead
+        assert cmp_["reason"]
+        return
+    assert cmp_["engines"] == ["python", "c"] and cmp_["samples"] == 201
+    assert cmp_["max_abs_position_difference_m"] <= 1e-6
+    assert "qp_time" not in cmp_["per_signal"]
+    doc = results_json(r)
+    assert doc["engine_comparison"]["max_abs_position_difference_m"] == \
+        cmp_["max_abs_position_difference_m"]
+    # without --time-solvers the step time is the runs' own and cvxpy is not timed
+    assert r.mpc_timing["fast"]["steps"] == len(r.trajectories["still_mpc"]) + \
+        len(r.trajectories["wave_mpc"])
+    assert r.mpc_timing["cvxpy"]["steps"] == 0
+
+
+def test_cli_reproduce_on_the_c_engine_without_figures(tmp_path):
+    from auvlab.engine import engine_status
+
+    if not engine_status()[0]:
+        pytest.skip("the C engine cannot be built here")
+    out = tmp_path / "c"
+    assert main(["reproduce", "--out", str(out), "--fixed-path", "--duration", "12",
+                 "--engine", "c", "--no-figures", "--compare-duration", "0"]) == 0
+    assert not list(out.glob("*.png"))
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["engine"] == "c"
+    cmp_ = doc["engine_comparison"]
+    assert cmp_["engines"] == ["c", "python"] and cmp_["span_s"] == [0.0, 12.0]
+    assert cmp_["max_abs_position_difference_m"] <= 1e-6
+    assert "python engine over 0-12 s" in (out / "results.md").read_text()

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
 from auvlab.experiments import PAPER_CASES
 
 
@@ -25,16 +26,31 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="cap on each run in seconds (default: until the path end, <= 200 s)")
     p.add_argument("--config", type=Path, default=None,
                    help="TOML of scenario overrides applied to every case (gains, vehicle...)")
+    add_engine_option(p)
+    add_figures_option(p)
+    p.add_argument("--time-solvers", action="store_true",
+                   help="also time both MPC back ends (fast, cvxpy) on the states the MPC "
+                        "met (adds seconds); default: the step time measured in the runs")
+    p.add_argument("--compare-case", choices=(*PAPER_CASES, "none"), default="wave_mpc",
+                   help="case also run on the other engine, its largest difference reported "
+                        "in results.md (default wave_mpc; none = skip)")
+    p.add_argument("--compare-duration", type=float, default=20.0, metavar="SECONDS",
+                   help="how much of that case to compare (default 20 s; 0 = the whole case)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from auvlab.errors import ParameterError
     from auvlab.params import Scenario, load_scenario
     from auvlab.reproduce import markdown_report, reproduce, write_outputs
 
     base = load_scenario(args.config) if args.config else Scenario()
     if args.duration is not None:
         base = base.with_changes(run={"duration": args.duration})  # validated here
+    if not args.compare_duration >= 0:
+        raise ParameterError("--compare-duration", args.compare_duration,
+                             "a number of seconds >= 0 (0 = the whole case)")
+    engine = choose_engine(args)
     start = time.perf_counter()
     n = len(PAPER_CASES)
     done: list[str] = []
@@ -43,11 +59,14 @@ def run(args: argparse.Namespace) -> int:
         done.append(case)
         print(f"[{len(done)}/{n}] {case:<11s} {seconds:5.1f} s", file=sys.stderr, flush=True)
 
-    print(f"auvlab reproduce: planning the path (seed {args.seed}) and running {n} cases",
-          file=sys.stderr, flush=True)
+    print(f"auvlab reproduce: planning the path (seed {args.seed}) and running {n} cases "
+          f"on the {engine} engine", file=sys.stderr, flush=True)
     result = reproduce(seed=args.seed, fixed_path=args.fixed_path, base=base,
-                       on_case_done=on_case_done)
-    files = write_outputs(result, args.out)
+                       on_case_done=on_case_done, engine=engine,
+                       time_solvers=args.time_solvers,
+                       compare_case=None if args.compare_case == "none" else args.compare_case,
+                       compare_duration=args.compare_duration or None)
+    files = write_outputs(result, args.out, figures=not args.no_figures)
     print(markdown_report(result))
     verdicts = [c.verdict for c in result.claims]
     print(f"wrote {len(files)} files to {args.out}/ in {time.perf_counter() - start:.1f} s; "
