@@ -86,3 +86,16 @@ def test_default_settings_match_the_cli_defaults():
     from auvlab.cli.plan import load_settings
     assert load_settings(None) == PlannerSettings()
     assert load_settings(None, "pso", "line") == PlannerSettings(method="pso", init="line")
+
+
+def test_plan_without_figures_writes_only_the_json(tmp_path, fast_config, capsys):
+    out = tmp_path / "nofig"
+    assert main(["plan", "--seed", "1", "--runs", "1", "--out", str(out), "--config",
+                 str(fast_config), "--no-figures"]) == 0
+    assert (out / "plan.json").exists() and not (out / "plan.png").exists()
+    with_fig = tmp_path / "fig"
+    assert main(["plan", "--seed", "1", "--runs", "1", "--out", str(with_fig), "--config",
+                 str(fast_config)]) == 0
+    # the same plan either way
+    assert json.loads((out / "plan.json").read_text())["fitness"] == \
+        json.loads((with_fig / "plan.json").read_text())["fitness"]

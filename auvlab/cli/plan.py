@@ -51,6 +51,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="TOML file of PlannerSettings overrides")
     p.add_argument("--compare", action="store_true",
                    help="statistics report: PSO and IPSO for every initialisation")
+    p.add_argument("--no-figures", action="store_true",
+                   help="do not draw or save plan.png (plan.json only)")
     p.set_defaults(func=run)
     return p
 
@@ -111,8 +113,6 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     if args.compare:
         return _run_compare(settings, seeds, out)
-    from auvlab.planning.plotting import plot_plans
-
     print(f"auvlab plan: {settings.method.upper()}, init {settings.init}, {runs} run(s), "
           f"N_PSO = {settings.n_particles}, G_g = {settings.generations}", flush=True)
     clock = [time.perf_counter()]
@@ -129,6 +129,11 @@ def run(args: argparse.Namespace) -> int:
           f"{100 * s.feasible_share:.0f} % at d_omega, {100 * s.dense_feasible_share:.0f} % "
           f"dense")
     json_path = write_json(out / "plan.json", plan_record(batch, settings))
+    if getattr(args, "no_figures", False):
+        print(f"wrote {json_path}")
+        return 0
+    from auvlab.planning.plotting import plot_plans
+
     fig = plot_plans(batch.results, settings, highlight=batch.best)
     png_path = save_figure(fig, out / "plan.png", dpi=110)
     print(f"wrote {json_path} and {png_path}")
