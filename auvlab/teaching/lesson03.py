@@ -103,11 +103,11 @@ def _check_trim(answer: Any) -> Outcome:
         if math.isclose(X, want, rel_tol=1e-6, abs_tol=1e-9):
             continue
         drag = vehicle.X_uu * u * abs(u)
-        variants = {
+        variants = {  # u^2 first: astern it coincides with the sign mistake
+            "abs_missing": -vehicle.X_uu * u * u,
             "sign": drag,
             "per_mass": -drag / (vehicle.mass - vehicle.X_udot),
             "linear_drag": -vehicle.X_uu * u,
-            "abs_missing": -vehicle.X_uu * u * u,
         }
         where = f"at u_r = {u} m/s (X_uu = {vehicle.X_uu}) your X_tau = {X:.4g}"
         for key, value in variants.items():
@@ -169,8 +169,8 @@ def _mode_from_eigenvalues(vehicle: Remus100, u_rd: float) -> tuple[float, float
 
 _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
     (Remus100(), 1.0),
+    (Remus100(), 1.6),  # before 0.5, where the design-speed mistake looks like a factor 2
     (Remus100(), 0.5),
-    (Remus100(), 1.6),
     (replace(Remus100(), z_g=0.03, M_uq=-3.0, I_yy=2.8), 1.2),
 )
 

@@ -1,0 +1,76 @@
+"""Lesson 01 checkers: the worked solution is RIGHT, typical wrong answers each get their
+own diagnosis and hint."""
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from auvlab.teaching import check
+from auvlab.teaching.core import get_exercise
+
+
+def _system(xi, end=2.0, inner="paper", factor=3.0, sign=1.0):
+    xi = np.asarray(xi, float)
+    n = xi.size - 1
+    M = np.zeros((n + 1, n + 1))
+    b = np.zeros(n + 1)
+    M[0, :2] = end, 1.0
+    M[n, n - 1:] = 1.0, end
+    b[0], b[n] = factor * (xi[1] - xi[0]), factor * (xi[n] - xi[n - 1])
+    for k in range(1, n):
+        M[k, k - 1:k + 2] = 1.0, 4.0, 1.0
+        b[k] = factor * (xi[k + 1] - (xi[k - 1] if inner == "paper" else xi[k]))
+    return sign * np.linalg.solve(M, b)
+
+
+def _keys(name, answers):
+    results = {label: check(name, a) for label, a in answers.items()}
+    for label, r in results.items():
+        assert not r.passed, label
+    keys = [r.mistake for r in results.values()]
+    assert len(set(keys)) == len(keys), keys
+    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
+    assert len(set(hints)) == len(hints)
+    return {label: r.mistake for label, r in results.items()}
+
+
+def test_tangents_right_and_wrong():
+    assert check("spline_tangents", _system)
+    keys = _keys("spline_tangents", {
+        "ends 4/1": lambda xi: _system(xi, end=4.0),
+        "rhs neighbours": lambda xi: _system(xi, inner="neighbours"),
+        "no factor 3": lambda xi: _system(xi, factor=1.0),
+        "sign": lambda xi: _system(xi, sign=-1.0),
+        "inner only": lambda xi: _system(xi)[1:-1],
+        "raises": lambda xi: 1 / 0,
+    })
+    assert keys == {"ends 4/1": "not_natural", "rhs neighbours": "rhs_neighbours",
+                    "no factor 3": "missing_factor", "sign": "sign", "inner only": "size",
+                    "raises": "raised"}
+
+
+def _coef(xi, D, order=(0, 1, 2, 3), b_next=False, d_sign=-2.0, slope_bug=False):
+    xi, D = np.asarray(xi, float), np.asarray(D, float)
+    s = np.diff(xi)
+    a, b = xi[:-1], (D[1:] if b_next else D[:-1])
+    c = 3 * s - 2 * D[:-1] - D[1:]
+    d = d_sign * s + D[:-1] + D[1:]
+    if slope_bug:  # reaches the next waypoint, wrong end slope
+        c = 2 * s - D[:-1] - D[1:]
+        d = -s + D[1:]
+    return np.column_stack([a, b, c, d])[:, list(order)]
+
+
+def test_coefficients_right_and_wrong():
+    xi = np.array([0.0, 2.0, 1.0, 4.0])
+    D = CubicSpline(np.arange(4), xi, bc_type="natural")(np.arange(4), 1)
+    assert check("segment_coefficients", _coef)
+    assert np.allclose(_coef(xi, D)[:, 0] + _coef(xi, D)[:, 1:].sum(1), xi[1:])
+    keys = _keys("segment_coefficients", {
+        "reversed": lambda xi, D: _coef(xi, D, order=(3, 2, 1, 0)),
+        "b = D_k+1": lambda xi, D: _coef(xi, D, b_next=True),
+        "d sign": lambda xi, D: _coef(xi, D, d_sign=2.0),
+        "end slope": lambda xi, D: _coef(xi, D, slope_bug=True),
+        "shape": lambda xi, D: _coef(xi, D).T,
+    })
+    assert keys == {"reversed": "column_order", "b = D_k+1": "start", "d sign": "endpoint",
+                    "end slope": "end_slope", "shape": "shape"}

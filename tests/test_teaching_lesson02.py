@@ -1,0 +1,54 @@
+"""Lesson 02 checkers: fitness (14) and roulette (10), right and diagnosed wrong answers."""
+
+import numpy as np
+
+from auvlab.teaching import check
+from auvlab.teaching.core import get_exercise
+
+
+def _keys(name, answers):
+    results = {label: check(name, a) for label, a in answers.items()}
+    for label, r in results.items():
+        assert not r.passed, label
+    keys = [r.mistake for r in results.values()]
+    assert len(set(keys)) == len(keys), keys
+    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
+    assert len(set(hints)) == len(hints)
+    return {label: r.mistake for label, r in results.items()}
+
+
+def _F(p, depth, kappa, c_max, rule="deeper", one=1.0, n2="count", L="poly"):
+    p = np.asarray(p)
+    st = np.diff(p, axis=0)
+    length = {"poly": np.sum(np.linalg.norm(st, axis=1)),
+              "chord": np.linalg.norm(p[-1] - p[0])}[L]
+    n1 = np.sum(p[:, 2] > depth) if rule == "deeper" else np.sum(p[:, 2] < depth)
+    count = np.sum(kappa > c_max) if n2 == "count" else np.sum(kappa[kappa > c_max])
+    return length * (one + n1 + count)
+
+
+def test_fitness_right_and_wrong():
+    assert check("path_fitness", _F)
+    keys = _keys("path_fitness", {
+        "inequality": lambda *a: _F(*a, rule="shallower"),
+        "no 1": lambda *a: _F(*a, one=0.0),
+        "summed curvature": lambda *a: _F(*a, n2="sum"),
+        "chord": lambda *a: _F(*a, L="chord"),
+        "nan": lambda *a: float("nan"),
+    })
+    assert keys == {"inequality": "inside_inequality", "no 1": "missing_one",
+                    "summed curvature": "curvature_summed", "chord": "length_chord",
+                    "nan": "nan"}
+
+
+def test_roulette_right_and_wrong():
+    assert check("roulette_probabilities", lambda f: (1 - f / f.sum()) / (f.size - 1))
+    keys = _keys("roulette_probabilities", {
+        "proportional": lambda f: f / f.sum(),
+        "unnormalised": lambda f: 1 - f / f.sum(),
+        "over n": lambda f: (1 - f / f.sum()) / f.size,
+        "inverse": lambda f: (1 / f) / np.sum(1 / f),
+        "shape": lambda f: np.ones(1),
+    })
+    assert keys == {"proportional": "rewards_worse", "unnormalised": "not_normalised",
+                    "over n": "divide_by_n", "inverse": "inverse_fitness", "shape": "shape"}
