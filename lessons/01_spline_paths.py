@@ -5,17 +5,18 @@
 #
 # * how the paper joins waypoints with a *natural cubic spline*, one cubic per segment
 #   parameterised by $\omega \in [0, 1]$ (eqs. 1–4);
-# * how the knot slopes $D_k$ follow from the tridiagonal system (8), built row by row;
-# * that `auvlab.planning.spline.solve_tangents` and `scipy.interpolate.CubicSpline`
-#   give the same answer;
+# * how the knot slopes $D_k$ follow from the tridiagonal system (8) — you build and
+#   solve it yourself, and a checker compares it with `scipy.interpolate.CubicSpline`;
+# * how the coefficients (4) of every segment follow from the waypoints and the slopes;
 # * why a curvature-continuous path matters for an underactuated vehicle, by comparing
 #   it with a path of straight lines joined by circular arcs.
+#
+# **Prerequisites**: none in the course (this is the first lesson). Maths: polynomials
+# and their derivatives, solving a linear system with `numpy.linalg.solve`.
+#
+# **Estimated time**: 40 minutes (15 of them for the two exercises).
 
 # %%
-import os
-import tempfile
-from pathlib import Path
-
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -27,9 +28,10 @@ from auvlab.planning.spline import (
     solve_tangents,
     spline_coefficients,
 )
+from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
+from auvlab.teaching.style import save, use_lesson_style
 
-OUT = Path(os.environ.get("AUVLAB_LESSON_OUTPUT", Path(tempfile.gettempdir()) / "auvlab_lessons"))
-OUT.mkdir(parents=True, exist_ok=True)
+use_lesson_style()
 
 # %% [markdown]
 # ## 1. One cubic per segment
@@ -39,10 +41,14 @@ OUT.mkdir(parents=True, exist_ok=True)
 # $$\bar\xi_k(\omega) = a_k + b_k\,\omega + c_k\,\omega^2 + d_k\,\omega^3,\qquad
 #   \omega\in[0,1],\ k = 0,\dots,N_s-1 .$$
 #
-# Matching the waypoints and the slopes $D_k = \bar\xi_k'(0)$ at both ends gives eq. (4):
+# Its four coefficients are fixed by the value and the slope $D_k = \bar\xi_k'(0)$ at
+# both ends of the segment (eq. 2); the first two give $a_k = \xi_k$, $b_k = D_k$ at once,
+# and the two at $\omega = 1$ are eq. (3):
 #
-# $$a_k = \xi_k,\quad b_k = D_k,\quad c_k = 3(\xi_{k+1}-\xi_k) - 2D_k - D_{k+1},\quad
-#   d_k = -2(\xi_{k+1}-\xi_k) + D_k + D_{k+1}.$$
+# $$\xi_{k+1} = \xi_k + D_k + c_k + d_k,\qquad D_{k+1} = D_k + 2c_k + 3d_k .$$
+#
+# Solving (3) for $c_k, d_k$ gives the coefficients (4) — Exercise 2 below. First the
+# slopes $D_k$ themselves.
 #
 # We use the six waypoints of the package's default path (5 segments, 5 m depth).
 
@@ -56,67 +62,97 @@ xi = waypoints[:, 0]
 print("N_s =", N_s, " xi =", xi)
 
 # %% [markdown]
-# ## 2. The tridiagonal system (8), row by row
+# ## 2. The tridiagonal system (8) — Exercise 1
 #
-# Continuity of the second derivative at the inner knots (5) gives eq. (6),
+# Continuity of the second derivative at the inner knots, eq. (5),
+#
+# $$\bar\xi_{k-1}''(1) = 2c_{k-1} + 6d_{k-1} = \bar\xi_k''(0) = 2c_k,\qquad
+#   k = 1,\dots,N_s-1,$$
+#
+# with $c_k, d_k$ from (4) gives eq. (6),
 #
 # $$D_{k-1} + 4D_k + D_{k+1} = 3(\xi_{k+1}-\xi_{k-1}),\qquad k = 1,\dots,N_s-1,$$
 #
 # and the *natural* end conditions $\bar\xi_0''(0) = \bar\xi_{N_s-1}''(1) = 0$ give (7):
-# $2D_0 + D_1 = 3(\xi_1-\xi_0)$ and $D_{N_s-1} + 2D_{N_s} = 3(\xi_{N_s}-\xi_{N_s-1})$.
-# Stacked, that is the matrix equation (8):
+#
+# $$2D_0 + D_1 = 3(\xi_1-\xi_0),\qquad D_{N_s-1} + 2D_{N_s} = 3(\xi_{N_s}-\xi_{N_s-1}).$$
+#
+# Stacked, that is the matrix equation (8): an $(N_s+1)\times(N_s+1)$ tridiagonal matrix
+# times $[D_0,\dots,D_{N_s}]^T$.
+#
+# **Exercise 1.** Write `spline_tangents(xi)`: given the coordinates $\xi_0,\dots,\xi_{N_s}$
+# of the waypoints along one axis (a 1-D array), build the matrix and the right-hand side
+# of (8) and return the slopes $D_0,\dots,D_{N_s}$. The checker tries waypoint sets of
+# several sizes against scipy's natural spline. `hint("spline_tangents", 2)` gives more
+# help after a wrong answer.
 
 # %%
-M = np.zeros((N_s + 1, N_s + 1))
-rhs = np.zeros(N_s + 1)
-M[0, 0], M[0, 1] = 2.0, 1.0  # first row of (7)
-rhs[0] = 3.0 * (xi[1] - xi[0])
-for k in range(1, N_s):  # the rows of (6)
-    M[k, k - 1], M[k, k], M[k, k + 1] = 1.0, 4.0, 1.0
-    rhs[k] = 3.0 * (xi[k + 1] - xi[k - 1])
-M[N_s, N_s - 1], M[N_s, N_s] = 1.0, 2.0  # last row of (7)
-rhs[N_s] = 3.0 * (xi[N_s] - xi[N_s - 1])
-print(M)
-print("rhs =", rhs)
+def spline_tangents(xi):
+    xi = np.asarray(xi, dtype=float)
+    raise NotImplementedError("build the matrix and right-hand side of (8), then solve")
 
-# %%
-D_by_hand = np.linalg.solve(M, rhs)
-D_library = solve_tangents(waypoints)[:, 0]  # Thomas algorithm, all axes at once
-print("by hand :", np.round(D_by_hand, 6))
-print("library :", np.round(D_library, 6))
-print("max difference:", np.max(np.abs(D_by_hand - D_library)))
+
+print(check("spline_tangents", spline_tangents))
+
+# %% [markdown]
+# The library solves the same system with the Thomas algorithm (forward sweep, back
+# substitution: $O(N_s)$ operations instead of the $O(N_s^3)$ of a dense solve), for all
+# three axes and a whole swarm of waypoint sets at once:
 
 # %% [markdown]
 # ## 3. Compare with scipy
 #
 # With the knots at $t = 0, 1, \dots, N_s$ the global parameter $\sigma = k + \omega$ is
 # exactly scipy's abscissa, so `CubicSpline(..., bc_type="natural")` must give the same
-# curve. Its first derivative at the knots is our $D_k$.
+# curve, and its first derivative at the knots is our $D_k$. The library's slopes and
+# curve, against scipy's, for all three axes:
 
 # %%
+D_library = solve_tangents(waypoints)  # (N_s + 1, 3), Thomas algorithm
 sp = CubicSpline(np.arange(N_s + 1), waypoints, bc_type="natural")
-print("scipy slopes:", np.round(sp(np.arange(N_s + 1), 1)[:, 0], 6))
 path = NaturalCubicSpline(waypoints)
 sigma = np.linspace(0.0, N_s, 501)
-print("max |ours - scipy| on the curve:", np.max(np.abs(path.position(sigma) - sp(sigma))))
+print("max |D_library - D_scipy|  :", np.max(np.abs(D_library - sp(np.arange(N_s + 1), 1))))
+print("max |curve - scipy curve| (m):", np.max(np.abs(path.position(sigma) - sp(sigma))))
 
 # %% [markdown]
-# The coefficients (4) of every segment are in `spline_coefficients`; here those of the
-# first segment, $\xi$ axis, computed from $D$ by hand:
+# ## 4. The coefficients (4) — Exercise 2
+#
+# Once the slopes are known, each segment's cubic is fixed by its value and slope at both
+# ends, eq. (2):
+#
+# $$\bar\xi_k(0) = \xi_k,\quad \bar\xi_k(1) = \xi_{k+1},\quad \bar\xi_k'(0) = D_k,\quad
+#   \bar\xi_k'(1) = D_{k+1}.$$
+#
+# **Exercise 2.** Write `segment_coefficients(xi, D)` returning an array of shape
+# $(N_s, 4)$ whose row $k$ is $(a_k, b_k, c_k, d_k)$ of eq. (4) (constant coefficient
+# first). The checker verifies the four conditions above on every segment of several
+# splines.
+
+# %%
+def segment_coefficients(xi, D):
+    xi, D = np.asarray(xi, dtype=float), np.asarray(D, dtype=float)
+    raise NotImplementedError("one row (a_k, b_k, c_k, d_k) per segment")
+
+
+print(check("segment_coefficients", segment_coefficients))
+
+# %% [markdown]
+# The library keeps the coefficients of all axes in one array of shape $(N_s, 4, 3)$
+# (`spline_coefficients`); the path below is evaluated from it.
 
 # %%
 coef = spline_coefficients(waypoints)  # (N_s, 4, 3)
-a0, b0 = xi[0], D_by_hand[0]
-c0 = 3 * (xi[1] - xi[0]) - 2 * D_by_hand[0] - D_by_hand[1]
-d0 = -2 * (xi[1] - xi[0]) + D_by_hand[0] + D_by_hand[1]
-print("by hand:", np.round([a0, b0, c0, d0], 6))
-print("library:", np.round(coef[0, :, 0], 6))
+print("coefficient array:", coef.shape, "| path length", round(path.length(), 2), "m")
 
 # %% [markdown]
-# ## 4. Curvature
+# ## 5. Curvature
 #
-# The curvature of a curve $p(\omega)$ is $\kappa = |p' \times p''| / |p'|^3$, whatever
-# the parameter. The fitness (14) samples it every $\Delta\omega = 0.02$ and counts the
+# The curvature of a curve $p(\omega)$ is, whatever the parameter,
+#
+# $$\kappa = \frac{|p' \times p''|}{|p'|^3}\qquad(\mathrm{m^{-1}}).$$
+#
+# The fitness (14) samples it every $\Delta\omega = 0.02$ and counts the
 # samples above $c_{\max} = 0.1\ \mathrm{m^{-1}}$, the inverse of the 10 m minimum
 # turning radius.
 
@@ -127,7 +163,7 @@ print(f"max curvature {kappa.max():.4f} 1/m  (limit 0.1 1/m) -> tightest radius 
       f"{1 / kappa.max():.1f} m")
 
 # %% [markdown]
-# ## 5. Why curvature continuity matters
+# ## 6. Why curvature continuity matters
 #
 # The classic alternative joins the waypoints by straight lines and rounds each corner
 # with a circular arc. Its curvature is 0 on the lines and $1/R$ on the arcs: it *jumps*
@@ -171,19 +207,22 @@ sp_pos = path.position(fine)
 sp_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(sp_pos, axis=0), axis=1))])
 sp_kappa = path.curvature(fine)
 
-fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8), height_ratios=(1.3, 1))
+ax1.plot(sp_pos[:, 0], sp_pos[:, 1], color="C0", label="natural cubic spline (1)-(8)")
+ax1.plot(arc_pts[:, 0], arc_pts[:, 1], "--", color="C1", label="straight lines + 12 m arcs")
 ax1.plot(waypoints[:, 0], waypoints[:, 1], "ko", label="waypoints")
-ax1.plot(sp_pos[:, 0], sp_pos[:, 1], label="natural cubic spline")
-ax1.plot(arc_pts[:, 0], arc_pts[:, 1], "--", label="lines + 12 m arcs")
-ax1.set(xlabel=r"$\xi$ (m)", ylabel=r"$\eta$ (m)", aspect="equal", title="paths")
-ax1.legend()
-ax2.plot(sp_s, sp_kappa, label="spline")
-ax2.step(arc_s, arc_kappa, "--", where="post", label="lines + arcs")
-ax2.axhline(0.1, color="r", lw=0.8, label=r"$c_{\max}$")
-ax2.set(xlabel="arc length (m)", ylabel=r"curvature $\kappa$ (1/m)", title="curvature")
-ax2.legend()
+ax1.set(xlabel=r"$\xi$ (m)", ylabel=r"$\eta$ (m)", aspect="equal",
+        title="Two paths through the same waypoints (depth 5 m)")
+ax1.legend(loc="upper right")
+ax2.plot(sp_s, sp_kappa, color="C0", label="natural cubic spline: continuous")
+ax2.step(arc_s, arc_kappa, "--", color="C1", where="post",
+         label=r"lines + arcs: jumps between 0 and $1/R$")
+ax2.axhline(0.1, color="r", lw=1.0, label=r"limit $c_{\max} = 0.1\ \mathrm{m^{-1}}$")
+ax2.set(xlabel="arc length along the path (m)", ylabel=r"curvature $\kappa$ (1/m)",
+        title="Curvature along the path", ylim=(0.0, 0.175))
+ax2.legend(loc="upper center", ncol=1)
 fig.tight_layout()
-fig.savefig(OUT / "01_curvature.png", dpi=80)
+save(fig, "01_curvature")
 
 # %%
 jumps = np.abs(np.diff(arc_kappa))
@@ -195,8 +234,11 @@ print(f"spline: largest change between neighbouring samples "
 # ## Summary
 #
 # * A natural cubic spline is fixed by the knot slopes $D_k$, the solution of the
-#   tridiagonal system (8); the coefficients then follow from (4).
-# * Our hand-built system, the library's Thomas algorithm and scipy agree to round-off.
+#   tridiagonal system (8), $D_{k-1} + 4D_k + D_{k+1} = 3(\xi_{k+1}-\xi_{k-1})$ inside and
+#   the natural rows $2, 1$ and $1, 2$ at the ends.
+# * Your hand-built system (Exercise 1), the library's Thomas algorithm and scipy's
+#   natural spline give the same slopes; the coefficients (4) (Exercise 2) follow from
+#   the end conditions (2)-(3) of each segment.
 # * The spline passes through every waypoint with continuous curvature; a line-and-arc
 #   path jumps between $0$ and $1/R$ at every junction, which an underactuated vehicle
 #   cannot follow without error.
