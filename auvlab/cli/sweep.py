@@ -14,6 +14,7 @@ import sys
 import time
 from typing import TextIO
 
+from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
 from auvlab.sweep.backends import MissingDependencyError, make_backend
 from auvlab.sweep.engine import SweepProgress, run_sweep
 from auvlab.sweep.spec import default_spec, load_sweep
@@ -45,7 +46,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--retry-failed", action="store_true",
                    help="recompute cases recorded as failed")
     p.add_argument("--no-report", action="store_true",
-                   help="skip summary.md and distributions.png")
+                   help="skip the report (summary.md and its figures)")
+    add_figures_option(p)
+    add_engine_option(p)
+    p.add_argument("--case-timeout", type=float, metavar="SECONDS",
+                   help="a case running longer is recorded as failed and the sweep goes on")
+    p.add_argument("--batch-size", type=int, metavar="N",
+                   help="cases per pool/Dask task (default: automatic, docs/sweep.md)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=run)
     return p
@@ -57,32 +64,43 @@ def _clock(seconds: float) -> str:
 
 
 class ProgressLine:
-    """A one-line progress display on ``stream`` (redrawn in place on a terminal,
-    otherwise a new line every 10 % and for every failure)."""
+    """Progress on ``stream``: on a terminal a bar redrawn in place with the rate and the
+    ETA; otherwise a plain line every 10 % and for every failure."""
 
-    def __init__(self, stream: TextIO | None = None) -> None:
+    WIDTH = 28
+
+    def __init__(self, stream: TextIO | None = None, tty: bool | None = None) -> None:
         self.stream = stream if stream is not None else sys.stderr
-        self.tty = self.stream.isatty()
+        self.tty = self.stream.isatty() if tty is None else tty
         self.last_decile = -1
+        self.last_draw = 0.0
 
-    def __call__(self, p: SweepProgress) -> None:
+    def text(self, p: SweepProgress) -> str:
         computed = p.done - p.reused
         remaining = p.total - p.done
-        eta = ""
-        if computed and remaining:
-            eta = f", ~{_clock(p.elapsed / computed * remaining)} left"
-        text = (f"sweep: {p.done}/{p.total} cases ({100 * p.done / max(p.total, 1):.0f} %), "
-                f"{p.reused} reused, {p.errors} failed, {_clock(p.elapsed)} elapsed{eta}")
+        rate = 60.0 * computed / p.elapsed if p.elapsed > 0 and computed else 0.0
+        eta = _clock(remaining / rate * 60.0) if rate > 0 and remaining else "-"
+        return (f"{p.done}/{p.total} cases ({100 * p.done / max(p.total, 1):.0f} %), "
+                f"{rate:.0f} cases/min, ETA {eta}, {p.reused} reused, {p.errors} failed, "
+                f"{_clock(p.elapsed)} elapsed")
+
+    def __call__(self, p: SweepProgress) -> None:
         failed = p.last is not None and p.last.status != "ok"
         if self.tty:
-            self.stream.write("\r\033[K" + text)
+            now = time.monotonic()
+            if now - self.last_draw < 0.1 and not failed and p.done != p.total:
+                return  # redraw at most 10 times a second
+            self.last_draw = now
+            fill = int(self.WIDTH * p.done / max(p.total, 1))
+            bar = "#" * fill + "." * (self.WIDTH - fill)
+            self.stream.write(f"\r\033[Ksweep [{bar}] " + self.text(p))
             if failed:
                 self.stream.write(f"\n  case {p.last.case_id} failed: {p.last.error}\n")
         else:
             decile = 10 * p.done // max(p.total, 1)
             if decile != self.last_decile or failed or p.done == p.total:
                 self.last_decile = decile
-                self.stream.write(text + "\n")
+                self.stream.write("sweep: " + self.text(p) + "\n")
             if failed:
                 self.stream.write(f"  case {p.last.case_id} failed: {p.last.error}\n")
         self.stream.flush()
@@ -99,15 +117,19 @@ def run(args: argparse.Namespace) -> int:
     spec = load_sweep(args.config) if args.config else default_spec(samples=8, seed=0)
     spec = spec.with_overrides(samples=args.samples, seed=args.seed, duration=args.duration)
     try:
-        backend = make_backend(args.workers, dask=args.dask, scheduler=args.scheduler)
+        backend = make_backend(args.workers, dask=args.dask, scheduler=args.scheduler,
+                               timeout=args.case_timeout, batch_size=args.batch_size)
     except MissingDependencyError as exc:
         print(f"auvlab: error: {exc}", file=sys.stderr)
         return 2
+    engine = choose_engine(args)
+    from auvlab.sweep.worker import make_evaluator
+
     line = None if args.quiet else ProgressLine()
     start = time.perf_counter()
     try:
         outcome = run_sweep(spec, args.out, backend=backend, progress=line,
-                            retry_failed=args.retry_failed)
+                            retry_failed=args.retry_failed, evaluate=make_evaluator(engine))
     except KeyboardInterrupt:
         print(f"auvlab sweep: interrupted; finished cases are in {args.out}/sweep.csv, "
               "run the same command again to resume", file=sys.stderr)
@@ -122,11 +144,14 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_report:
         from auvlab.sweep.report import write_report
 
-        paths = write_report(args.out, outcome.rows)
+        paths = write_report(args.out, outcome.rows, figures=not args.no_figures)
     print(f"auvlab sweep: {len(outcome.rows)} cases ({outcome.computed} computed, "
           f"{outcome.reused} reused, {outcome.errors} failed) in "
-          f"{_clock(time.perf_counter() - start)} on {backend.name}", file=sys.stderr)
+          f"{_clock(time.perf_counter() - start)} on {backend.name}, {engine} engine",
+          file=sys.stderr)
     print(outcome.csv_path)
+    if outcome.parquet_path is not None:
+        print(outcome.parquet_path)
     for path in paths:
         print(path)
     return 0

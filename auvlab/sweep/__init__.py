@@ -30,12 +30,20 @@ from auvlab.sweep.spec import (
     load_sweep,
     spec_from_mapping,
 )
-from auvlab.sweep.worker import CaseResult, execute_case, simulate_case
+from auvlab.sweep.worker import (
+    CaseResult,
+    CaseTimeoutError,
+    execute_batch,
+    execute_case,
+    make_evaluator,
+    simulate_case,
+)
 
 __all__ = [
-    "Axis", "Case", "CaseResult", "DaskBackend", "GuidanceVariant", "MetricSettings",
+    "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "GuidanceVariant",
+    "MetricSettings",
     "MissingDependencyError", "ProcessBackend", "SerialBackend", "SweepOutcome",
-    "SweepProgress", "SweepSpec", "build_cases", "default_spec", "execute_case",
-    "load_sweep", "make_backend", "run_sweep", "settings", "simulate_case",
+    "SweepProgress", "SweepSpec", "build_cases", "default_spec", "execute_batch", "execute_case",
+    "load_sweep", "make_backend", "make_evaluator", "run_sweep", "settings", "simulate_case",
     "spec_from_mapping", "summary_markdown", "write_report",
 ]

@@ -125,7 +125,8 @@ def distribution_figure(rows: Rows, metrics: Sequence[str] = FIGURE_METRICS) -> 
     vs = variants_of(rows)
     ncol = min(3, len(metrics))
     nrow = math.ceil(len(metrics) / ncol)
-    fig = Figure(figsize=(4.0 * ncol, 3.2 * nrow), layout="constrained")
+    fig = Figure(figsize=(4.0 * ncol, 3.2 * nrow))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.08, top=0.88, wspace=0.35, hspace=0.4)
     axes = np.atleast_1d(fig.subplots(nrow, ncol)).ravel()
     for ax, m in zip(axes, metrics, strict=False):
         data = [values(rows, v, m) for v in vs]
@@ -142,10 +143,12 @@ def distribution_figure(rows: Rows, metrics: Sequence[str] = FIGURE_METRICS) -> 
     return fig
 
 
-def write_report(out: str | Path, rows: Rows) -> list[Path]:
-    """Write ``summary.md`` and ``distributions.png`` into ``out``; return the paths."""
+def write_report(out: str | Path, rows: Rows, *, figures: bool = True) -> list[Path]:
+    """Write ``summary.md`` and (unless ``figures=False``) ``distributions.png`` into
+    ``out``; return the paths."""
     out = Path(out)
     paths = [write_text(out / "summary.md", summary_markdown(rows))]
-    fig = distribution_figure(rows)
-    paths.append(save_figure(fig, out / "distributions.png", dpi=120))
+    if figures:
+        fig = distribution_figure(rows)
+        paths.append(save_figure(fig, out / "distributions.png", dpi=120))
     return paths

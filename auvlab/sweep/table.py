@@ -101,3 +101,41 @@ def timing_row(case: Case, result: CaseResult, backend: str) -> dict[str, str]:
     row = {"case_id": case.case_id, "variant": case.variant, "backend": backend}
     row.update((k, format_value(v)) for k, v in result.timing.items())
     return row
+
+
+def _typed(cells: list[str | None]) -> tuple[str, list]:
+    """A column's type (bool, int64, float64 or string) and values (None = empty)."""
+    present = [c for c in cells if c is not None]
+    if present and all(c in ("true", "false") for c in present):
+        return "bool", [None if c is None else c == "true" for c in cells]
+    try:
+        ints = [None if c is None else int(c) for c in cells]
+        if present:
+            return "int64", ints
+    except ValueError:
+        pass
+    try:
+        return "float64", [None if c is None else float(c) for c in cells]
+    except ValueError:
+        return "string", cells
+
+
+def write_parquet(path: str | Path, rows: Sequence[Mapping[str, str]],
+                  header: Sequence[str]) -> Path | None:
+    """Write ``rows`` as Parquet with typed columns (bool, int64, float64, string; empty
+    cells are nulls), atomically; None (nothing written) when pyarrow is not installed."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return None
+    arrays, names = [], []
+    for name in header:
+        kind, values = _typed([r.get(name) for r in rows])
+        arrays.append(pa.array(values, type={"bool": pa.bool_(), "int64": pa.int64(),
+                                             "float64": pa.float64(),
+                                             "string": pa.string()}[kind]))
+        names.append(name)
+    with atomic_open(path, "wb") as fh:
+        pq.write_table(pa.Table.from_arrays(arrays, names=names), fh)
+    return Path(path)
