@@ -298,3 +298,181 @@ def test_docs_example_is_a_valid_definition() -> None:
     spec = spec_from_mapping(tomllib.loads(block))
     assert [v.label for v in spec.variants] == ["mpc", "los5", "los15"]
     assert len(build_cases(spec)) == 3 * spec.samples
+
+
+# ------------------------------------------------------------------ at scale
+def slow_on_sample_1(case: Case) -> dict[str, Any]:
+    """Hangs (sleeps 30 s) on sample 1's MPC case, otherwise like fake_metrics."""
+    if case.sample == 1 and case.law == "mpc":
+        import time
+
+        time.sleep(30.0)
+    return fake_metrics(case)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_case_over_its_timeout_is_recorded_and_the_sweep_goes_on(tmp_path: Path,
+                                                                workers: int) -> None:
+    import time
+
+    from auvlab.sweep import make_backend
+
+    spec = small_spec(samples=3)
+    start = time.perf_counter()
+    out = run_sweep(spec, tmp_path, backend=make_backend(workers, timeout=0.5),
+                    evaluate=slow_on_sample_1)
+    assert time.perf_counter() - start < 20.0  # the 30 s case was cut short
+    bad = [r for r in out.rows if r["status"] != "ok"]
+    assert len(bad) == 1 and bad[0]["sample"] == "1" and bad[0]["variant"] == "mpc"
+    assert bad[0]["error"].startswith("CaseTimeoutError") and "0.5 s" in bad[0]["error"]
+    assert [r["status"] for r in out.rows].count("ok") == 5  # the others ran
+
+
+def test_python_engine_case_times_out_cooperatively_in_a_thread(tmp_path: Path) -> None:
+    """No SIGALRM outside the main thread (Dask workers): the closed loop checks the
+    deadline itself."""
+    import threading
+
+    from auvlab.sweep import execute_case, make_evaluator
+
+    case = build_cases(small_spec(samples=1))[0]
+    box: list[Any] = []
+    th = threading.Thread(target=lambda: box.append(
+        execute_case(make_evaluator("python"), case, timeout=0.05)))
+    th.start()
+    th.join(60)
+    assert box and box[0].status == "error" and "CaseTimeoutError" in box[0].error
+    assert box[0].timing["wall_time_s"] < 5.0
+
+
+def test_bad_timeout_is_refused_before_work() -> None:
+    from auvlab.sweep import make_backend
+
+    with pytest.raises(ParameterError, match="--case-timeout"):
+        make_backend(1, timeout=0.0)
+
+
+class KillAfter:
+    """Like fake_metrics, but raises KeyboardInterrupt on its n-th call (a kill)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.calls = 0
+
+    def __call__(self, case: Case) -> dict[str, Any]:
+        self.calls += 1
+        if self.calls == self.n:
+            raise KeyboardInterrupt
+        return fake_metrics(case)
+
+
+def test_interrupted_10000_row_sweep_resumes_without_loss_or_duplicates(
+        tmp_path: Path) -> None:
+    spec = spec_from_mapping({**SMALL, "sweep": {"design": "random", "samples": 5000,
+                                                 "seed": 3}})
+    cases = build_cases(spec)
+    assert len(cases) == 10000
+    out = tmp_path / "big"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, out, evaluate=KillAfter(6001), parquet=False)
+    csv_path = out / "sweep.csv"
+    saved = read_rows(csv_path)
+    assert len(saved) == 6000  # appended as they finished
+    # a kill in the middle of writing a row leaves a torn last line
+    with open(csv_path, "a") as fh:
+        fh.write(cases[6000].case_id + ",deadbeef,3")
+    counter = Counter()
+    resumed = run_sweep(spec, out, evaluate=counter)
+    assert (resumed.reused, resumed.computed) == (6000, 4000)
+    assert len(counter.ids) == len(set(counter.ids)) == 4000
+    ids = [r["case_id"] for r in read_rows(csv_path)]
+    assert ids == [c.case_id for c in cases]  # every case once, in case order
+    fresh = run_sweep(spec, tmp_path / "fresh", evaluate=fake_metrics, parquet=False)
+    assert csv_path.read_bytes() == (tmp_path / "fresh" / "sweep.csv").read_bytes()
+    assert fresh.computed == 10000
+    timing = read_rows(out / "timing.csv")
+    assert [r["case_id"] for r in timing] == ids
+
+
+def test_appending_survives_a_first_batch_of_failures(tmp_path: Path) -> None:
+    from auvlab.sweep.engine import AppendedTable
+
+    path = tmp_path / "t.csv"
+    table = AppendedTable(path, ["case_id", "status"], [])
+    table.append([{"case_id": "a", "status": "error"}])
+    table.append([{"case_id": "b", "status": "ok", "ms_delta_r": "0.5"}])
+    table.close()
+    assert read_rows(path) == [{"case_id": "a", "status": "error"},
+                               {"case_id": "b", "status": "ok", "ms_delta_r": "0.5"}]
+
+
+def test_parquet_beside_the_csv(tmp_path: Path) -> None:
+    pq = pytest.importorskip("pyarrow.parquet")
+    out = run_sweep(small_spec(), tmp_path, evaluate=fake_metrics)
+    assert out.parquet_path == tmp_path / "sweep.parquet"
+    table = pq.read_table(out.parquet_path)
+    assert table.num_rows == 4
+    assert table.column_names == list(read_rows_header(tmp_path / "sweep.csv"))
+    assert str(table.schema.field("ms_delta_r").type) == "double"
+    assert str(table.schema.field("sample").type) == "int64"
+    assert table.column("ms_delta_r").to_pylist() == [float(r["ms_delta_r"]) for r in out.rows]
+
+
+def read_rows_header(path: Path) -> list[str]:
+    return path.read_text().splitlines()[0].split(",")
+
+
+def test_dask_runs_batches_on_a_local_cluster(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    spec = small_spec(samples=30)
+    backend = DaskBackend(n_workers=2, processes=False)
+    out = run_sweep(spec, tmp_path / "dask", backend=backend, evaluate=fake_metrics)
+    assert out.computed == 60 and backend.last_batch_size == 4  # ceil(60 / (8 * 2))
+    serial = run_sweep(spec, tmp_path / "serial", evaluate=fake_metrics)
+    assert (tmp_path / "dask" / "sweep.csv").read_bytes() == \
+        (tmp_path / "serial" / "sweep.csv").read_bytes()
+    assert serial.rows == out.rows
+
+
+def test_c_engine_sweep_gives_the_python_table(tmp_path: Path) -> None:
+    from auvlab.engine import engine_status
+    from auvlab.sweep import make_evaluator
+
+    if not engine_status()[0]:
+        pytest.skip("the C engine cannot be built here")
+    spec = small_spec()
+    py = run_sweep(spec, tmp_path / "py", evaluate=make_evaluator("python"))
+    c = run_sweep(spec, tmp_path / "c", backend=ProcessBackend(2),
+                  evaluate=make_evaluator("c"))
+    assert [r["case_id"] for r in py.rows] == [r["case_id"] for r in c.rows]
+    for a, b in zip(py.rows, c.rows, strict=True):
+        assert a.keys() == b.keys() and a["status"] == b["status"] == "ok"
+        for key in a:
+            try:
+                x, y = float(a[key]), float(b[key])
+            except ValueError:
+                assert a[key] == b[key], key
+                continue
+            assert x == pytest.approx(y, rel=1e-7, abs=1e-9, nan_ok=True), key
+
+
+def test_progress_bar_on_a_terminal_and_lines_otherwise() -> None:
+    import io
+
+    from auvlab.cli.sweep import ProgressLine
+    from auvlab.sweep.engine import SweepProgress
+
+    tty = io.StringIO()
+    bar = ProgressLine(tty, tty=True)
+    bar(SweepProgress(0, 100, 0, 0, 0.0, None))
+    bar(SweepProgress(100, 100, 0, 0, 30.0, None))
+    text = tty.getvalue()
+    assert "\r\033[K" in text and "[" + "#" * ProgressLine.WIDTH + "]" in text
+    assert "200 cases/min" in text and "100/100" in text
+    plain = io.StringIO()
+    line = ProgressLine(plain, tty=False)
+    for i in range(0, 101):
+        line(SweepProgress(i, 100, 0, 0, i / 10, None))
+    lines = plain.getvalue().splitlines()
+    assert len(lines) == 11 and "\r" not in plain.getvalue()
+    assert "ETA 0:00:05" in lines[5]  # 50 done at 10 per s, 50 to go
