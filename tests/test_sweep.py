@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from auvlab.cli import main
@@ -264,7 +265,7 @@ def test_summary_reports_paired_reduction(tmp_path: Path) -> None:
     line = next(x for x in text.splitlines() if x.startswith("| `rms_window_y_e` |"))
     assert "-100 [-100, -100] (0/3)" in line
     paths = write_report(tmp_path, out.rows)
-    assert [p.name for p in paths] == ["summary.md", "distributions.png"]
+    assert [p.name for p in paths] == ["summary.md", "distributions.png", "robustness.png"]
     assert paths[1].read_bytes()[:4] == b"\x89PNG"
 
 
@@ -476,3 +477,40 @@ def test_progress_bar_on_a_terminal_and_lines_otherwise() -> None:
     lines = plain.getvalue().splitlines()
     assert len(lines) == 11 and "\r" not in plain.getvalue()
     assert "ETA 0:00:05" in lines[5]  # 50 done at 10 per s, 50 to go
+
+
+def test_confidence_intervals_against_hand_values() -> None:
+    from auvlab.sweep.report import t_interval, wilson_interval
+
+    lo, hi = wilson_interval(8, 10)  # Wilson (1927) score interval, z = 1.96
+    assert (lo, hi) == (pytest.approx(0.4902, abs=1e-4), pytest.approx(0.9433, abs=1e-4))
+    assert wilson_interval(0, 5)[0] == 0.0 and wilson_interval(5, 5)[1] == 1.0
+    mean, lo, hi = t_interval(np.array([1.0, 2.0, 3.0, 4.0, 5.0]))
+    # 3 +- t_{0.975, 4} * sqrt(2.5) / sqrt(5) = 3 +- 2.776445 * 0.707107
+    assert mean == 3.0 and lo == pytest.approx(1.03676, abs=1e-5)
+    assert hi == pytest.approx(4.96324, abs=1e-5)
+
+
+def test_robustness_section_bins_the_sampled_axes(tmp_path: Path) -> None:
+    def metrics(case: Case) -> dict[str, Any]:
+        h = case.scenario.waves.height
+        fail = case.law == "los" and h > 1.25  # LOS fails in the high seas
+        return {"stop_reason": "duration", "max_abs_window_y_e": 2.0 if fail else 0.2,
+                "max_abs_window_z_e": 0.1, "rms_window_y_e": h, "rms_window_z_e": 0.1,
+                "ms_delta_r": 0.01}
+
+    out = run_sweep(small_spec(samples=40), tmp_path, evaluate=metrics)
+    text = summary_markdown(out.rows)
+    assert "## Robustness" in text and "### wave height H (m)" in text
+    from auvlab.sweep.report import robustness_table
+
+    table = robustness_table(out.rows)
+    height = [e for e in table if e["axis"] == "waves.height"]
+    assert all(e["success"] == 1.0 for e in height if e["variant"] == "mpc")
+    top = next(e for e in height[::-1] if e["variant"] == "los5")
+    lo, hi = top["bin"]
+    inside = [float(r["waves.height"]) for r in out.rows
+              if r["variant"] == "los5" and lo <= float(r["waves.height"]) <= hi]
+    assert top["n"] == len(inside) and top["successes"] == sum(h <= 1.25 for h in inside)
+    assert top["success"] < 1.0 and height[1]["success"] == 1.0  # lowest bin, LOS
+    assert sum(e["n"] for e in table if e["axis"] == "waves.height") == 80
