@@ -55,7 +55,7 @@ print(f"fin limit {FIN_LIMIT_DEG:.0f} deg; gains: {gains}")
 # %%
 diagram = cascade_diagram(highlight="adsmc")
 save(diagram, "06_cascade")
-diagram
+diagram  # noqa: B018  (a notebook shows the figure)
 
 # %% [markdown]
 # ## 2. The three laws, with their dots
@@ -340,8 +340,9 @@ def draw_pitch(k8=0.1):
 fig = explore(draw_pitch, Slider("k8", 0.1, 0.05, 5.0, 0.05, label="reaching gain k8"))
 save(fig, "06_pitch_lyapunov")
 free = run["saturated"] < 0.5
+gap = np.abs(run["V_dot_num"] - run["V_dot_closed"])[free]
 print(f"fin free: largest numerical V4-dot {run['V_dot_num'][free].max():+.2e} 1/s, "
-      f"largest |numerical - closed form| {np.max(np.abs(run['V_dot_num'] - run['V_dot_closed'])[free]):.1e}")
+      f"largest |numerical - closed form| {gap.max():.1e}")
 print(f"fin saturated: largest numerical V4-dot {run['V_dot_num'][~free].max():+.2e} 1/s, "
       f"{int(np.sum(run['V_dot_num'][~free] > 0))} samples with V4-dot > 0")
 

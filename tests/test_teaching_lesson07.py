@@ -1,0 +1,173 @@
+"""Lesson 07 checkers: the worked solutions are RIGHT and typical wrong answers get their
+own diagnosed mistake with its own hint."""
+
+from dataclasses import replace
+
+import control
+import cvxpy as cp
+import numpy as np
+import pytest
+
+from auvlab.teaching import check
+from auvlab.teaching.core import get_exercise, solution_code
+from auvlab.teaching.lesson07 import (
+    cascade_closed_loop,
+    mpc_feedback,
+    pitch_loop_jacobian,
+    sweep_margins,
+    vertical_channel,
+)
+
+NAMES = ["closed_loop_poles", "lyapunov_matrix", "discrete_lyapunov_matrix",
+         "pitch_loop_transfer", "cascade_margins", "lyapunov_sdp"]
+
+
+def _solution(name):
+    ns = {}
+    exec(solution_code(name), ns)
+    return ns[name]
+
+
+def _expect(name, wrongs):
+    results = [check(name, f) for f in wrongs.values()]
+    assert [r.mistake for r in results] == list(wrongs), [str(r) for r in results]
+    hints = [get_exercise(name).hints_for(r.mistake)[0] for r in results]
+    assert len(set(hints)) == len(hints)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_solution_is_right(name):
+    assert check(name, _solution(name)).passed
+
+
+def test_closed_loop_poles_mistakes():
+    _expect("closed_loop_poles", {
+        "sign": lambda A, B, K: np.linalg.eigvals(A + B @ K),
+        "open_loop": lambda A, B, K: np.linalg.eigvals(A),
+        "magnitudes": lambda A, B, K: np.abs(np.linalg.eigvals(A - B @ K)),
+        "count": lambda A, B, K: np.linalg.eigvals(K @ B),
+        "raised": lambda A, B, K: np.linalg.eigvals(B @ A),
+    })
+
+
+def _lyap(solver, transpose=True, negq=False, check_stable=None):
+    def f(A, Q):
+        if check_stable is not None and not check_stable(A):
+            return None
+        return solver(A.T if transpose else A, -Q if negq else Q)
+    return f
+
+
+def _hurwitz(A):
+    return np.linalg.eigvals(A).real.max() < 0
+
+
+def _schur(A):
+    return np.abs(np.linalg.eigvals(A)).max() < 1
+
+
+def test_lyapunov_matrix_mistakes():
+    _expect("lyapunov_matrix", {
+        "transposed": _lyap(control.lyap, transpose=False, check_stable=_hurwitz),
+        "q_sign": _lyap(control.lyap, negq=True, check_stable=_hurwitz),
+        "unstable_accepted": _lyap(control.lyap),
+        "discrete_form": _lyap(control.dlyap, check_stable=_schur),
+        "none_for_stable": _lyap(control.lyap, check_stable=_schur),
+        "shape": lambda A, Q: np.eye(2),
+    })
+
+
+def test_discrete_lyapunov_matrix_mistakes():
+    _expect("discrete_lyapunov_matrix", {
+        "transposed": _lyap(control.dlyap, transpose=False, check_stable=_schur),
+        "q_sign": _lyap(control.dlyap, negq=True, check_stable=_schur),
+        "unstable_accepted": _lyap(control.dlyap),
+        "continuous_form": _lyap(control.lyap, check_stable=_schur),
+        "none_for_stable": _lyap(control.dlyap, check_stable=_hurwitz),
+    })
+
+
+def _rank_one(g, flip=1.0, nominal=False, scale=1.0):
+    A1 = pitch_loop_jacobian(replace(g, k8=1.0))
+    A2 = pitch_loop_jacobian(replace(g, k8=2.0))
+    dA = A2 - A1
+    A0 = A1 - dA
+    B = np.zeros((4, 1))
+    B[2, 0] = 1.0
+    C = -flip * scale * dA[2:3, :]
+    return control.ss(A0 + (g.k8 * dA if nominal else 0.0), B, C, 0.0)
+
+
+def test_pitch_loop_transfer_mistakes():
+    _expect("pitch_loop_transfer", {
+        "positive_feedback": lambda g: _rank_one(g, flip=-1.0),
+        "nominal_included": lambda g: _rank_one(g, nominal=True),
+        "loop_gain": lambda g: _rank_one(g, scale=-1.0 / 0.738),
+        "open_loop_poles": lambda g: control.ss(pitch_loop_jacobian(g) * 1.1,
+                                                np.eye(4)[:, 2:3], np.ones((1, 4)), 0.0),
+        "not_lti": lambda g: pitch_loop_jacobian(g),
+    })
+
+
+def _margins(sign=1.0, db=False, rad=False, col=None, swap=False):
+    def f(G, K_v):
+        K = sign * np.atleast_2d(K_v)
+        if col is not None:
+            K = K * (np.arange(2) == col)
+        L = control.ss(G.A, G.B, K @ G.C, 0, G.dt)
+        gm, pm, *_ = control.stability_margins(L, method="frd")
+        gm = 20 * np.log10(gm) if db else gm
+        pm = np.radians(pm) if rad else pm
+        return (pm, gm) if swap else (gm, pm)
+    return f
+
+
+def test_cascade_margins_mistakes():
+    _expect("cascade_margins", {
+        "sign": _margins(sign=-1.0),
+        "decibels": _margins(db=True),
+        "radians": _margins(rad=True),
+        "one_output": _margins(col=1),
+        "swapped": _margins(swap=True),
+        "pair": lambda G, K_v: control.stability_margins(
+            control.ss(G.A, G.B, K_v @ G.C, 0, G.dt)),
+    })
+
+
+def _sdp(symmetric=True, strict=True, transpose=False, continuous=False, side=1.0,
+         status=True):
+    def f(A):
+        n = A.shape[0]
+        P = cp.Variable((n, n), symmetric=symmetric)
+        M = A @ P @ A.T - P if transpose else (A.T @ P + P @ A if continuous
+                                               else A.T @ P @ A - P)
+        lo = np.eye(n) if strict else 0 * np.eye(n)
+        eps = 1e-3 if strict else 0.0
+        cons = [P >> lo, side * M << -eps * np.eye(n)]
+        prob = cp.Problem(cp.Minimize(0), cons)
+        prob.solve()
+        if status and prob.status != cp.OPTIMAL:
+            return None
+        return P.value if P.value is not None else np.eye(n)
+    return f
+
+
+def test_lyapunov_sdp_mistakes():
+    _expect("lyapunov_sdp", {
+        "trivial": _sdp(strict=False),
+        "transposed": _sdp(transpose=True),
+        "continuous_form": _sdp(continuous=True),
+        "none_for_stable": _sdp(side=-1.0),
+        "unstable_accepted": _sdp(status=False),
+        "not_symmetric": lambda A: np.triu(np.ones_like(A)) + np.eye(A.shape[0]),
+    })
+
+
+def test_sweep_agrees_with_python_control():
+    _, G = vertical_channel()
+    _, _, K = mpc_feedback()
+    Kv = K[0:1, [1, 2]]
+    gm, pm, wg, wp = sweep_margins(G, Kv)
+    ref = control.stability_margins(control.ss(G.A, G.B, Kv @ G.C, 0, G.dt), method="frd")
+    assert np.allclose([gm, pm, wg, wp], [ref[0], ref[1], ref[3], ref[4]], rtol=5e-3)
+    assert np.abs(np.linalg.eigvals(cascade_closed_loop())).max() < 1
