@@ -267,10 +267,11 @@ print(f"oscillatory pair: growth rate {osc[0].real:+.3f} 1/s, "
 # coupled plant's oscillatory pair is just stable at 0.5 m/s, crosses into the **right**
 # half-plane between 0.5 and 0.75 m/s and, above 1.5 m/s, splits into two unstable real
 # poles: the Munk moment, which grows with speed, makes level flight unstable in pitch.
-# At 1 m/s the predicted period matches the ~14 s measured above. The oscillation does not grow without bound because the
-# quadratic damping ($M_{q|q|}$, $Z_{w|w|}$) grows with its amplitude: it is held at the
-# amplitude measured above. The closed loop (lessons 04–07) has to stabilise this mode;
-# the ADSMC sees everything (18) leaves out as the uncertainty $d_q$.
+# At 1 m/s the predicted period matches the ~14 s measured above. The oscillation does
+# not grow without bound because the quadratic damping ($M_{q|q|}$, $Z_{w|w|}$) grows
+# with its amplitude: it is held at the amplitude measured above. The closed loop
+# (lessons 04–07) has to stabilise this mode; the ADSMC sees everything (18) leaves out
+# as the uncertainty $d_q$.
 #
 # ## 5. Turning radius at a fixed rudder
 #
