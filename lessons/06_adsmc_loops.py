@@ -21,6 +21,7 @@
 # `check(...)`; `hint(name, level)` gives tiered hints for the mistake it found.
 
 # %%
+# %matplotlib inline
 import math
 from dataclasses import replace
 
@@ -54,7 +55,7 @@ print(f"fin limit {FIN_LIMIT_DEG:.0f} deg; gains: {gains}")
 
 # %%
 diagram = cascade_diagram(highlight="adsmc")
-save(diagram, "06_cascade")
+_ = save(diagram, "06_cascade")
 diagram  # noqa: B018  (a notebook shows the figure)
 
 # %% [markdown]
@@ -179,7 +180,7 @@ axes[1, 1].semilogy(t, V2)
 axes[1, 1].set(xlabel="time (s)", ylabel="$V_2$ (45) (mixed units)",
                title="Lyapunov function of the surge loop")
 fig.tight_layout()
-save(fig, "06_surge")
+_ = save(fig, "06_surge")
 
 # %% [markdown]
 # The speed reaches $u_{rd}$ within about 3 s. The estimate $\hat d_u$ reaches
@@ -249,7 +250,7 @@ ax.set(xlim=(10, 13), xlabel="time (s)", ylabel=r"thrust rate $\dot X_\tau$ (N/s
        title="20 Hz surge law: the thrust rate against $k_3$")
 ax.legend(ncol=2)
 fig.tight_layout()
-save(fig, "06_chattering")
+_ = save(fig, "06_chattering")
 
 # %% [markdown]
 # Read the table: for $k_3 = 3$ and $30$ the sign of $s_1$ changes only a few times
@@ -338,7 +339,7 @@ def draw_pitch(k8=0.1):
 
 
 fig = explore(draw_pitch, Slider("k8", 0.1, 0.05, 5.0, 0.05, label="reaching gain k8"))
-save(fig, "06_pitch_lyapunov")
+_ = save(fig, "06_pitch_lyapunov")
 free = run["saturated"] < 0.5
 gap = np.abs(run["V_dot_num"] - run["V_dot_closed"])[free]
 print(f"fin free: largest numerical V4-dot {run['V_dot_num'][free].max():+.2e} 1/s, "
@@ -387,7 +388,7 @@ ax[1].set(xlabel="time (s)", ylabel="Lyapunov function (mixed units)", ylim=(1e-
           title="the three loops (red: a fin saturated)")
 ax[1].legend()
 fig.tight_layout()
-save(fig, "06_cascade_lyapunov")
+_ = save(fig, "06_cascade_lyapunov")
 
 # %% [markdown]
 # Here the horizontal rudder $\delta_s$ swings from one limit to the other and back, about
