@@ -55,7 +55,8 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 RAW_DELIMITERS = ("$$", "$", "\\(", "\\)", "\\[", "\\]")
 HIDDEN_TAGS = {"script", "style", "code", "pre", "textarea", "noscript", "svg", "mjx-container"}
-HIDDEN_CLASSES = {"clipboard-copy-txt"}  # mkdocs-jupyter's copy-button text, display: none
+# mkdocs-jupyter's copy-button text (display: none); the search box and its results
+HIDDEN_CLASSES = {"clipboard-copy-txt", "md-search"}
 VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source",
         "track", "wbr", "param"}
 MATHS_IN_SOURCE = re.compile(r"\$[^$\s][^$]*\$|\\\(|\\\[")
@@ -260,8 +261,8 @@ def check_maths(root: Node, page: str, source: str) -> int:
     typeset = len(root.find_all("mjx-container"))
     if MATHS_IN_SOURCE.search(source):
         assert typeset > 0, f"{page}: the source has maths, the page shows none typeset"
-    main = root.find_all("article") or root.find_all("body")
-    text = visible_text(main[0])
+    body = root.find_all("body")[0]
+    text = visible_text(body)  # the article and the navigation (a lesson's TOC has maths)
     for delimiter in RAW_DELIMITERS:
         at = text.find(delimiter)
         assert at < 0, f"{page}: raw {delimiter!r} in the visible text: ...{text[at-60:at+60]!r}"

@@ -6,7 +6,8 @@
 //   inside span/div.arithmatex before the page reaches the browser.
 // * Lesson pages: nbconvert leaves the $ and $$ of the markdown cells as they are.
 // Both are typeset; code (pre, code) and the hidden copy-to-clipboard text of the notebook
-// cells are skipped, and so are the site's header, navigation and search.
+// cells are skipped, and so are the site's header, search and footer. The navigation is
+// typeset: a lesson's table of contents repeats its headings, maths included.
 // When typesetting has finished, <html> gets data-mathjax="done" (or "error"); the browser
 // test (tests/test_docs_browser.py) waits for it.
 window.MathJax = {
@@ -17,7 +18,7 @@ window.MathJax = {
     processEnvironments: true,
   },
   options: {
-    ignoreHtmlClass: "tex2jax_ignore|mathjax_ignore|clipboard-copy-txt|md-header|md-nav|md-search|md-footer",
+    ignoreHtmlClass: "tex2jax_ignore|mathjax_ignore|clipboard-copy-txt|md-header|md-search|md-footer",
     processHtmlClass: "tex2jax_process|mathjax_process|arithmatex",
   },
   startup: {
