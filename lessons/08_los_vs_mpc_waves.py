@@ -25,11 +25,12 @@ import numpy as np
 from IPython.display import HTML, display
 from matplotlib import animation
 
+from auvlab.engine import select_engine
+from auvlab.engine import simulate as simulate_engine
 from auvlab.experiments import paper_scenario
 from auvlab.metrics import case_metrics, reduction_percent
 from auvlab.planning.spline import NaturalCubicSpline
 from auvlab.reproduce import planned_waypoints
-from auvlab.simulation import simulate
 from auvlab.teaching import check
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
@@ -46,8 +47,9 @@ DEG = 180.0 / np.pi
 # velocity $v_r$. Neither the guidance nor the ADSMC knows about it.
 
 # %%
-fig = cascade_diagram(highlight="waves")
-save(fig, "08_cascade")
+diagram = cascade_diagram(highlight="waves")
+_ = save(diagram, "08_cascade")
+diagram  # noqa: B018  (a notebook shows the figure)
 
 # %% [markdown]
 # ## 2. The path and the cases
@@ -103,7 +105,9 @@ print(check("airy_orbital_speed", airy_orbital_speed))
 # %% [markdown]
 # `hint("airy_orbital_speed", 2)` gives the next hint. The library's `WaveField`
 # computes the same velocity field; here we sample it at the path depth along the
-# vehicle's route for a minute and compare its size with the vehicle's speed.
+# vehicle's route for a minute. The peaks of the curves are the amplitude your function
+# returns for this wave at $d = 5$ m: compare them, and compare them with the vehicle's
+# speed of 1 m/s.
 
 # %%
 from auvlab.vehicle.waves import WaveField  # noqa: E402
@@ -117,17 +121,25 @@ ax.plot(tt, ww, label="vertical w_w (down +)")
 ax.set(xlabel="t (s)", ylabel="orbital velocity (m/s)",
        title="wave velocity at 5 m depth on a route at 1 m/s")
 ax.legend(loc="upper right")
-save(fig, "08_wave_velocity")
-print(f"largest horizontal orbital speed at 5 m: {np.hypot(uw, vw).max():.3f} m/s "
-      f"against u_rd = 1 m/s")
+_ = save(fig, "08_wave_velocity")
 
 # %% [markdown]
 # ## 4. Run the three cases
 #
 # Each run follows the whole path (about 145 s of simulated time) at the paper's
-# $T = 0.1$ s guidance period, RK4 at 0.01 s; a few seconds of computing each.
+# $T = 0.1$ s guidance period, RK4 at 0.01 s. `select_engine()` picks the compiled
+# engine (the FMU's C core, same trajectories as `auvlab.simulation.simulate`) where it
+# builds, else the Python one (a few seconds per run).
 
 # %%
+ENGINE, note = select_engine()
+print(f"engine: {ENGINE}" + (f" ({note})" if note else ""))
+
+
+def simulate(scenario, path=None):
+    return simulate_engine(scenario, path, engine=ENGINE)
+
+
 runs = {}
 for case, scenario in scenarios.items():
     t0 = time.perf_counter()
@@ -162,7 +174,7 @@ ax2.invert_yaxis()
 ax2.set(xlabel="distance travelled (m)", ylabel="depth ζ (m)", title="vertical plane")
 ax2.legend(loc="lower right")
 fig.tight_layout()
-save(fig, "08_paths")
+_ = save(fig, "08_paths")
 
 # %% [markdown]
 # ## 6. Tracking errors and the boundary layer
@@ -183,7 +195,7 @@ axes[0].set_title("position errors in a 1 m regular wave")
 axes[1].set_xlabel("t (s)")
 axes[0].legend(loc="upper right", ncol=2)
 fig.tight_layout()
-save(fig, "08_errors")
+_ = save(fig, "08_errors")
 
 # %% [markdown]
 # ## 7. The rudders
@@ -210,7 +222,7 @@ axes[0].set_title("rudder angles (× = at the limit; window starts at 60 s)")
 axes[1].set_xlabel("t (s)")
 axes[0].legend(loc="upper right", ncol=2)
 fig.tight_layout()
-save(fig, "08_rudders")
+_ = save(fig, "08_rudders")
 
 # %% [markdown]
 # ## 8. Exercise 2 — the rudder statistic
@@ -315,17 +327,17 @@ def draw(Delta_L=0.5, lookahead=5.0):
 
 fig = explore(draw, Slider("Delta_L", 0.5, 0.0, 1.5, 0.1, "Δ_L (m)"),
               Slider("lookahead", 5.0, 2.0, 25.0, 1.0, "LOS lookahead Δ (m)"))
-save(fig, "08_explore")
+_ = save(fig, "08_explore")
 
 # %% [markdown]
 # ## 10. The vehicle along its path
 #
-# An animation of the plan view: the vehicle under MPC and under LOS-1 every 4 s of
+# An animation of the plan view: the vehicle under MPC and under LOS-1 every 5 s of
 # simulated time (frames subsampled to keep it small). It is shown below in a notebook
-# and saved as a GIF in the lesson's output folder.
+# and saved as an HTML page (`08_animation.html`) in the lesson's output folder.
 
 # %%
-step = 40  # samples per frame (T = 0.1 s, so 4 s)
+step = 50  # samples per frame (T = 0.1 s, so 5 s)
 n_frames = min(len(runs[c].t) for c in ("wave_mpc", "wave_los1")) // step
 fig, ax = plt.subplots(figsize=(5.0, 4.6), dpi=60)
 ax.plot(p[:, 1], p[:, 0], "k--", lw=1.0, label="path")
@@ -350,12 +362,12 @@ def frame(i):
 
 
 anim = animation.FuncAnimation(fig, frame, frames=n_frames, interval=150, blit=False)
-gif = output_dir() / "08_animation.gif"
-anim.save(gif, writer=animation.PillowWriter(fps=6))
-html = anim.to_jshtml(default_mode="once")
+html = anim.to_jshtml(fps=6, default_mode="once")
 plt.close(fig)
+page = output_dir() / "08_animation.html"
+page.write_text(html, encoding="utf-8")
 display(HTML(html))
-print(f"{n_frames} frames, saved to {gif.name}")
+print(f"{n_frames} frames, saved to {page.name}")
 
 # %% [markdown]
 # ## Summary
