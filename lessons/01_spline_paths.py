@@ -17,6 +17,7 @@
 # **Estimated time**: 40 minutes (15 of them for the two exercises).
 
 # %%
+# %matplotlib inline
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy.interpolate import CubicSpline

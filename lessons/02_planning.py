@@ -19,6 +19,7 @@
 # **Estimated time**: 45 minutes (20 of them for the two exercises).
 
 # %%
+# %matplotlib inline
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D

@@ -23,6 +23,7 @@
 # **Estimated time**: 45 minutes (15 of them for the two exercises).
 
 # %%
+# %matplotlib inline
 import math
 
 import matplotlib.pyplot as plt
@@ -45,8 +46,9 @@ coupled = CoupledPlant(vehicle)
 # This lesson is about the last block of the cascade of the paper's Fig. 1, the vehicle:
 
 # %%
-fig = cascade_diagram(highlight="plant")
-save(fig, "03_cascade")
+diagram = cascade_diagram(highlight="plant")
+save(diagram, "03_cascade")
+diagram  # noqa: B018  (a notebook shows the figure)
 
 # %% [markdown]
 # ## 1. The two models

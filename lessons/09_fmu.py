@@ -23,6 +23,7 @@
 # `auvlab fmu cosim` runs the comparison on all six paper cases.
 
 # %%
+# %matplotlib inline
 import time
 
 import fmpy

@@ -75,8 +75,9 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
         "not_natural": (
             "Your slopes solve a system whose end rows are not the natural conditions (7). "
             "'Natural' means zero second derivative at the two ends of the path.",
-            "Write xi_0''(0) = 2 c_0 with c_0 from (4) and set it to 0: which multiple of D_0 "
-            "appears? Do the same for the last segment at omega = 1.",
+            "Write xi_0''(0) = 2 c_0, express c_0 through the end conditions (3) of segment "
+            "0 and set it to 0: which multiple of D_0 appears? Do the same for the last "
+            "segment at omega = 1.",
             "The end rows of (8) are not copies of the inner rows: their diagonal entry "
             "comes from 2 c_0 = 0, which gives a different number than the 4 of (6).",
         ),
