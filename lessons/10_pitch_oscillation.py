@@ -202,12 +202,14 @@ for name, tr in runs.items():
 
 # %%
 fig, ax = plt.subplots(figsize=(9, 4.5))
-for name, tr in runs.items():
+styles = ("o-", "s--", "^-", "v:", "D--")
+for (name, tr), style, shift in zip(runs.items(), styles, (0.0, 0.6, 1.2, 1.8, 2.4),
+                                    strict=True):
     st, pp = ptp_windows(tr, "delta_s")
-    ax.semilogy(st + 5.0, pp, "o-", label=name)
+    ax.semilogy(st + 4.0 + shift, pp, style, ms=7, mfc="none", label=name)
 ax.axhline(2 * lim * DEG, color="k", ls=":", lw=0.8, label="±20° swing (40°)")
-ax.set(xlabel="t (s)", ylabel="δ_s peak to peak per 10 s (deg)",
-       title="one nonlinearity removed at a time")
+ax.set(xlabel="t (s), middle of each 10 s window", ylabel="δ_s peak to peak (deg)",
+       title="one nonlinearity removed at a time (markers shifted to stay visible)")
 ax.legend(loc="lower left", fontsize=8.5)
 _ = save(fig, "10_candidates")
 
@@ -215,10 +217,10 @@ _ = save(fig, "10_candidates")
 # Read the table: **no removal stops the oscillation, and none is needed for it to
 # decay.** Removing the gain switch changes nothing measurable (after the first seconds
 # $|\theta_e|$ stays far below $\pi/12 = 15°$). The other three removals make it *worse*:
-# without the switching term or without (40) the fin keeps slamming between its limits,
-# and without the fin limit the swing grows far beyond 20°. These nonlinearities damp the
-# oscillation rather than sustain it. The oscillation itself must be a property of the
-# loop near its operating point: we linearise.
+# without the switching term or without (40) the fin keeps slamming between its ±20°
+# limits to the end, and with the limit moved to 80° the fin swings between ±80°. These
+# nonlinearities damp the oscillation rather than sustain it. The oscillation itself must
+# be a property of the loop near its operating point: we linearise.
 #
 # ## 4. The linear explanation
 #
@@ -302,11 +304,12 @@ print(f"differences from the prediction: straight {100 * (P5 / pred_P - 1):+.0f}
 
 # %% [markdown]
 # The linearised loop's pitch pair is stable but lightly damped — read its $\zeta$ with
-# your function — and it predicts the measured decay and period of the tail of the
-# oscillation; the paper-path run also carries the yaw loop's turns of the path, which
-# lengthen its measured period. So: **no nonlinearity sustains the late oscillation;
-# it is the lightly damped pitch mode of the linear cascade, ringing down after the
-# large saturated transient of the first 40 s.**
+# your function — and it predicts the measured tail of the oscillation: the period within
+# a few per cent on the straight path and within 20 % on the paper's path, the decay rate
+# within 20 % (the measured decay is a little slower). The paper's path turns, and the
+# yaw loop is coupled in; we have not isolated why its period is longer. So: **no
+# nonlinearity sustains the late oscillation; it is the lightly damped pitch mode of the
+# linear cascade, ringing down after the large saturated transient of the first 40 s.**
 #
 # ## 5. The switching term's describing function
 #
@@ -318,6 +321,8 @@ print(f"differences from the prediction: straight {100 * (P5 / pred_P - 1):+.0f}
 # \sin\vartheta\,d\vartheta, \quad a_1 = \frac{1}{\pi}\int_0^{2\pi} f(a\sin\vartheta)
 # \cos\vartheta\,d\vartheta .$$
 #
+# (The sliding variable $s_2$ adds terms of different units with unit weights, as (49)
+# does; we quote its amplitude in the units of $\dot{\tilde q}$, rad/s².)
 # For large $|s|$ the switching term $\varepsilon(s)\,\mathrm{sgn}(s)$ tends to the ideal
 # relay $k_2\,\mathrm{sgn}(s)$; for small $|s|$ it is the linear gain $k_2 k_3$.
 #
@@ -396,7 +401,8 @@ ax1.loglog(amps, N_ctrl / (k2 * k3), label="N(a)/(k2 k3), switching term")
 ax1.loglog(amps, 4 * k2 / (math.pi * amps) / (k2 * k3), "--", label="relay k2 sgn(s)")
 ax1.axhline(g_star, color="tab:red", lw=0.9, label=f"g* = {g_star:.2f}")
 ax1.axvline(a_star, color="tab:red", lw=0.9, ls=":")
-ax1.set(xlabel="amplitude a of s2 (rad/s)", ylabel="N(a) / (k2 k3)", ylim=(0.02, 2.0),
+ax1.set(xlabel="amplitude a of s2 (rad/s²)", ylabel="N(a) / (k2 k3) (dimensionless)",
+        ylim=(0.02, 2.0),
         title="describing function of ε(s) sgn(s)")
 ax1.legend(loc="lower left", fontsize=8.5)
 sc = ax2.scatter(s_g.real, s_g.imag, c=g_values, cmap="viridis", zorder=3)
@@ -427,9 +433,11 @@ print(f"a* = {a_star:.3f}: windows above it: {', '.join(above) or 'none'}")
 # %% [markdown]
 # The describing function of the switching term does not produce the oscillation of
 # section 2: its threshold $a^*$ is an unstable cycle, and the measured $s_2$ amplitude
-# falls below it early and then decays with the linear mode. It explains instead why the
-# switching term matters: most of the pitch mode's damping comes from its slope $k_2k_3$
-# at $s_2 = 0$.
+# falls below it within the first 10 s and then decays with the linear mode. From 10 s
+# to 40 s the fin is still at its limits while $s_2$ is already below $a^*$: that phase
+# is held by the fin saturation, which this describing function leaves out. What the
+# describing function does explain is why the switching term matters: most of the pitch
+# mode's damping comes from its slope $k_2k_3$ at $s_2 = 0$.
 #
 # ## 6. What the fixes do
 #
@@ -485,8 +493,9 @@ for name, change in fixes.items():
 #   removing fin saturation, the switching term $\varepsilon(s)\,\mathrm{sgn}(s)$ or the
 #   constraint (40) each makes the oscillation larger and lasting. None sustains it.
 # * The numerical linearisation of the sampled cascade, $z = e^{sT}$, gives a stable,
-#   lightly damped pitch pair whose period and decay match the measured ones; the
-#   oscillation is that mode ringing down after the saturated transient.
+#   lightly damped pitch pair whose period and decay rate agree with the measured ones
+#   within 20 %; the oscillation is that mode ringing down after the saturated
+#   transient.
 # * The describing function of the switching term (a relay $4k_2/(\pi a)$ at large
 #   amplitude, the gain $k_2k_3$ at small) predicts only an unstable cycle, a threshold
 #   amplitude above which the pitch loop loses its damping; it explains why the switching

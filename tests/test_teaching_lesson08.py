@@ -1,0 +1,86 @@
+"""Lesson 08 checkers: the worked solutions are RIGHT, typical mistakes get their own
+diagnosis and hints."""
+
+import math
+
+import numpy as np
+import pytest
+
+from auvlab.teaching import check
+from auvlab.teaching.core import get_exercise, solution_code
+
+
+def _solution(name):
+    ns = {}
+    exec(compile(solution_code(name), name, "exec"), ns)
+    return ns[name]
+
+
+def test_solutions_are_right():
+    for name in ("airy_orbital_speed", "rudder_ms_reduction"):
+        assert check(name, _solution(name)).passed
+
+
+def _airy_variant(kind):
+    def f(H, T_w, d, g=9.81):
+        w = 2 * math.pi / T_w
+        k = w * w / g
+        if kind == "full_height":
+            return w * H * math.exp(-k * d)
+        if kind == "no_decay":
+            return w * H / 2
+        if kind == "growth":
+            return w * H / 2 * math.exp(k * d)
+        if kind == "wave_number":
+            return w * H / 2 * math.exp(-(w / g) * d)
+        raise AssertionError(kind)
+    return f
+
+
+AIRY_MISTAKES = ("full_height", "no_decay", "growth", "wave_number")
+
+
+@pytest.mark.parametrize("kind", AIRY_MISTAKES)
+def test_airy_mistakes(kind):
+    result = check("airy_orbital_speed", _airy_variant(kind))
+    assert not result.passed and result.mistake == kind
+
+
+def _rudder_variant(kind):
+    def f(t_m, d_m, t_l, d_l, window):
+        t0, t1 = window
+
+        def ms(t, d):
+            t, d = np.asarray(t), np.asarray(d)
+            m = np.ones_like(t, bool) if kind == "whole_run" else (t >= t0) & (t <= t1)
+            x = d[m] * (180 / np.pi if kind == "degrees" else 1.0)
+            v = float(np.mean(x**2))
+            return math.sqrt(v) if kind == "rms" else v
+
+        a, b = ms(t_m, d_m), ms(t_l, d_l)
+        red = {"denominator": 100 * (b - a) / a, "reduction_sign": -100 * (1 - a / b),
+               "reduction_scale": 1 - a / b}.get(kind, 100 * (1 - a / b))
+        return a, b, red
+    return f
+
+
+RUDDER_MISTAKES = ("whole_run", "rms", "degrees", "denominator", "reduction_sign",
+                   "reduction_scale")
+
+
+@pytest.mark.parametrize("kind", RUDDER_MISTAKES)
+def test_rudder_mistakes(kind):
+    result = check("rudder_ms_reduction", _rudder_variant(kind))
+    assert not result.passed and result.mistake == kind
+
+
+def test_common_mistakes_and_distinct_hints():
+    assert check("rudder_ms_reduction", None).mistake == "not_callable"
+    assert check("rudder_ms_reduction", lambda *a: (1.0, 2.0)).mistake == "pair"
+    assert check("rudder_ms_reduction", lambda *a: (np.nan, 1.0, 2.0)).mistake == "nan"
+    assert check("airy_orbital_speed", lambda *a: 1 / 0).mistake == "raised"
+    for name, keys in (("airy_orbital_speed", AIRY_MISTAKES),
+                       ("rudder_ms_reduction", RUDDER_MISTAKES)):
+        ex = get_exercise(name)
+        firsts = [ex.mistakes[k][0] for k in keys]
+        assert len(set(firsts)) == len(keys)

@@ -1,0 +1,94 @@
+"""Lesson 10 checkers and helpers: solutions RIGHT, typical mistakes diagnosed apart, the
+harmonic balance and the run wrappers behave."""
+
+import cmath
+import math
+
+import numpy as np
+import pytest
+
+import auvlab.guidance.mpc as mpc
+import auvlab.simulation as sim
+from auvlab.teaching import check
+from auvlab.teaching.core import get_exercise, solution_code
+from auvlab.teaching.lesson10 import (
+    PitchSwitchScale,
+    SmoothCoupling,
+    harmonic_balance,
+    switching_term,
+)
+
+
+def _solution(name):
+    ns = {}
+    exec(compile(solution_code(name), name, "exec"), ns)
+    return ns[name]
+
+
+def test_solutions_are_right():
+    for name in ("relay_df", "mode_from_eigenvalue"):
+        assert check(name, _solution(name)).passed
+
+
+RELAY = {
+    "missing_4_over_pi": lambda a, M: M / a,
+    "half_period": lambda a, M: 2 * M / (math.pi * a),
+    "peak_to_peak": lambda a, M: 8 * M / (math.pi * a),
+    "phase_sign": lambda a, M: -4 * M / (math.pi * a),
+    "amplitude_power": lambda a, M: 4 * M / (math.pi * a * a),
+}
+
+
+@pytest.mark.parametrize("key", list(RELAY))
+def test_relay_mistakes(key):
+    result = check("relay_df", RELAY[key])
+    assert not result.passed and result.mistake == key
+
+
+def _mode(f):
+    def g(z, T):
+        return f(z, T, cmath.log(z) / T)
+    return g
+
+
+MODE = {
+    "no_log": lambda z, T, s: (2 * math.pi / abs(z.imag), -z.real / abs(z)),
+    "missing_T": lambda z, T, s: (2 * math.pi / abs((s * T).imag), -s.real / abs(s)),
+    "angular_period": lambda z, T, s: (1 / abs(s.imag), -s.real / abs(s)),
+    "zeta_sign": lambda z, T, s: (2 * math.pi / abs(s.imag), s.real / abs(s)),
+    "natural_period": lambda z, T, s: (2 * math.pi / abs(s), -s.real / abs(s)),
+}
+
+
+@pytest.mark.parametrize("key", list(MODE))
+def test_mode_mistakes(key):
+    result = check("mode_from_eigenvalue", _mode(MODE[key]))
+    assert not result.passed and result.mistake == key
+
+
+def test_common_mistakes_and_distinct_hints():
+    assert check("relay_df", lambda a, M: float("nan")).mistake == "nan"
+    assert check("mode_from_eigenvalue", lambda z, T: 1.0).mistake == "pair"
+    for name, keys in (("relay_df", RELAY), ("mode_from_eigenvalue", MODE)):
+        ex = get_exercise(name)
+        assert len({ex.mistakes[k][0] for k in keys}) == len(keys)
+
+
+def test_harmonic_balance_of_the_switching_term():
+    k2, k3 = 0.2, 30.0
+    small = harmonic_balance(lambda s: switching_term(s, k2, k3), 1e-5)
+    big = harmonic_balance(lambda s: switching_term(s, k2, k3), 10.0)
+    assert abs(small.real / (k2 * k3) - 1) < 1e-3 and abs(small.imag) < 1e-9
+    assert abs(big.real / (4 * k2 / (math.pi * 10.0)) - 1) < 0.01
+    # a linear gain has N = gain, a pure delay-free odd function has no phase
+    assert abs(harmonic_balance(lambda x: 3.0 * x, 0.7) - 3.0) < 1e-9
+
+
+def test_wrappers_restore_the_library():
+    before_p, before_c = sim.pitch_law, mpc.coupling_gains
+    with PitchSwitchScale(0.5):
+        assert sim.pitch_law is not before_p
+    with SmoothCoupling():
+        k_y, k_z = mpc.coupling_gains(0.1, 0.0)
+        assert np.isclose(k_z, math.sin(0.1) / 0.1)
+    assert sim.pitch_law is before_p and mpc.coupling_gains is before_c
