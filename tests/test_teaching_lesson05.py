@@ -1,0 +1,137 @@
+"""Lesson 05's exercises: the worked solution is RIGHT, typical wrong answers each get
+their own diagnosis and hint."""
+
+import cvxpy as cp
+import numpy as np
+import pytest
+
+from auvlab.guidance.mpc import model_matrices, prediction_matrices
+from auvlab.teaching import check, exercises
+from auvlab.teaching.core import solution_code
+
+
+def _solution(name):
+    ns = {}
+    exec(compile(solution_code(name), name, "exec"), ns)
+    return ns[name]
+
+
+def _distinct(name, answers):
+    hints = {}
+    for key, answer in answers.items():
+        result = check(name, answer)
+        assert not result.passed, key
+        assert result.mistake == key, (key, str(result))
+        hints[key] = result.hint
+    assert len(set(hints.values())) == len(hints)
+
+
+# -- mpc_prediction_matrices ----------------------------------------------------------
+def _pred(kind):
+    def f(A, B, Np, Nc):
+        nx, nu = B.shape
+        Psi, Theta = prediction_matrices(A, B, Np, Nc, hold_last_move=kind == "held_moves")
+        if kind == "psi_from_identity":
+            Psi = np.vstack([np.eye(nx), Psi[:-nx]])
+        if kind == "power_off_by_one":
+            Theta = np.vstack([A @ Theta[i * nx:(i + 1) * nx] for i in range(Np)])
+        if kind == "swapped_pair":
+            return Theta, Psi
+        return Psi, Theta
+    return f
+
+
+def test_prediction_solution_and_mistakes():
+    assert check("mpc_prediction_matrices", _solution("mpc_prediction_matrices"))
+    _distinct("mpc_prediction_matrices", {k: _pred(k) for k in (
+        "psi_from_identity", "held_moves", "power_off_by_one", "swapped_pair")})
+
+
+def test_prediction_skeleton_is_diagnosed():
+    def skeleton(A, B, Np, Nc):
+        raise NotImplementedError("your code here")
+    assert check("mpc_prediction_matrices", skeleton).mistake == "raised"
+
+
+# -- mpc_weights ----------------------------------------------------------------------
+def _weights(kind):
+    def f(y_e, z_e, s):
+        a, b = (z_e, y_e) if kind == "axes_swapped" else (y_e, z_e)
+
+        def q(e):
+            if kind == "layer_inverted":
+                return s.Q_min if abs(e) >= s.Delta_L else s.Q_max
+            if kind == "boundary_strict":
+                return s.Q_max if abs(e) > s.Delta_L else s.Q_min
+            if kind == "signed_error":
+                return s.Q_max if e >= s.Delta_L else s.Q_min
+            return s.Q_max if abs(e) >= s.Delta_L else s.Q_min
+        return np.diag([q(a), q(b), s.Q33, s.Q44])
+    return f
+
+
+def test_weights_solution_and_mistakes():
+    assert check("mpc_weights", _solution("mpc_weights"))
+    _distinct("mpc_weights", {k: _weights(k) for k in (
+        "layer_inverted", "axes_swapped", "boundary_strict", "signed_error")})
+
+
+# -- mpc_first_move -------------------------------------------------------------------
+def _move(kind):
+    def f(x, s, u_rd, T):
+        y_e, z_e, th, ps = x
+        A, B = model_matrices(th, ps, u_rd, T, s.T1, s.T2)
+        Psi, Theta = prediction_matrices(A, B, s.Np, s.Nc)
+        dl = 0.0 if kind == "weights_unswitched" else s.Delta_L
+        q11 = s.Q_max if abs(y_e) >= dl else s.Q_min
+        q22 = s.Q_max if abs(z_e) >= dl else s.Q_min
+        Qb = np.kron(np.eye(s.Np), np.diag([q11, q22, s.Q33, s.Q44]))
+        Rb = np.kron(np.eye(s.Nc), np.diag([s.R11, s.R22]))
+        E = Theta.T @ Qb @ Theta + Rb
+        F = Theta.T @ Qb @ Psi @ x
+        t_max, p_max = (np.pi / 2, np.pi / 4) if kind == "box_swapped" else (np.pi / 4, np.pi / 2)
+        u_max = np.tile([t_max, p_max], s.Nc)
+        if kind == "clipped":
+            return np.clip(-np.linalg.solve(E, F), -u_max, u_max)[:2]
+        U = cp.Variable(2 * s.Nc)
+        sz, sy = np.sign(z_e), np.sign(y_e)
+        if kind == "stability_sign":
+            sz, sy = -sz, -sy
+        cons = [U <= u_max, U >= -u_max]  # noqa: SIM300
+        idx = range(s.Nc) if kind == "sign_all_moves" else (0,)
+        if kind != "no_stability":
+            for j in idx:
+                cons += [-sz * U[2 * j] <= 0, sy * U[2 * j + 1] <= 0]
+        lin = F if kind == "factor_two" else 2 * F
+        cp.Problem(cp.Minimize(cp.quad_form(U, E) + lin @ U), cons).solve(solver=cp.CLARABEL)
+        if kind == "whole_U":
+            return U.value
+        if kind == "move_order":
+            return U.value[[1, 0]]
+        return U.value[:2]
+    return f
+
+
+def test_first_move_solution_right():
+    assert check("mpc_first_move", _solution("mpc_first_move"))
+    assert check("mpc_first_move", _move("right"))
+
+
+def test_first_move_mistakes_are_distinct():
+    _distinct("mpc_first_move", {k: _move(k) for k in (
+        "factor_two", "stability_sign", "box_swapped", "clipped", "weights_unswitched",
+        "whole_U", "no_stability", "sign_all_moves", "move_order")})
+
+
+def test_first_move_skeleton_and_infeasible():
+    def skeleton(x, s, u_rd, T):
+        raise NotImplementedError("your code here")
+    assert check("mpc_first_move", skeleton).mistake == "raised"
+    assert check("mpc_first_move", lambda x, s, u, T: np.array([3.0, 3.0])).mistake \
+        == "infeasible"
+    assert check("mpc_first_move", lambda x, s, u, T: np.zeros(2)).mistake == "off"
+
+
+@pytest.mark.parametrize("name", ["mpc_prediction_matrices", "mpc_weights", "mpc_first_move"])
+def test_lesson05_exercises_registered(name):
+    assert exercises()[name].lesson == 5
