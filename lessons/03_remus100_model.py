@@ -62,8 +62,13 @@ diagram  # noqa: B018  (a notebook shows the figure)
 #   \sin\psi\cos\theta & \cos\psi & \sin\psi\sin\theta\\ -\sin\theta & 0 & \cos\theta
 #   \end{bmatrix},\qquad J_2 = \begin{bmatrix}1 & 0\\ 0 & 1/\cos\theta\end{bmatrix},$$
 #
-# so $\dot\theta = q$ and $\dot\psi = r/\cos\theta$. Model (18) is five decoupled
-# first-order channels,
+# so $\dot\theta = q$ and $\dot\psi = r/\cos\theta$. The dynamics (16),
+#
+# $$M\dot\nu_r + C(\nu_r)\nu_r + D(\nu_r)\nu_r + g(\eta) = \tau + d,\qquad
+#   \tau = [X_\tau, 0, 0, \delta_s, \delta_r]^T,$$
+#
+# (mass with added mass $M$, Coriolis $C$, damping $D$, restoring $g$, uncertainty $d$)
+# are simplified for control design into (18), five decoupled first-order channels,
 #
 # $$\dot u_r = F_u u_r + F_X X_\tau + d_u,\quad \dot v_r = F_v v_r + d_v,\quad
 #   \dot w_r = F_w w_r + d_w,$$
