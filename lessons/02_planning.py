@@ -153,8 +153,10 @@ runs = {m: [plan_path(settings.with_changes(method=m), seed=s) for s in seeds]
         for m in ("pso", "ipso")}
 for m, results in runs.items():
     fit = [r.fitness for r in results]
+    late = [r.history[49] - r.history[-1] for r in results]
     print(f"{m:4s}: fitness {np.round(fit, 1)} m, mean {np.mean(fit):.1f} m, "
-          f"all feasible: {all(r.feasible for r in results)}")
+          f"all feasible: {all(r.feasible for r in results)}; "
+          f"gained after generation 50: {np.round(late, 2)} m")
 print("paper (20 runs): PSO 151.2, IPSO 141.4")
 
 # %%
@@ -248,8 +250,10 @@ save(fig, "02_diversity")
 # velocity clamp $V_{\max} = 1$ shaking them), so the fitness curve goes flat — that is
 # premature convergence, and a run that fell into the wrong valley between two hills
 # stays there. IPSO's stalled global particles are re-initialised (Step 7), which shows
-# as bursts of diversity long after PSO has frozen, and its best fitness keeps
-# improving late in the run. With only 4 seeds the means are close; the paper's 20 runs
+# as bursts of diversity long after PSO has frozen. After generation 50 PSO only
+# polishes the path it has (at most 0.23 m gained, printed above), while one IPSO
+# run (seed 0) still jumped from about 138.5 m to 136.3 m — from one valley between the
+# hills into a better one. With only 4 seeds the means are close; the paper's 20 runs
 # (and `auvlab plan --runs 20`) show the gap better.
 
 # %% [markdown]
