@@ -15,8 +15,19 @@ into a temporary file in the key's folder and renames it into place, so two proc
 building at once, or a build killed half-way, never leave a partial library behind.
 
 Compiler: ``$CC`` when set (it must exist: ``CC=/nonexistent`` means "no compiler"),
-otherwise ``cc``, then ``gcc``; the flags are the FMU's (``-O2 -std=c99
--ffp-contract=off -fvisibility=hidden``, ``-lm``), so the numbers are the FMU's.
+otherwise ``cc``, then ``gcc``.
+
+Flags: ``-O3 -std=c99 -ffp-contract=off -fno-math-errno -fvisibility=hidden`` and ``-lm``,
+plus ``-march=native`` on Linux (``$AUVLAB_ENGINE_NATIVE=0`` turns it off). None of them
+changes a single result bit relative to the FMU's ``-O2`` build: ``-ffp-contract=off``
+forbids fused multiply-adds, nothing allows reassociation (no ``-ffast-math``), and
+``-fno-math-errno`` only stops libm calls from setting ``errno`` (which nothing reads),
+so the compiler may merge repeated ``sin``/``cos`` of one angle. ``-O3`` and
+``-march=native`` only pick other instructions for the same IEEE operations
+(tests/test_engine.py checks parity with the Python reference). Because a native build
+only runs on this kind of processor, the cache key then also holds the processor's
+identity (its model name and feature flags from ``/proc/cpuinfo``), so a cache folder
+shared between machines never hands one machine another's library.
 """
 
 from __future__ import annotations
@@ -37,8 +48,11 @@ SOURCES: tuple[str, ...] = ("engine_run.c", "closed_loop.c", "boxqp.c", "boxqp.h
                             "model_api.h")
 #: Translation units compiled (closed_loop.c is included by engine_run.c).
 UNITS: tuple[str, ...] = ("engine_run.c", "boxqp.c")
-FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off",
-                          "-fvisibility=hidden", "-Wall", "-Wextra")
+FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-O3", "-std=c99", "-ffp-contract=off",
+                          "-fno-math-errno", "-fvisibility=hidden", "-Wall", "-Wextra")
+#: Added on Linux when the processor can be identified (see the module docstring).
+NATIVE_FLAGS: tuple[str, ...] = ("-march=native",)
+NATIVE_ENV = "AUVLAB_ENGINE_NATIVE"
 LIBS: tuple[str, ...] = ("-lm",)
 #: Bumped when the Python side changes how it calls the library.
 ABI = 1
@@ -60,6 +74,7 @@ class BuildPlan:
     compiler: tuple[str, ...]
     key: str
     library: Path
+    flags: tuple[str, ...] = FLAGS
 
 
 def cache_dir() -> Path:
@@ -89,6 +104,31 @@ def find_c_compiler() -> tuple[str, ...]:
         if exe:
             return (exe,)
     raise EngineUnavailableError("no C compiler found (set CC, or install cc/gcc)")
+
+
+def processor_identity() -> str | None:
+    """Model name and feature flags of this machine's processor (Linux), else None."""
+    if platform.system() != "Linux":
+        return None
+    try:
+        text = Path("/proc/cpuinfo").read_text(errors="replace")
+    except OSError:
+        return None
+    keep = []
+    for line in text.splitlines():
+        name = line.partition(":")[0].strip()
+        if name in ("model name", "flags", "Features", "CPU implementer", "CPU part") \
+                and line not in keep:
+            keep.append(line)
+    return "\n".join(keep) if keep else None
+
+
+def build_flags() -> tuple[tuple[str, ...], str]:
+    """The compiler flags and the machine text that enters the cache key."""
+    ident = None if os.environ.get(NATIVE_ENV, "1") == "0" else processor_identity()
+    if ident is None:
+        return FLAGS, ""
+    return FLAGS + NATIVE_FLAGS, ident
 
 
 def library_suffix() -> str:
@@ -134,17 +174,20 @@ def plan_build(capacities: tuple[int, int]) -> BuildPlan:
         texts[name] = path.read_text()
     texts["model_vars.h"] = _header(capacities)
     compiler = find_c_compiler()
+    flags, machine = build_flags()
     st = os.stat(compiler[0])
     h = hashlib.sha256()
     h.update(f"abi {ABI}\n{sys.platform} {platform.machine()}\n".encode())
     h.update(("compiler " + " ".join(compiler) + f" {st.st_size} {st.st_mtime_ns}\n").encode())
-    h.update(("flags " + " ".join(FLAGS + LIBS) + "\n").encode())
+    h.update(("flags " + " ".join(flags + LIBS) + "\n").encode())
+    if machine:
+        h.update(("processor " + machine + "\n").encode())
     for name in sorted(texts):
         h.update(f"--{name}--\n".encode())
         h.update(texts[name].encode())
     key = h.hexdigest()[:24]
     lib = cache_dir() / "engine" / key / f"libauvlab_engine{library_suffix()}"
-    return BuildPlan(capacities, texts, compiler, key, lib)
+    return BuildPlan(capacities, texts, compiler, key, lib, flags)
 
 
 def build_library(plan: BuildPlan) -> Path:
@@ -164,9 +207,13 @@ def build_library(plan: BuildPlan) -> Path:
             fd, out = tempfile.mkstemp(dir=folder, prefix=".build-", suffix=".tmp")
             os.close(fd)
             try:
-                cmd = [*plan.compiler, *FLAGS, f"-I{tmp}",
-                       *(str(Path(tmp, u)) for u in UNITS), "-o", out, *LIBS]
+                units = [str(Path(tmp, u)) for u in UNITS]
+                cmd = [*plan.compiler, *plan.flags, f"-I{tmp}", *units, "-o", out, *LIBS]
                 proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+                if proc.returncode != 0 and plan.flags != FLAGS:
+                    # a compiler without -march=native: the portable build (same numbers)
+                    cmd = [*plan.compiler, *FLAGS, f"-I{tmp}", *units, "-o", out, *LIBS]
+                    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
                 if proc.returncode != 0:
                     first = (proc.stderr.strip().splitlines() or ["(no output)"])[0]
                     raise EngineUnavailableError(f"compiling the C engine failed: {first}")
