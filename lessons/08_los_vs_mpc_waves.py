@@ -18,6 +18,7 @@
 # **Estimated time**: 35 minutes.
 
 # %%
+# %matplotlib inline
 import time
 
 import matplotlib.pyplot as plt

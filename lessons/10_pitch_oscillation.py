@@ -19,6 +19,7 @@
 # **Estimated time**: 40 minutes.
 
 # %%
+# %matplotlib inline
 import math
 import time
 
