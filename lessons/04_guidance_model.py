@@ -23,6 +23,7 @@
 # `hint(name, level)` gives more help, level by level.
 
 # %%
+# %matplotlib inline
 import math
 
 import control
@@ -50,8 +51,8 @@ T, u_rd = 0.1, 1.0   # guidance sample time (s) and desired surge speed (m/s)
 
 # %%
 fig_cascade = cascade_diagram(highlight="guidance")
-save(fig_cascade, "04_cascade")
-fig_cascade
+_ = save(fig_cascade, "04_cascade")
+fig_cascade  # noqa: B018  (shown by the notebook)
 
 # %% [markdown]
 # ## 1. From the error model to (32)
@@ -98,7 +99,7 @@ ax.axvspan(-15, 15, color="0.9", label=r"$|\mathrm{angle}| \leq \pi/12$: replace
 ax.set(xlabel=r"angle $\psi_e$ or $\theta_e$ (deg)", ylabel="gain $k_y$, $k_z$ (-)",
        title="the time-varying gains of (32)")
 ax.legend(loc="lower center")
-save(fig, "04_gains")
+_ = save(fig, "04_gains")
 
 # %% [markdown]
 # At large heading errors the vehicle closes the cross-track gap more slowly per
@@ -263,7 +264,7 @@ ax_full.set(xlim=(-1.15, 1.15), ylim=(-1.15, 1.15), aspect="equal",
 ax_zoom.set(xlim=(0.82, 1.01), ylim=(-0.05, 0.05), title="zoom near z = 1")
 ax_zoom.legend(loc="lower left", fontsize=8.5)
 fig.tight_layout()
-save(fig, "04_pzmap")
+_ = save(fig, "04_pzmap")
 
 # %% [markdown]
 # All four closed-loop poles are real and inside the unit circle, so the loop is stable,
@@ -323,7 +324,7 @@ ax_psi.set(xlabel="time (s)", ylabel=r"heading error $\psi_e$ (deg)",
            title="the heading turns back first")
 ax_y.legend()
 fig.tight_layout()
-save(fig, "04_closed_loop")
+_ = save(fig, "04_closed_loop")
 
 # %% [markdown]
 # The heading swings to between −3.7° and −4.5° in about 2 s (the fast attitude mode),

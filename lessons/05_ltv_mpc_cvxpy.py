@@ -18,6 +18,7 @@
 # Three exercises: the prediction matrices, the weights (42) and the cvxpy problem (43).
 
 # %%
+# %matplotlib inline
 import time
 
 import cvxpy as cp
@@ -52,8 +53,8 @@ print(f"Nc = {s.Nc}, Np = {s.Np}, Q_max = {s.Q_max}, Q_min = {s.Q_min}, "
 
 # %%
 fig_cascade = cascade_diagram(highlight="guidance")
-save(fig_cascade, "05_cascade")
-fig_cascade
+_ = save(fig_cascade, "05_cascade")
+fig_cascade  # noqa: B018  (shown by the notebook)
 
 # %% [markdown]
 # ## 1. Prediction (35)
@@ -243,7 +244,7 @@ ax_ang.set(xlabel="prediction time (s)", ylabel="angle (rad)",
 for ax in (ax_pos, ax_ang):
     ax.legend(ncol=2)
 fig.tight_layout()
-save(fig, "05_prediction")
+_ = save(fig, "05_prediction")
 
 # %% [markdown]
 # The pitch moves are negative (nose down, towards the path below: $z_e < 0$ means
@@ -279,7 +280,7 @@ def draw_first_move(Delta_L: float = 0.5, Np: float = 6) -> plt.Figure:
 
 fig = explore(draw_first_move, Slider("Delta_L", 0.5, 0.0, 2.0, 0.1, "Delta_L (m)"),
               Slider("Np", 6, 3, 20, 1, "Np"))
-save(fig, "05_first_move")
+_ = save(fig, "05_first_move")
 
 # %% [markdown]
 # The command is linear in $y_e$ (the box is far away at these errors) with a slope set
