@@ -40,6 +40,7 @@ from auvlab.teaching.lesson10 import (
     cascade_jacobian,
     harmonic_balance,
     pitch_pair,
+    switch_loop,
     switching_term,
 )
 from auvlab.teaching.style import save, use_lesson_style
@@ -415,6 +416,63 @@ fig.tight_layout()
 _ = save(fig, "10_describing_function")
 
 # %% [markdown]
+# ### The same on a Nyquist plot
+#
+# Cut the loop at the switching term: replace $\varepsilon(s_2)\,\mathrm{sgn}(s_2)$ by an
+# input $w$ held over each period, linearise the map as
+# $x_{k+1} = A x_k + B w_k$, $s_{2,k} = C x_k$, and close it again with $w = N s_2$:
+#
+# $$x_{k+1} = (A + N B C)\,x_k, \qquad 1 + N\,L(z) = 0, \qquad
+# L(z) = -C\,(zI - A)^{-1}B .$$
+#
+# Harmonic balance asks for a frequency $\omega$ and an amplitude $a$ with
+# $L(e^{i\omega T}) = -1/N(a)$: where the Nyquist curve of $L$ crosses the locus of
+# $-1/N(a)$, which for this real, positive $N$ is the negative real axis from
+# $-1/(k_2k_3)$ to $-\infty$. Holding $w$ over $T$ adds a little lag, so the closed pair
+# differs slightly from the one of the full linearisation above.
+
+# %%
+A_w, B_w, C_w = switch_loop(straight)
+L_sys = control.ss(A_w, B_w, -C_w, 0, T)
+closed = np.log(np.linalg.eigvals(A_w + k2 * k3 * B_w @ C_w).astype(complex)) / T
+print("closed with N = k2 k3: pitch pair "
+      f"{max((v for v in closed if v.imag > 1.3), key=lambda v: v.real):.3f} 1/s")
+omega = np.linspace(0.2, 3.0, 1500)
+L_resp = np.array([complex(np.squeeze(L_sys(np.exp(1j * w * T)))) for w in omega])
+cross = [i for i in range(omega.size - 1)
+         if np.sign(L_resp[i].imag) != np.sign(L_resp[i + 1].imag) and L_resp[i].real < 0]
+i = cross[0]
+frac = L_resp[i].imag / (L_resp[i].imag - L_resp[i + 1].imag)
+w_x = omega[i] + frac * (omega[i + 1] - omega[i])
+re_x = (L_resp[i] + frac * (L_resp[i + 1] - L_resp[i])).real
+a_x = brentq(lambda a: harmonic_balance(f_switch, a).real + 1.0 / re_x, 1e-4, 10.0)
+print(f"L crosses the negative real axis at {re_x:.3f}, omega = {w_x:.3f} rad/s: "
+      f"N = {-1 / re_x:.2f} (g = {-1 / re_x / (k2 * k3):.2f}), a = {a_x:.3f}, "
+      f"period {2 * math.pi / w_x:.2f} s")
+pc = control.describing_function_response(L_sys, f_switch, np.logspace(-3, 0, 60),
+                                          omega=omega, refine=False)
+print("python-control describing_function_response (amplitude, frequency):",
+      [(round(float(a), 3), round(float(w), 4)) for a, w in pc.intersections],
+      f"(its frequency here equals omega T = {w_x * T:.4f})")
+
+# %%
+fig, ax = plt.subplots(figsize=(7.5, 5))
+ax.plot(L_resp.real, L_resp.imag, label=r"$L(e^{i\omega T})$, $\omega$ = 0.2-3 rad/s")
+ax.plot(L_resp.real, -L_resp.imag, color="tab:blue", lw=0.8, ls="--", label=r"mirror, $\omega < 0$")
+neg = -1.0 / N_ctrl
+ax.plot(neg, 0 * neg, color="tab:red", lw=3, alpha=0.6, label=r"$-1/N(a)$, switching term")
+ax.plot([re_x], [0.0], "ko", mfc="none", ms=10, label=f"crossing: a = {a_x:.3f}, "
+        f"{2 * math.pi / w_x:.2f} s")
+ax.set(xlim=(-3, 3), ylim=(-3, 3), xlabel="Re L", ylabel="Im L",
+       title="Nyquist curve of the loop seen by ε(s) sgn(s)")
+ax.legend(loc="lower left", fontsize=8.5)
+_ = save(fig, "10_nyquist")
+
+# %% [markdown]
+# The crossing and the root locus in $g$ give the same threshold amplitude within about
+# 10 % (compare the two printed values of $a$), and python-control's
+# `describing_function_response` finds the same intersection.
+#
 # What the describing function predicts: the loop needs at least the fraction $g^*$ of
 # the switching term's small-signal slope $k_2k_3$ to stay damped. Oscillations of $s_2$
 # with an amplitude above $a^*$ see less than that (the term acts more and more like a

@@ -353,3 +353,88 @@ def _check_pitch_mode(answer: Any) -> Outcome:
         return wrong(shown, "no_log")
     return right("period 2 pi / Im s and damping -Re s / |s| with s = ln(z)/T agree with "
                  f"the modes z = e^(sT) were built from, on {len(_MODE_CASES)} cases.")
+
+
+# ------------------------------------------------------------------ the loop seen by eps sgn(s)
+class _SwitchInput:
+    """The pitch law with its switching term removed and an external input w in its place:
+    delta_s' = (law without eps sgn(s2)) - w / (F_M k_delta)."""
+
+    def __init__(self) -> None:
+        self.w = 0.0
+        self._saved: Callable[..., LoopOutput] | None = None
+
+    def __enter__(self) -> _SwitchInput:
+        import auvlab.simulation as sim
+
+        cache: dict[int, Any] = {}
+
+        def law(*args: Any) -> LoopOutput:
+            gains, model, u_r = args[-1], args[-2], args[8]
+            key = id(gains)
+            if key not in cache:
+                cache[key] = (gains, dataclasses.replace(gains, k2=1e-12))
+            out = pitch_law(*args[:-1], cache[key][1])
+            extra = -self.w / (model.F_M * model.fin_gain_pitch(u_r))
+            return out._replace(actuator_rate=out.actuator_rate + extra)
+
+        self._saved = sim.pitch_law
+        sim.pitch_law = law
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        import auvlab.simulation as sim
+
+        assert self._saved is not None
+        sim.pitch_law = self._saved
+
+
+def switch_loop(scenario: Scenario, rel_step: float = 1e-6,
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(A, B, C) of the sampled linear loop seen by the pitch switching term.
+
+    The switching term eps(s2) sgn(s2) of (51) is cut out and replaced by an input w held
+    over each guidance period; A = dPhi/dx, B = dPhi/dw at the operating point (the
+    scenario's initial state) and C = ds2/dx, so s2 = C x and, around the loop,
+    w = f(s2) with f the switching term. Closing it with a gain N gives
+    x_{k+1} = (A + N B C) x_k: with L(z) = -C (zI - A)^{-1} B the characteristic equation
+    is 1 + N L(z) = 0, the describing-function condition L(e^{i w T}) = -1/N(a).
+    """
+    from auvlab.simulation import ClosedLoop
+
+    T, n_sub = scenario.run.guidance_period, scenario.run.substeps
+    dt = T / n_sub
+    with _SwitchInput() as inj:
+        loop = ClosedLoop(scenario)
+
+        def phi(x: NDArray[np.float64], w: float) -> NDArray[np.float64]:
+            inj.w = w
+            state = [float(v) for v in x]
+            cmd = loop.guidance_step(state)
+            for j in range(n_sub):
+                state = loop.rk4_step(j * dt, state, dt, cmd.theta_ed, cmd.psi_ed)
+            return np.asarray(state)
+
+        def s2(x: NDArray[np.float64]) -> float:
+            inj.w = 0.0
+            rec: dict[str, float] = {}
+            state = [float(v) for v in x]
+            cmd = loop.guidance_step(state)
+            loop.derivative(0.0, state, cmd.theta_ed, cmd.psi_ed, record=rec)
+            return rec["s2"]
+
+        x = np.asarray(loop.initial_state(), dtype=float)
+        n = x.size
+        A = np.zeros((n, n))
+        C = np.zeros((1, n))
+        for i in range(n):
+            h = rel_step * max(1.0, abs(x[i]))
+            xp, xm = x.copy(), x.copy()
+            xp[i] += h
+            xm[i] -= h
+            A[:, i] = (phi(xp, 0.0) - phi(xm, 0.0)) / (2.0 * h)
+            C[0, i] = (s2(xp) - s2(xm)) / (2.0 * h)
+        hw = 1e-6
+        B = ((phi(x, hw) - phi(x, -hw)) / (2.0 * hw)).reshape(n, 1)
+    return A, B, C
