@@ -92,3 +92,17 @@ def test_wrappers_restore_the_library():
         k_y, k_z = mpc.coupling_gains(0.1, 0.0)
         assert np.isclose(k_z, math.sin(0.1) / 0.1)
     assert sim.pitch_law is before_p and mpc.coupling_gains is before_c
+
+
+def test_switch_loop_without_feedback_is_the_loop_without_the_switching_term():
+    from auvlab.experiments import paper_scenario
+    from auvlab.teaching.lesson10 import cascade_jacobian, switch_loop
+
+    wp = ((0.0, -10.0, 5.0), (0.0, -40.0, 5.0), (0.0, -70.0, 5.0))
+    sc = paper_scenario("still_mpc", wp).with_changes(initial={"eta": -10.0, "zeta": 5.0})
+    A, B, C = switch_loop(sc)
+    with PitchSwitchScale(0.0):
+        J, _ = cascade_jacobian(sc)
+    assert np.allclose(A, J, atol=1e-6)
+    assert B.shape == (A.shape[0], 1) and C.shape == (1, A.shape[0])
+    assert np.abs(B).max() > 0 and np.abs(C).max() > 0
