@@ -309,7 +309,9 @@ print(f"differences from the prediction: straight {100 * (P5 / pred_P - 1):+.0f}
 # your function — and it predicts the measured tail of the oscillation: the period within
 # a few per cent on the straight path and within 20 % on the paper's path, the decay rate
 # within 20 % (the measured decay is a little slower). The paper's path turns, and the
-# yaw loop is coupled in; we have not isolated why its period is longer. So: **no
+# yaw loop is coupled in; we have not isolated why its period is longer. The constraint
+# (40) leaves the linearisation unchanged (the same pair is printed with and without it):
+# what it does in section 3 happens at large amplitude. So: **no
 # nonlinearity sustains the late oscillation; it is the lightly damped pitch mode of the
 # linear cascade, ringing down after the large saturated transient of the first 40 s.**
 #
