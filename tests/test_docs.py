@@ -66,6 +66,18 @@ def test_the_nbconvert_mathjax_loader_is_removed_from_lesson_pages():
     assert hook.on_post_page("<p>$x$</p>", None, None) == "<p>$x$</p>"
 
 
+def test_cdn_links_of_generated_pages_point_at_the_local_copy():
+    pytest.importorskip("mkdocs")
+    hook = _hook()
+
+    class Page:
+        url = "lessons/08_los_vs_mpc_waves/"
+
+    cdn = '<link href="https://maxcdn.bootstrapcdn.com/font-awesome/4.4.0/css/font-awesome.min.css">'
+    out = hook.on_post_page(cdn, Page(), None)
+    assert out == '<link href="../../assets/font-awesome/css/font-awesome.min.css">'
+
+
 DOCS_PAGES = sorted((REPO / "docs").glob("*.md"))
 
 

@@ -5,6 +5,9 @@
   site needs to the site's files, so mkdocs copies them to ``assets/mathjax/`` and every
   page loads the renderer from a relative path; no page needs the network. The build
   stops with the command to run when the package is missing or is not the pinned version.
+* Font Awesome 4 (npm too) is served from ``assets/font-awesome/`` for the same reason:
+  matplotlib's HTML animations (``Animation.to_jshtml``) link its stylesheet from a CDN
+  for their play/step buttons, and ``on_post_page`` points that link at the local copy.
 * Lesson pages are notebooks converted by mkdocs-jupyter, whose template adds its own
   MathJax 2 loader (an empty ``<script src="">`` with the default options, a CDN script
   otherwise). ``on_post_page`` removes that block: the site-wide loader of mkdocs.yml
@@ -30,12 +33,14 @@ from pathlib import Path
 
 from mkdocs.exceptions import PluginError
 from mkdocs.structure.files import File, Files
+from mkdocs.utils import get_relative_url
 
 log = logging.getLogger("mkdocs.hooks.auvlab")
 
 REPO = Path(__file__).resolve().parents[2]
 PACKAGE_JSON = REPO / "package.json"
-MATHJAX = REPO / "node_modules" / "mathjax"
+NODE_MODULES = REPO / "node_modules"
+MATHJAX = NODE_MODULES / "mathjax"
 SITE_DIR = "assets/mathjax"
 INSTALL = f"cd {REPO} && npm ci"
 
@@ -43,6 +48,14 @@ INSTALL = f"cd {REPO} && npm ci"
 # extensions (autoload), the CHTML fonts, the menu and the accessibility parts.
 PARTS = ("tex-chtml.js", "input/tex/extensions", "output/chtml/fonts/woff-v2", "ui", "a11y",
          "sre", "../LICENSE")
+
+# other npm packages the site serves: package -> (files or folders, site folder)
+STATIC = {"font-awesome": (("css/font-awesome.min.css", "fonts"), "assets/font-awesome")}
+# CDN links in generated pages -> the local file that replaces them
+CDN_REWRITES = (
+    (re.compile(r"https?://maxcdn\.bootstrapcdn\.com/font-awesome/4\.\d+\.\d+/css/"
+                r"font-awesome(?:\.min)?\.css"), "assets/font-awesome/css/font-awesome.min.css"),
+)
 
 # what nbconvert's base/mathjax.html.j2 macro writes into every notebook page
 NBCONVERT_MATHJAX = re.compile(r"<!-- Load mathjax -->.*?<!-- End of mathjax configuration -->",
@@ -60,11 +73,24 @@ def _pinned_version() -> str:
             from exc
 
 
-def _installed_version() -> str | None:
+def _installed_version(package: Path | None = None) -> str | None:
+    folder = MATHJAX if package is None else package
     try:
-        return json.loads((MATHJAX / "package.json").read_text(encoding="utf-8"))["version"]
+        return json.loads((folder / "package.json").read_text(encoding="utf-8"))["version"]
     except (OSError, KeyError, ValueError):
         return None
+
+
+def check_static(name: str) -> Path:
+    """The installed folder of npm package ``name``, checked against its pin."""
+    pinned = json.loads(PACKAGE_JSON.read_text(encoding="utf-8"))["dependencies"].get(name)
+    folder = NODE_MODULES / name
+    installed = _installed_version(folder)
+    if installed is None or installed != pinned:
+        raise PluginError(
+            f"auvlab docs: npm package {name} {pinned} is not installed in {folder} "
+            f"(found {installed}). Install it with: {INSTALL}")
+    return folder
 
 
 def check_mathjax() -> Path:
@@ -110,6 +136,8 @@ def _add_pending_lessons(config) -> None:
 def on_config(config):
     global _lesson_output
     check_mathjax()
+    for name in STATIC:
+        check_static(name)
     _add_pending_lessons(config)
     if _lesson_output is None:
         _lesson_output = tempfile.mkdtemp(prefix="auvlab-docs-lessons-")
@@ -132,11 +160,24 @@ def on_files(files: Files, config) -> Files:
         for path, rel in pairs:
             files.append(File.generated(config, f"{SITE_DIR}/{rel}", abs_src_path=str(path)))
             added += 1
+    for name, (parts, site_dir) in STATIC.items():
+        folder = check_static(name)
+        for part in parts:
+            source = folder / part
+            paths = sorted(p for p in source.rglob("*") if p.is_file()) if source.is_dir() \
+                else [source]
+            for path in paths:
+                rel = path.relative_to(folder).as_posix()
+                files.append(File.generated(config, f"{site_dir}/{rel}", abs_src_path=str(path)))
+                added += 1
     log.debug("auvlab docs: %d MathJax files added under %s", added, SITE_DIR)
     return files
 
 
 def on_post_page(output: str, page, config) -> str:
+    for pattern, local in CDN_REWRITES:
+        if page is not None and pattern.search(output):
+            output = pattern.sub(get_relative_url(local, page.url), output)
     if "Load mathjax" not in output:
         return output
     output, removed = NBCONVERT_MATHJAX.subn("", output)
