@@ -27,7 +27,8 @@ DBL = ctypes.POINTER(ctypes.c_double)
 def lib(tmp_path_factory: pytest.TempPathFactory) -> ctypes.CDLL:
     src = sources_dir()
     out = tmp_path_factory.mktemp("boxqp") / "libboxqp.so"
-    compile_shared([src / "boxqp.c"], out, [src], hide_symbols=False, werror=True)
+    compile_shared([src / "boxqp.c"], out, [src], hide_symbols=False, werror=True,
+                   defines=["BOXQP_PUBLIC"])
     so = ctypes.CDLL(str(out))
     so.boxqp_solve.restype = ctypes.c_int
     so.boxqp_solve.argtypes = [ctypes.c_int, DBL, DBL, DBL, DBL, DBL, ctypes.c_int,

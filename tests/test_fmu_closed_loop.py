@@ -227,13 +227,18 @@ def test_bad_parameter_through_simulate_fmu(fmu_path: Path) -> None:
     assert any(b"mpc.Np = -3" in m for m in messages)
 
 
-def test_step_not_a_multiple_of_T_is_refused(unzipped: str) -> None:
+def test_any_step_is_accepted_and_a_step_of_zero_is_refused(unzipped: str) -> None:
     s = LoggedSlave(unzipped)
     s.initialize()
-    s.step(0.3)  # a multiple is fine
-    with pytest.raises(FMICallException):
-        s.step(0.15)
-    assert any("not a whole multiple of the internal step" in m for m in s.errors())
+    s.step(0.3)
+    s.step(0.15)  # not a multiple of T: integrated with a partial RK4 substep
+    for h in (0.0, -0.1, math.nan):
+        with pytest.raises(FMICallException) as exc:
+            s.fmu.doStep(currentCommunicationPoint=s.time, communicationStepSize=h)
+        assert exc.value.status == 3
+    assert sum("must be a finite number > 0" in m for m in s.errors()) == 3
+    s.step(0.05)  # refused steps changed nothing
+    assert s.fmu.getRealStatus(fmpy.fmi2.fmi2LastSuccessfulTime) == pytest.approx(0.5)
     s.fmu.freeInstance()
 
 
@@ -251,6 +256,12 @@ def test_the_run_ends_at_the_path_end(unzipped: str) -> None:
     assert s.fmu.getBooleanStatus(fmi2Terminated)
     assert n * 0.1 == pytest.approx(ref.meta["final_time"])  # the last accepted step
     assert s.get("xi")[0] == pytest.approx(ref["xi"][-1], abs=1e-9)
+    # after the path-end fmi2Discard a further step is an error, not another Discard
+    with pytest.raises(FMICallException) as exc:
+        s.fmu.doStep(currentCommunicationPoint=n * 0.1, communicationStepSize=0.1)
+    assert exc.value.status == 3
+    assert any("the run already ended" in m for m in s.errors())
+    s.fmu.terminate()
     s.fmu.freeInstance()
 
 

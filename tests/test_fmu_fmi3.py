@@ -156,10 +156,24 @@ def test_fmi3_bad_parameter_fails_initialisation(cl3_dir: str, name: str, value:
     s.fmu.freeInstance()
 
 
-def test_fmi3_step_not_a_multiple_is_refused(cl3_dir: str) -> None:
+def test_fmi3_any_step_is_accepted_and_bad_steps_are_refused(cl3_dir: str) -> None:
     s = Slave3(cl3_dir)
     s.initialize({})
-    with pytest.raises(FMICallException):
-        s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.25)
-    assert any("not a whole multiple of the internal step" in m for m in s.messages)
+    s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.25)
+    for h in (0.0, math.nan, -1.0):
+        with pytest.raises(FMICallException):
+            s.fmu.doStep(currentCommunicationPoint=0.25, communicationStepSize=h)
+    assert sum("must be a finite number > 0" in m for m in s.messages) == 3
+    s.fmu.doStep(currentCommunicationPoint=0.25, communicationStepSize=0.05)
     s.fmu.freeInstance()
+
+
+def test_fmi3_fixed_internal_step_follows_run_T(tmp_path: Path) -> None:
+    from auvlab.params import GuidanceSettings, MPCSettings, RunSettings, Scenario
+
+    sc = Scenario(run=RunSettings(guidance_period=0.05),
+                  guidance=GuidanceSettings(mpc=MPCSettings()))
+    path = build_fmu(closed_loop_spec(sc), tmp_path, fmi_version="3.0")
+    md = read_model_description(str(path))
+    assert float(md.coSimulation.fixedInternalStepSize) == 0.05
+    assert validate_fmu(str(path)) == []

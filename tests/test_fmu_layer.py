@@ -293,21 +293,40 @@ def test_bad_parameter_fails_initialisation_with_a_message(unzipped: str, param:
     s.close()
 
 
-def test_step_not_a_multiple_of_the_internal_step_is_refused(unzipped: str) -> None:
+def test_any_step_size_is_accepted_and_off_grid_points_are_partial_rk4(unzipped: str) -> None:
+    # 0.0125 is a multiple neither of h = 0.01 nor of the RK4 substep 0.005: the point
+    # 0.0425 is reached by a partial RK4 step (committed: the oscillator has an input)
     s = Slave(unzipped)
     s.init()
     s.run(3)
-    with pytest.raises(FMICallException) as exc:
-        s.fmu.doStep(currentCommunicationPoint=3 * H, communicationStepSize=0.015)
-    assert exc.value.status == 3
-    assert any("not a whole multiple of the internal step" in m for _, _, m in s.messages)
+    s.fmu.doStep(currentCommunicationPoint=3 * H, communicationStepSize=0.0125)
+    x = s.fmu.getReal([s.vr["x"]])[0]
+    fine = python_oscillator(425, h=1e-4, n_sub=1)[-1, 0]  # t = 0.0425, tiny steps
+    assert abs(x - fine) < 1e-9
+    assert x != python_oscillator(4)[-1, 0]
+    s.fmu.doStep(currentCommunicationPoint=0.0425, communicationStepSize=0.0075)
+    assert s.fmu.getReal([s.vr["x"]])[0] == pytest.approx(python_oscillator(5)[-1, 0],
+                                                         abs=1e-9)
+    assert s.fmu.getInteger([s.vr["steps"]]) == [5]
     s.fmu.freeInstance()
 
 
-def test_simulate_fmu_with_a_bad_output_interval_raises(fmu_path: Path) -> None:
-    with pytest.raises(FMICallException):
-        fmpy.simulate_fmu(str(fmu_path), output_interval=0.015, stop_time=0.1,
-                          logger=lambda *a: None)
+@pytest.mark.parametrize("h", [0.0, -0.01, math.nan, math.inf])
+def test_a_step_that_is_not_finite_and_positive_is_refused(unzipped: str, h: float) -> None:
+    s = Slave(unzipped)
+    s.init()
+    with pytest.raises(FMICallException) as exc:
+        s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
+    assert exc.value.status == 3
+    assert any("must be a finite number > 0" in m for _, _, m in s.messages)
+    s.run(2)  # nothing changed: the instance steps on
+    s.fmu.freeInstance()
+
+
+def test_simulate_fmu_with_any_output_interval(fmu_path: Path) -> None:
+    res = fmpy.simulate_fmu(str(fmu_path), output_interval=0.015, stop_time=0.1)
+    assert res["time"][-1] == pytest.approx(0.1)
+    assert res["x"][-1] == pytest.approx(python_oscillator(10)[-1, 0], abs=1e-9)
 
 
 def test_step_from_the_wrong_time_is_refused(unzipped: str) -> None:

@@ -21,6 +21,7 @@ model gives the same GUID.
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import shutil
@@ -142,6 +143,29 @@ def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _c_double(x: float) -> str:
+    """A C expression for the double ``x`` (repr round-trips; infinities as HUGE_VAL)."""
+    if x == math.inf:
+        return "HUGE_VAL"
+    if x == -math.inf:
+        return "-HUGE_VAL"
+    return repr(float(x))
+
+
+def _fmt_bound(s: Scalar, x: float) -> str:
+    return str(int(x)) if s.type == "Integer" else repr(float(x))
+
+
+def _range_attrs(s: Scalar) -> dict[str, str]:
+    """The min/max attributes of a scalar (empty when it has no declared range)."""
+    out: dict[str, str] = {}
+    if s.min is not None:
+        out["min"] = _fmt_bound(s, s.min)
+    if s.max is not None:
+        out["max"] = _fmt_bound(s, s.max)
+    return out
+
+
 def _c_comment(text: str) -> str:
     return text.replace("*/", "* /")
 
@@ -166,6 +190,11 @@ def vars_header(spec: ModelSpec, guid: str) -> str:
         f"#define MODEL_N_VARS {len(scalars)}",
         "",
     ]
+    for cname, value in spec.constants:
+        lines.append(f"#define {cname} {_c_double(float(value))}")
+        lines.append(f"#define {cname}_TEXT {_c_string(f'{float(value):g}')}")
+    if spec.constants:
+        lines.append("")
     array_info = arrays(spec)
     for s in scalars:
         base, _, k = s.name.partition("[")
@@ -184,11 +213,15 @@ def vars_header(spec: ModelSpec, guid: str) -> str:
     lines += ["", "static const ModelVarInfo MODEL_VARS[MODEL_N_VARS > 0 ? MODEL_N_VARS : 1] = {"]
     for s in scalars:
         start = 0.0 if s.start is None else float(s.start)
+        lo = -math.inf if s.min is None else float(s.min)
+        hi = math.inf if s.max is None else float(s.max)
+        ranged = int(s.min is not None or s.max is not None)
         lines.append(
             f"    {{{_c_string(s.name)}, {_C_TYPE[s.type]}, {s.index}, {_C_CAUS[s.causality]}, "
-            f"{_C_VARI[s.variability]}, {start!r}, {int(s.start is not None)}}},")
+            f"{_C_VARI[s.variability]}, {start!r}, {int(s.start is not None)}, "
+            f"{_c_double(lo)}, {_c_double(hi)}, {ranged}}},")
     if not scalars:
-        lines.append('    {"", MV_REAL, 0, MC_LOCAL, MVAR_CONSTANT, 0.0, 0},')
+        lines.append('    {"", MV_REAL, 0, MC_LOCAL, MVAR_CONSTANT, 0.0, 0, 0.0, 0.0, 0},')
     lines += ["};", "", "#endif", ""]
     return "\n".join(lines)
 
@@ -264,6 +297,7 @@ def model_description(spec: ModelSpec, guid: str, source_files: Sequence[str]) -
         tattrs: dict[str, str] = {}
         if s.unit is not None:
             tattrs["unit"] = s.unit
+        tattrs.update(_range_attrs(s))
         if s.start is not None:
             tattrs["start"] = _fmt_start(s)
         ET.SubElement(sv, s.type, tattrs)
@@ -297,6 +331,19 @@ def _unit_definitions(root: ET.Element, scalars: Sequence[Scalar]) -> None:
             ET.SubElement(unit, "BaseUnit", base)
 
 
+def internal_step(spec: ModelSpec) -> float:
+    """The FMU's internal step for FMI 3.0 ``fixedInternalStepSize``: the start value of
+    the variable ``spec.internal_step_variable`` (closed loop: ``run.T``), else the
+    default experiment's step size."""
+    name = spec.internal_step_variable
+    if name is not None:
+        for v in spec.variables:
+            if v.name == name and v.start is not None and not isinstance(v.start, tuple):
+                return float(v.start)
+        raise ParameterError("fmu.internal_step_variable", name, "a scalar parameter")
+    return float(spec.step_size)
+
+
 def model_description_fmi3(spec: ModelSpec, guid: str) -> str:
     """The ``modelDescription.xml`` text of ``spec`` for FMI 3.0 co-simulation.
 
@@ -316,7 +363,7 @@ def model_description_fmi3(spec: ModelSpec, guid: str) -> str:
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": spec.model_identifier,
         "canHandleVariableCommunicationStepSize": "true",
-        "fixedInternalStepSize": repr(float(spec.step_size)),
+        "fixedInternalStepSize": repr(internal_step(spec)),
         "maxOutputDerivativeOrder": "0",
         "canGetAndSetFMUState": "true",
         "canSerializeFMUState": "true",
@@ -352,6 +399,7 @@ def model_description_fmi3(spec: ModelSpec, guid: str) -> str:
             attrs["initial"] = s.initial
         if s.unit is not None:
             attrs["unit"] = s.unit
+        attrs.update(_range_attrs(s))
         if s.start is not None:
             attrs["start"] = _fmt_start(s)
         ET.SubElement(mv, _FMI3_TYPE[s.type], attrs)
@@ -375,6 +423,9 @@ def build_description_fmi3(spec: ModelSpec, source_files: Sequence[str]) -> str:
     for name in source_files:
         if name.endswith(".c"):
             ET.SubElement(files, "SourceFile", {"name": name})
+    # the C sources call libm (sin, exp, pow, ...): a rebuild must link it
+    ET.SubElement(cfg, "Library", {"name": "m", "description": "the C maths library "
+                                   "(link with -lm; fmpy: see auvlab.fmu.build.rebuild_binary)"})
     ET.indent(root, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") \
         + "\n"

@@ -7,8 +7,8 @@ is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
 
 * ``guidance.law`` (0 = MPC, 1 = LOS) and ``plant.model`` (0 = coupled, 1 = nominal) as
   Integers;
-* ``run.T`` = ``run.guidance_period``, the FMU's internal step: communication steps must
-  be whole multiples of it;
+* ``run.T`` = ``run.guidance_period``, the guidance sample period (FMI 3.0
+  ``fixedInternalStepSize``); communication steps may be any h > 0;
 * ``initial.surge_given``: false means u_r(0) = u_rd (the scenario's ``surge = None``);
 * the waves as components (``waves.n`` and the arrays ``waves.amplitude[i]``,
   ``waves.omega[i]``, ``waves.wavenumber[i]``, ``waves.phase[i]``, from
@@ -31,7 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from auvlab.errors import ParameterError
+from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
 from auvlab.fmu.spec import ModelSpec, Variable
 from auvlab.params import Scenario
 from auvlab.trajectory import SIGNAL_INFO, SIGNALS
@@ -44,6 +44,94 @@ MIN_WAVES = 64
 MAX_NC = 16
 MAX_NP = 200
 
+#: Largest magnitude of a horizontal coordinate (xi, eta) of a waypoint or of the start
+#: position, m: 100 times the 100 m x 100 m seabed of (58), so "far outside the seabed"
+#: (such as 1e300) is refused.
+MAX_HORIZONTAL = 1e4
+#: Depth range of a waypoint or of the start position, m (positive down).
+DEPTH_RANGE = (-1e3, 1e4)
+#: Smallest accepted value of a quantity that must be > 0 (gains, weights, time constants,
+#: masses): refuses subnormal and other meaningless tiny values such as 5e-324.
+TINY = 1e-6
+#: Largest magnitude of a vehicle coefficient (SI units).
+MAX_COEFFICIENT = 1e6
+_HALF_PI_OPEN = math.pi / 2 - 1e-6  # (0, pi/2) as a closed interval
+
+#: THE range table: FMU variable (arrays: their base name) -> closed interval [min, max].
+#: The same numbers go into modelDescription.xml (min/max) and into model_vars.h, where
+#: closed_loop.c's validate() checks every parameter against them. Relations between
+#: parameters (Nc <= Np, T1 > T, Q_min <= Q_max, added mass, fin moments non-zero,
+#: waypoint spacing, water depth 0 or >= MIN_WATER_DEPTH) are checked in C beside them.
+RANGES: dict[str, tuple[float, float]] = {
+    "run.u_rd": (0.01, 2.5),
+    "run.T": (1e-3, 10.0),
+    "run.substeps": (1, 1000),
+    "guidance.law": (0, 1),
+    "mpc.T1": (1e-3, 1e4),
+    "mpc.T2": (1e-3, 1e4),
+    "mpc.Nc": (1, MAX_NC),
+    "mpc.Np": (1, MAX_NP),
+    "mpc.Q_max": (TINY, 1e9),
+    "mpc.Q_min": (0.0, 1e9),
+    "mpc.Q33": (0.0, 1e9),
+    "mpc.Q44": (0.0, 1e9),
+    "mpc.R11": (TINY, 1e9),
+    "mpc.R22": (TINY, 1e9),
+    "mpc.Delta_L": (0.0, 1e4),
+    "mpc.theta_ed_max": (TINY, _HALF_PI_OPEN),
+    "mpc.psi_ed_max": (TINY, math.pi),
+    "los.lookahead": (1e-3, 1e4),
+    "los.theta_ed_max": (TINY, _HALF_PI_OPEN),
+    "los.psi_ed_max": (TINY, math.pi),
+    "plant.model": (0, 1),
+    "plant.hydro_scale": (0.2, 5.0),
+    "initial.xi": (-MAX_HORIZONTAL, MAX_HORIZONTAL),
+    "initial.eta": (-MAX_HORIZONTAL, MAX_HORIZONTAL),
+    "initial.zeta": DEPTH_RANGE,
+    "initial.theta": (-_HALF_PI_OPEN, _HALF_PI_OPEN),
+    "initial.psi": (-1e3, 1e3),
+    "initial.surge": (-10.0, 10.0),
+    "initial.sway": (-10.0, 10.0),
+    "initial.heave": (-10.0, 10.0),
+    "initial.pitch_rate": (-10.0, 10.0),
+    "initial.yaw_rate": (-10.0, 10.0),
+    "waves.amplitude": (0.0, 20.0),
+    "waves.omega": (1e-3, 100.0),
+    "waves.wavenumber": (1e-6, 1e3),
+    "waves.phase": (-1e4, 1e4),
+    "waves.direction": (-1e3, 1e3),
+    "waves.water_depth": (0.0, 1e5),
+    "path.xi": (-MAX_HORIZONTAL, MAX_HORIZONTAL),
+    "path.eta": (-MAX_HORIZONTAL, MAX_HORIZONTAL),
+    "path.zeta": DEPTH_RANGE,
+}
+for _g in ("k_xp", "k1", "k2", "k3", "k4", "k5", "k6", "k7", "k8", "k9", "k10", "k11",
+           "c1", "c2", "c3"):
+    RANGES[f"gains.{_g}"] = (TINY, 1000.0)
+_POSITIVE_VEHICLE = ("mass", "weight", "buoyancy", "length", "diameter", "I_yy", "I_zz",
+                     "prop_diameter", "thrust_coefficient", "water_density", "max_rpm")
+#: Smallest magnitude of the fin moment coefficients M_uuds, N_uudr (the laws divide by
+#: them) and smallest finite water depth (m), checked in C beside the ranges.
+MIN_FIN_MOMENT = TINY
+MIN_WATER_DEPTH = 0.01
+
+
+def vehicle_range(name: str) -> tuple[float, float]:
+    """The range of ``vehicle.<name>``."""
+    if name in _POSITIVE_VEHICLE:
+        return (TINY, MAX_COEFFICIENT)
+    if name == "fin_limit":
+        return (TINY, math.pi / 2)
+    return (-MAX_COEFFICIENT, MAX_COEFFICIENT)
+
+
+def range_of(name: str) -> tuple[float, float] | None:
+    """The closed range [min, max] of FMU variable ``name`` (arrays: base name), or None."""
+    if name.startswith("vehicle."):
+        return vehicle_range(name.split(".", 1)[1])
+    return RANGES.get(name)
+
+
 _VEHICLE_UNITS = {
     "mass": "kg", "weight": "N", "buoyancy": "N", "length": "m", "diameter": "m",
     "I_yy": "kg.m2", "I_zz": "kg.m2", "z_g": "m", "X_udot": "kg", "Y_vdot": "kg",
@@ -53,8 +141,16 @@ _VEHICLE_UNITS = {
 
 def _par(name: str, start: float | int | bool, unit: str | None = None,
          description: str = "", type: str = "Real") -> Variable:
+    lo, hi = range_of(name) or (None, None)
     return Variable(name, type=type, causality="parameter", variability="fixed",
-                    start=start, unit=unit, description=description)
+                    start=start, unit=unit, description=description, min=lo, max=hi)
+
+
+def _arr(name: str, start: tuple[float, ...], unit: str, size: int,
+         description: str) -> Variable:
+    lo, hi = range_of(name) or (None, None)
+    return Variable(name, causality="parameter", variability="fixed", start=start,
+                    unit=unit, size=size, description=description, min=lo, max=hi)
 
 
 def _capacity(field: str, needed: int, capacity: int | None, minimum: int) -> int:
@@ -81,7 +177,7 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
     out: list[Variable] = [
         _par("run.u_rd", run.u_rd, "m/s", "desired relative surge speed u_rd"),
         _par("run.T", run.guidance_period, "s",
-             "guidance period T = internal step (communication steps must be multiples)"),
+             "guidance period T: the guidance law fires at k T (any communication step)"),
         _par("run.substeps", run.substeps, None, "RK4 steps per guidance period",
              "Integer"),
         _par("run.stop_at_path_end", run.stop_at_path_end, None,
@@ -146,19 +242,17 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
 
     depth = 0.0 if comps.water_depth == math.inf else comps.water_depth
     out += [
-        _par("waves.n", nw, None, "number of wave components in use", "Integer"),
-        Variable("waves.amplitude", causality="parameter", variability="fixed",
-                 start=padded(comps.amplitude, 0.0), unit="m", size=cap_w,
-                 description="wave component amplitude a_i"),
-        Variable("waves.omega", causality="parameter", variability="fixed",
-                 start=padded(comps.omega, 1.0), unit="rad/s", size=cap_w,
-                 description="wave component angular frequency omega_i"),
-        Variable("waves.wavenumber", causality="parameter", variability="fixed",
-                 start=padded(comps.wavenumber, 1.0), unit="1/m", size=cap_w,
-                 description="wave component wavenumber k_i"),
-        Variable("waves.phase", causality="parameter", variability="fixed",
-                 start=padded(comps.phase, 0.0), unit="rad", size=cap_w,
-                 description="wave component phase phi_i"),
+        Variable("waves.n", type="Integer", causality="parameter", variability="fixed",
+                 start=nw, description="number of wave components in use", min=0,
+                 max=cap_w),
+        _arr("waves.amplitude", padded(comps.amplitude, 0.0), "m", cap_w,
+             "wave component amplitude a_i"),
+        _arr("waves.omega", padded(comps.omega, 1.0), "rad/s", cap_w,
+             "wave component angular frequency omega_i"),
+        _arr("waves.wavenumber", padded(comps.wavenumber, 1.0), "1/m", cap_w,
+             "wave component wavenumber k_i"),
+        _arr("waves.phase", padded(comps.phase, 0.0), "rad", cap_w,
+             "wave component phase phi_i"),
         _par("waves.direction", comps.direction, "rad",
              "direction the waves travel to, from the xi axis"),
         _par("waves.water_depth", depth, "m", "water depth h (0 = deep water)"),
@@ -169,16 +263,15 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
     pad = [last] * (cap_p - len(pts))
     allp = list(pts) + pad
     out += [
-        _par("path.n", len(pts), None, "number of waypoints in use", "Integer"),
-        Variable("path.xi", causality="parameter", variability="fixed",
-                 start=tuple(p[0] for p in allp), unit="m", size=cap_p,
-                 description="waypoint xi"),
-        Variable("path.eta", causality="parameter", variability="fixed",
-                 start=tuple(p[1] for p in allp), unit="m", size=cap_p,
-                 description="waypoint eta"),
-        Variable("path.zeta", causality="parameter", variability="fixed",
-                 start=tuple(p[2] for p in allp), unit="m", size=cap_p,
-                 description="waypoint depth"),
+        Variable("path.n", type="Integer", causality="parameter", variability="fixed",
+                 start=len(pts), description="number of waypoints in use", min=2,
+                 max=cap_p),
+        _arr("path.xi", tuple(p[0] for p in allp), "m", cap_p,
+             "waypoint xi"),
+        _arr("path.eta", tuple(p[1] for p in allp), "m", cap_p,
+             "waypoint eta"),
+        _arr("path.zeta", tuple(p[2] for p in allp), "m", cap_p,
+             "waypoint depth"),
     ]
     for name in SIGNALS:
         if name == "t":
@@ -213,4 +306,8 @@ def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
         start_time=0.0,
         stop_time=n_steps * T,
         step_size=T,
+        internal_step_variable="run.T",
+        constants=(("MODEL_MIN_FIN_MOMENT", MIN_FIN_MOMENT),
+                   ("MODEL_MIN_WATER_DEPTH", MIN_WATER_DEPTH),
+                   ("MODEL_MIN_WAYPOINT_GAP", MIN_WAYPOINT_GAP)),
     )

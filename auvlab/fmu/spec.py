@@ -65,6 +65,10 @@ class Variable:
     unit: str | None = None
     description: str = ""
     size: int = 1
+    #: closed range [min, max] of a parameter's value (None: no bound); written to
+    #: modelDescription.xml as min/max and to model_vars.h for the C range checks
+    min: float | None = None
+    max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -85,6 +89,8 @@ class Scalar:
     description: str
     value_reference: int
     index: int
+    min: float | None = None
+    max: float | None = None
 
     @property
     def initial(self) -> str | None:
@@ -110,6 +116,12 @@ class ModelSpec:
     version: str = __version__
     author: str = "auvlab developers"
     extra_headers: tuple[str, ...] = field(default_factory=tuple)
+    #: the parameter whose start value is the internal step (FMI 3.0
+    #: fixedInternalStepSize); None: the default experiment's step size
+    internal_step_variable: str | None = None
+    #: named numbers of the model's C checks beyond the per-variable ranges, written to
+    #: model_vars.h as ``#define NAME value`` and ``#define NAME_TEXT "value"``
+    constants: tuple[tuple[str, float], ...] = ()
 
 
 def _check_variable(v: Variable) -> None:
@@ -141,6 +153,19 @@ def _check_variable(v: Variable) -> None:
         raise ParameterError(f"{where}.size", v.size, "an integer >= 1")
     if isinstance(v.start, tuple) and len(v.start) != v.size:
         raise ParameterError(f"{where}.start", v.start, f"{v.size} values")
+    if (v.min is not None or v.max is not None) and v.type == "Boolean":
+        raise ParameterError(f"{where}.min", v.min, "None for Boolean variables")
+    for bound in (v.min, v.max):
+        if bound is not None and not math.isfinite(bound):
+            raise ParameterError(f"{where}.min/max", bound, "a finite number or None")
+    if v.min is not None and v.max is not None and not v.min <= v.max:
+        raise ParameterError(f"{where}.min", v.min, f"<= max = {v.max}")
+    starts = v.start if isinstance(v.start, tuple) else (v.start,)
+    for value in starts:
+        if value is None or isinstance(value, bool):
+            continue
+        if (v.min is not None and value < v.min) or (v.max is not None and value > v.max):
+            raise ParameterError(f"{where}.start", value, f"a value in [{v.min}, {v.max}]")
 
 
 def _start_value(v: Variable, k: int) -> float | int | bool | None:
@@ -177,7 +202,7 @@ def expand(spec: ModelSpec) -> list[Scalar]:
                 name=name, c_name=c_name, type=v.type, causality=v.causality,
                 variability=v.variability, start=_start_value(v, k), unit=v.unit,
                 description=v.description, value_reference=len(scalars),
-                index=counts[v.type]))
+                index=counts[v.type], min=v.min, max=v.max))
             counts[v.type] += 1
     return scalars
 

@@ -15,6 +15,13 @@
 
 #define BOXQP_MAX_N 16
 
+/* hidden in an FMU (only the FMI API is exported); a test library that calls the solver
+ * directly defines BOXQP_PUBLIC */
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(__CYGWIN__) && !defined(BOXQP_PUBLIC)
+#pragma GCC visibility push(hidden)
+#define BOXQP_VISIBILITY_PUSHED 1
+#endif
+
 enum {
     BOXQP_OK = 0,            /* "optimal": the KKT check passed */
     BOXQP_MAX_ITER = 1,      /* iteration limit reached; U is feasible, not optimal */
@@ -44,5 +51,9 @@ int boxqp_solve(int n, const double *E, const double *F, const double *lb, const
  * 1e-12 (1 + |U_i|). */
 double boxqp_kkt_residual(int n, const double *E, const double *F, const double *lb,
                           const double *ub, const double *U);
+
+#if defined(BOXQP_VISIBILITY_PUSHED)
+#pragma GCC visibility pop
+#endif
 
 #endif /* AUVLAB_BOXQP_H */

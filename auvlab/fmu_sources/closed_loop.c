@@ -19,11 +19,23 @@
  * The outputs at t_k are the signals of auvlab.trajectory.SIGNALS at (t_k, x(t_k), cmd_k).
  * The model clock starts at 0 at the FMU's start time (the Python reference starts at 0).
  *
+ * Any communication step (model_advance): whole periods are model_do_step, unchanged. A
+ * communication point inside period k is reached by the whole RK4 substeps of the period
+ * up to it plus one partial RK4 step of the remainder, all from x(t_k) and not committed:
+ * the state at the grid points stays that of model_do_step, so the samples at k T are
+ * bit-identical for every communication step h. Before any point inside period k is
+ * reported, the whole period is integrated once (cached) to learn whether the target
+ * reaches the path end in it; if so the run ends at t_k for every h, as with h = T.
+ *
  * Expressions are written in the same order as the Python source so that, on the same
  * libm, both compute the same numbers (differences stay at round-off level where numpy
  * or LAPACK is involved: the inverse mass matrix, multi-component wave sums, the initial
  * nearest-point search).
  */
+/* clock_gettime (qp_time): POSIX.1b, declared only when asked for under -std=c99 */
+#if !defined(_WIN32) && !defined(_POSIX_C_SOURCE)
+#define _POSIX_C_SOURCE 199309L
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -112,6 +124,11 @@ typedef struct {
     long long k;
     Command cmd;
     int done;
+    /* model_advance inside a period: the look-ahead of period end_k (does the target
+     * reach the path end in it?) and a cursor (x after cur_j substeps of period cur_k) */
+    long long end_k, cur_k;
+    int end_stops, cur_j;
+    double xc[N_STATE];
 } CL;
 
 size_t model_state_size(void) { return sizeof(CL); }
@@ -847,6 +864,27 @@ static double coupling_kz(double theta_e)
     return fabs(theta_e) <= PI / 12 ? 1.0 : sin(theta_e) / theta_e;
 }
 
+/* Seconds on a clock of this step alone (qp_time): the calling thread's CPU time where
+ * POSIX provides it, else a monotonic wall clock, else clock(). Never the process's CPU
+ * clock shared by every instance and thread. */
+static double step_clock(void)
+{
+#if defined(CLOCK_THREAD_CPUTIME_ID) || defined(CLOCK_MONOTONIC)
+    struct timespec ts;
+#endif
+#if defined(CLOCK_THREAD_CPUTIME_ID)
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) {
+        return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    }
+#endif
+#if defined(CLOCK_MONOTONIC)
+    if (clock_gettime(CLOCK_MONOTONIC, &ts) == 0) {
+        return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    }
+#endif
+    return (double)clock() / (double)CLOCKS_PER_SEC;
+}
+
 /* MPCGuidance.command / LOSGuidance.command on the errors at x. */
 static Command guidance_step(CL *cl, const ModelValues *v, void *log)
 {
@@ -855,7 +893,7 @@ static Command guidance_step(CL *cl, const ModelValues *v, void *log)
     PathPoint target = path_point(cl, cl->x[I_SIGMA]);
     Errors e = frenet_errors(cl->x[0], cl->x[1], cl->x[2], cl->x[3], cl->x[4], &target);
     double y_e = e.y_e, z_e = e.z_e, theta_e = e.theta_e, psi_e = e.psi_e;
-    clock_t c0 = clock();
+    double c0 = step_clock();
     memset(&cmd, 0, sizeof cmd);
     if (cl->law == 1) {
         double L = p[R_los_lookahead];
@@ -915,7 +953,7 @@ static Command guidance_step(CL *cl, const ModelValues *v, void *log)
     }
     cmd.k_theta = -sgn(z_e) * cmd.theta_ed;
     cmd.k_psi = sgn(y_e) * cmd.psi_ed;
-    cmd.solve_time = (double)(clock() - c0) / (double)CLOCKS_PER_SEC;
+    cmd.solve_time = step_clock() - c0;
     return cmd;
 }
 
@@ -981,109 +1019,63 @@ static void need(Check *c, int ok, const char *name, double value, const char *a
 }
 
 #define P(nm) (v->r[R_##nm])
-#define PNAME(nm) (MODEL_VARS[VR_##nm].name)
-#define FINITE(nm) need(&c, isfinite(P(nm)), PNAME(nm), P(nm), "a finite number")
-#define POSITIVE(nm) need(&c, isfinite(P(nm)) && P(nm) > 0.0, PNAME(nm), P(nm), \
-                            "a finite number > 0")
-#define NONNEG(nm) need(&c, isfinite(P(nm)) && P(nm) >= 0.0, PNAME(nm), P(nm), \
-                          "a finite number >= 0")
-#define RANGE(nm, lo, hi, text) need(&c, P(nm) >= (lo) && P(nm) <= (hi), PNAME(nm), \
-                                       P(nm), text)
+
+#ifndef MODEL_MIN_FIN_MOMENT
+#error "model_vars.h must define the closed loop's relation constants (auvlab.fmu.closed_loop)"
+#endif
 
 static int validate(const ModelValues *v, void *log)
 {
     Check c;
-    int i, n;
+    int i, k, n;
     c.log = log;
     c.bad = 0;
-    /* vehicle */
-    for (i = R_vehicle_mass; i <= R_vehicle_max_rpm; ++i) {
-        need(&c, isfinite(v->r[i]), MODEL_VARS[VR_vehicle_mass + (i - R_vehicle_mass)].name,
-             v->r[i], "a finite number");
+    /* every parameter against its declared range: the table RANGES of
+     * auvlab/fmu/closed_loop.py, which also writes min/max into modelDescription.xml */
+    for (k = 0; k < MODEL_N_VARS; ++k) {
+        const ModelVarInfo *vi = &MODEL_VARS[k];
+        double x;
+        if (!vi->has_range || vi->causality != MC_PARAMETER) {
+            continue;
+        }
+        x = vi->type == MV_REAL ? v->r[vi->index] : (double)v->i[vi->index];
+        if (!(x >= vi->min && x <= vi->max)) {
+            char lo[40], hi[40], text[120];
+            format_number(lo, sizeof lo, vi->min);
+            format_number(hi, sizeof hi, vi->max);
+            snprintf(text, sizeof text, "%s in [%s, %s]",
+                     vi->type == MV_REAL ? "a number" : "an integer", lo, hi);
+            need(&c, 0, vi->name, x, text);
+        }
     }
-    POSITIVE(vehicle_mass); POSITIVE(vehicle_weight); POSITIVE(vehicle_buoyancy);
-    POSITIVE(vehicle_length); POSITIVE(vehicle_diameter); POSITIVE(vehicle_I_yy);
-    POSITIVE(vehicle_I_zz); POSITIVE(vehicle_prop_diameter); POSITIVE(vehicle_thrust_coefficient);
-    POSITIVE(vehicle_water_density); POSITIVE(vehicle_max_rpm);
-    need(&c, P(vehicle_fin_limit) > 0.0 && P(vehicle_fin_limit) <= PI / 2, "vehicle.fin_limit",
-         P(vehicle_fin_limit), "a number in (0, pi/2]");
+    if (c.bad) {
+        return -1;
+    }
+    /* relations between parameters */
     need(&c, P(vehicle_mass) - P(vehicle_X_udot) > 0 && P(vehicle_I_yy) - P(vehicle_M_qdot) > 0
          && P(vehicle_I_zz) - P(vehicle_N_rdot) > 0, "vehicle.X_udot", P(vehicle_X_udot),
-         "added mass that keeps m - X_udot, I_yy - M_qdot and I_zz - N_rdot positive");
-    need(&c, P(vehicle_M_uuds) != 0.0, "vehicle.M_uuds", P(vehicle_M_uuds), "non-zero");
-    need(&c, P(vehicle_N_uudr) != 0.0, "vehicle.N_uudr", P(vehicle_N_uudr), "non-zero");
-    /* plant */
-    need(&c, v->i[I_plant_model] == 0 || v->i[I_plant_model] == 1, "plant.model",
-         v->i[I_plant_model], "0 (coupled) or 1 (nominal)");
-    RANGE(plant_hydro_scale, 0.2, 5.0, "a number in [0.2, 5]");
-    /* gains */
-    for (i = R_gains_k_xp; i <= R_gains_c3; ++i) {
-        need(&c, v->r[i] > 0.0 && v->r[i] <= 1000.0,
-             MODEL_VARS[VR_gains_k_xp + (i - R_gains_k_xp)].name, v->r[i],
-             "a number in (0, 1000]");
-    }
-    /* guidance */
-    need(&c, v->i[I_guidance_law] == 0 || v->i[I_guidance_law] == 1, "guidance.law",
-         v->i[I_guidance_law], "0 (MPC) or 1 (LOS)");
-    POSITIVE(mpc_T1); POSITIVE(mpc_T2);
-    need(&c, v->i[I_mpc_Nc] >= 1 && v->i[I_mpc_Nc] <= MAX_NC, "mpc.Nc", v->i[I_mpc_Nc],
-         "an integer in [1, 16] (the FMU's box-QP size limit)");
-    need(&c, v->i[I_mpc_Np] >= v->i[I_mpc_Nc] && v->i[I_mpc_Np] <= MAX_NP, "mpc.Np",
-         v->i[I_mpc_Np], "an integer in [Nc, 200]");
-    POSITIVE(mpc_Q_max); NONNEG(mpc_Q_min);
+         "added mass that keeps vehicle.mass - vehicle.X_udot, vehicle.I_yy - "
+         "vehicle.M_qdot and vehicle.I_zz - vehicle.N_rdot positive");
+    need(&c, fabs(P(vehicle_M_uuds)) >= MODEL_MIN_FIN_MOMENT, "vehicle.M_uuds",
+         P(vehicle_M_uuds), "non-zero (|M_uuds| >= " MODEL_MIN_FIN_MOMENT_TEXT ")");
+    need(&c, fabs(P(vehicle_N_uudr)) >= MODEL_MIN_FIN_MOMENT, "vehicle.N_uudr",
+         P(vehicle_N_uudr), "non-zero (|N_uudr| >= " MODEL_MIN_FIN_MOMENT_TEXT ")");
+    need(&c, v->i[I_mpc_Np] >= v->i[I_mpc_Nc], "mpc.Np", v->i[I_mpc_Np],
+         "an integer in [mpc.Nc, 200]");
     need(&c, P(mpc_T1) > P(run_T), "mpc.T1", P(mpc_T1), "a time constant > run.T");
     need(&c, P(mpc_T2) > P(run_T), "mpc.T2", P(mpc_T2), "a time constant > run.T");
-    need(&c, P(mpc_Q_min) <= P(mpc_Q_max), "mpc.Q_min", P(mpc_Q_min), "a number <= Q_max");
-    NONNEG(mpc_Q33); NONNEG(mpc_Q44); POSITIVE(mpc_R11); POSITIVE(mpc_R22); NONNEG(mpc_Delta_L);
-    need(&c, P(mpc_theta_ed_max) > 0.0 && P(mpc_theta_ed_max) < PI / 2, "mpc.theta_ed_max",
-         P(mpc_theta_ed_max), "a number in (0, pi/2)");
-    need(&c, P(mpc_psi_ed_max) > 0.0 && P(mpc_psi_ed_max) <= PI, "mpc.psi_ed_max",
-         P(mpc_psi_ed_max), "a number in (0, pi]");
-    need(&c, P(los_lookahead) > 0.0 && P(los_lookahead) <= 1e4, "los.lookahead",
-         P(los_lookahead), "a number in (0, 1e4]");
-    need(&c, P(los_theta_ed_max) > 0.0 && P(los_theta_ed_max) < PI / 2, "los.theta_ed_max",
-         P(los_theta_ed_max), "a number in (0, pi/2)");
-    need(&c, P(los_psi_ed_max) > 0.0 && P(los_psi_ed_max) <= PI, "los.psi_ed_max",
-         P(los_psi_ed_max), "a number in (0, pi]");
-    /* run */
-    need(&c, P(run_u_rd) > 0.0 && P(run_u_rd) <= 2.5, "run.u_rd", P(run_u_rd),
-         "a number in (0, 2.5]");
-    RANGE(run_T, 1e-3, 10.0, "a number in [0.001, 10]");
-    need(&c, v->i[I_run_substeps] >= 1 && v->i[I_run_substeps] <= 1000, "run.substeps",
-         v->i[I_run_substeps], "an integer in [1, 1000]");
-    /* initial state */
-    for (i = R_initial_xi; i <= R_initial_yaw_rate; ++i) {
-        need(&c, isfinite(v->r[i]), MODEL_VARS[VR_initial_xi + (i - R_initial_xi)].name, v->r[i],
-             "a finite number");
-    }
-    need(&c, P(initial_theta) > -PI / 2 && P(initial_theta) < PI / 2, "initial.theta",
-         P(initial_theta), "a number in (-pi/2, pi/2)");
-    /* waves */
-    n = v->i[I_waves_n];
-    need(&c, n >= 0 && n <= MAX_WAVES, "waves.n", n, "an integer in [0, capacity of waves.*]");
-    FINITE(waves_direction); NONNEG(waves_water_depth);
-    for (i = 0; !c.bad && i < n; ++i) {
-        double a = v->r[R_waves_amplitude + i], w = v->r[R_waves_omega + i];
-        double k = v->r[R_waves_wavenumber + i], ph = v->r[R_waves_phase + i];
-        need(&c, isfinite(a) && a >= 0.0, MODEL_VARS[VR_waves_amplitude + i].name, a, ">= 0");
-        need(&c, isfinite(w) && w > 0.0, MODEL_VARS[VR_waves_omega + i].name, w, "> 0");
-        need(&c, isfinite(k) && k > 0.0, MODEL_VARS[VR_waves_wavenumber + i].name, k, "> 0");
-        need(&c, isfinite(ph), MODEL_VARS[VR_waves_phase + i].name, ph, "a finite number");
-    }
-    /* path */
+    need(&c, P(mpc_Q_min) <= P(mpc_Q_max), "mpc.Q_min", P(mpc_Q_min), "a number <= mpc.Q_max");
+    need(&c, P(waves_water_depth) == 0.0 || P(waves_water_depth) >= MODEL_MIN_WATER_DEPTH,
+         "waves.water_depth", P(waves_water_depth),
+         "0 (deep water) or a depth >= " MODEL_MIN_WATER_DEPTH_TEXT " m");
+    /* waypoints in use: each distinct from the one before */
     n = v->i[I_path_n];
-    need(&c, n >= 2 && n <= N_path_xi, "path.n", n, "an integer in [2, capacity of path.*]");
-    for (i = 0; !c.bad && i < n; ++i) {
+    for (i = 1; !c.bad && i < n; ++i) {
         double px = v->r[R_path_xi + i], py = v->r[R_path_eta + i], pz = v->r[R_path_zeta + i];
-        need(&c, isfinite(px), MODEL_VARS[VR_path_xi + i].name, px, "a finite coordinate");
-        need(&c, isfinite(py), MODEL_VARS[VR_path_eta + i].name, py, "a finite coordinate");
-        need(&c, isfinite(pz), MODEL_VARS[VR_path_zeta + i].name, pz, "a finite coordinate");
-        if (!c.bad && i > 0) {
-            double dx = px - v->r[R_path_xi + i - 1], dy = py - v->r[R_path_eta + i - 1];
-            double dz = pz - v->r[R_path_zeta + i - 1];
-            need(&c, sqrt(dx * dx + dy * dy + dz * dz) >= 1e-6, MODEL_VARS[VR_path_xi + i].name,
-                 px, "a waypoint distinct from the previous one");
-        }
+        double dx = px - v->r[R_path_xi + i - 1], dy = py - v->r[R_path_eta + i - 1];
+        double dz = pz - v->r[R_path_zeta + i - 1];
+        need(&c, sqrt(dx * dx + dy * dy + dz * dz) >= MODEL_MIN_WAYPOINT_GAP,
+             MODEL_VARS[VR_path_xi + i].name, px, "a waypoint distinct from the previous one");
     }
     return c.bad ? -1 : 0;
 }
@@ -1193,6 +1185,7 @@ int model_initialize(void *state, ModelValues *v, void *log)
         memcpy(cl->x, x0, sizeof x0);
     }
     cl->k = 0;
+    cl->end_k = cl->cur_k = -1; /* no look-ahead, no cursor yet */
     v->b[B_path_end] = 0;
     if (v->b[B_run_stop_at_path_end] && cl->x[I_SIGMA] >= cl->n_seg) {
         cl->done = 1; /* nothing to follow: the target starts at the path end */
@@ -1239,4 +1232,145 @@ int model_do_step(void *state, ModelValues *v, double t, void *log)
     }
     cl->done = record_row(cl, v);
     return cl->done ? MODEL_FINISHED : 0;
+}
+
+/* The outputs at model time t for the state x inside period k (record_row without the
+ * divergence test: that is made at the samples k T only). */
+static void outputs_at(CL *cl, ModelValues *v, double t, const double *x)
+{
+    double *o = v->r;
+    derivative(cl, v, t, x, cl->cmd.theta_ed, cl->cmd.psi_ed, NULL, 1);
+    o[R_k_theta] = cl->cmd.k_theta;
+    o[R_k_psi] = cl->cmd.k_psi;
+    o[R_qp_time] = cl->cmd.solve_time;
+    o[R_qp_status] = cl->cmd.failed ? 1.0 : 0.0;
+    o[R_qp_iterations] = (double)cl->cmd.iterations;
+    v->i[I_qp_failures] = cl->failures;
+}
+
+int model_advance(void *state, ModelValues *v, double t_to, double *t_reached, void *log)
+{
+    CL *cl = (CL *)state;
+    double T = v->r[R_run_T];
+    int n_sub = v->i[I_run_substeps], j;
+    double dt = T / n_sub, pos = t_to / dt, frac = 0.0, tk;
+    long long m, K;
+    *t_reached = (double)cl->k * T;
+    if (!(pos >= 0.0) || !(pos < 4.0e15)) {
+        model_log_error(log, "time %.17g is outside the model's range", t_to);
+        return -1;
+    }
+    /* the substep grid point at or before t_to (t_to on the grid to a relative 1e-9) */
+    m = (long long)floor(pos + 0.5);
+    if (fabs(pos - (double)m) > 1e-9 * (pos > 1.0 ? pos : 1.0)) {
+        m = (long long)floor(pos);
+    } else {
+        pos = (double)m;
+    }
+    K = m / n_sub;
+    j = (int)(m % n_sub);
+    if (cl->done) {
+        return MODEL_STOPPED;
+    }
+    /* whole periods, exactly as model_do_step (the samples at k T) */
+    while (cl->k < K) {
+        int rc = model_do_step(cl, v, (double)cl->k * T, log);
+        *t_reached = (double)cl->k * T;
+        if (rc != 0) {
+            return rc;
+        }
+    }
+    if (cl->k > K) {
+        model_log_error(log, "time %.17g is before the model's time %.17g", t_to,
+                        (double)cl->k * T);
+        return -1;
+    }
+    tk = (double)cl->k * T;
+    if (j == 0 && pos == (double)m) {
+        outputs_at(cl, v, tk, cl->x); /* the sample at k T */
+        *t_reached = t_to;
+        return 0;
+    }
+    /* a point inside period k: first learn whether the period ends the run */
+    if (v->b[B_run_stop_at_path_end] && cl->end_k != cl->k) {
+        double y[N_STATE];
+        int i;
+        memcpy(y, cl->x, sizeof y);
+        for (i = 0; i < n_sub; ++i) {
+            rk4_step(cl, v, tk + i * dt, y, dt, cl->cmd.theta_ed, cl->cmd.psi_ed);
+        }
+        cl->end_k = cl->k;
+        cl->end_stops = y[I_SIGMA] >= cl->n_seg;
+    }
+    if (v->b[B_run_stop_at_path_end] && cl->end_stops) {
+        /* as model_do_step: the run ends with the sample at t_k */
+        cl->done = 1;
+        v->b[B_path_end] = 1;
+        outputs_at(cl, v, tk, cl->x);
+        *t_reached = tk;
+        return MODEL_STOPPED;
+    }
+    if (cl->cur_k != cl->k || cl->cur_j > j) {
+        memcpy(cl->xc, cl->x, sizeof cl->xc);
+        cl->cur_k = cl->k;
+        cl->cur_j = 0;
+    }
+    while (cl->cur_j < j) {
+        rk4_step(cl, v, tk + cl->cur_j * dt, cl->xc, dt, cl->cmd.theta_ed, cl->cmd.psi_ed);
+        cl->cur_j += 1;
+    }
+    {
+        double y[N_STATE], t_j = tk + j * dt;
+        memcpy(y, cl->xc, sizeof y);
+        if (pos != (double)m) {
+            frac = t_to - t_j;
+            if (frac > 0.0) {
+                rk4_step(cl, v, t_j, y, frac, cl->cmd.theta_ed, cl->cmd.psi_ed);
+            }
+        }
+        outputs_at(cl, v, t_j + frac, y);
+    }
+    *t_reached = t_to;
+    return 0;
+}
+
+static int finite_array(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!isfinite(x[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int model_check_state(const void *state, const ModelValues *v)
+{
+    const CL *cl = (const CL *)state;
+    int n_sub = v->i[I_run_substeps];
+    if (validate(v, NULL) != 0) {
+        return -1; /* the parameters themselves (silently: no log handle) */
+    }
+    if (cl->n_seg < 1 || cl->n_seg > MAX_SEG || cl->n_seg != v->i[I_path_n] - 1 ||
+        cl->n_waves < 0 || cl->n_waves > MAX_WAVES || cl->n_waves != v->i[I_waves_n] ||
+        (cl->law != 0 && cl->law != 1) || (cl->coupled != 0 && cl->coupled != 1) ||
+        (cl->deep != 0 && cl->deep != 1) || (cl->done != 0 && cl->done != 1) ||
+        (cl->end_stops != 0 && cl->end_stops != 1) || cl->vert.Nc != v->i[I_mpc_Nc] ||
+        cl->lat.Nc != v->i[I_mpc_Nc] || cl->k < 0 || cl->k > (long long)4e15 / n_sub ||
+        cl->end_k < -1 || cl->end_k > cl->k || cl->cur_k < -1 || cl->cur_k > cl->k ||
+        cl->cur_j < 0 || cl->cur_j > n_sub || cl->failures < 0 || cl->failures > cl->k + 1 ||
+        cl->cmd.iterations < 0 || (cl->cmd.failed != 0 && cl->cmd.failed != 1)) {
+        return -1;
+    }
+    if (!finite_array(cl->x, N_STATE) || !finite_array(cl->xc, N_STATE) ||
+        !finite_array(&cl->coef[0][0][0], cl->n_seg * 12) ||
+        !isfinite(cl->cmd.theta_ed) || !isfinite(cl->cmd.psi_ed) ||
+        !isfinite(cl->cmd.k_theta) || !isfinite(cl->cmd.k_psi) ||
+        !isfinite(cl->cmd.solve_time) || !isfinite(cl->held_theta) ||
+        !isfinite(cl->held_psi) || !(cl->fin_limit > 0.0) || !(cl->thrust_limit >= 0.0) ||
+        !isfinite(cl->thrust_limit)) {
+        return -1;
+    }
+    return 0;
 }

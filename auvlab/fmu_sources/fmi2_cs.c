@@ -8,9 +8,10 @@
  * categories of fmi2SetDebugLogging, fmi2SetupExperiment, the String functions, the
  * status inquiries and fmi2Discard at the end of a run. All data is instance-local.
  *
- * A communication step must be a whole multiple of the core's internal step h and start
- * at the FMU's current time; otherwise fmi2DoStep refuses it with fmi2Error and a logged
- * message. A step past a defined stop time is refused too.
+ * A communication step may have any size h > 0 and must start at the FMU's current time
+ * (fmu_core.c integrates up to it on the core's own grid); a step of h <= 0, NaN, past a
+ * defined stop time, or after the run ended (the path-end fmi2Discard) answers fmi2Error
+ * with a logged message.
  *
  * Only libc and libm. C99.
  */
@@ -110,6 +111,11 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     int on = loggingOn != 0;
     size_t k;
     if (!fmu_allowed(core, "fmi2SetDebugLogging", FMU_M_ANY)) {
+        return fmi2Error;
+    }
+    if (nCategories > 0 && categories == NULL) {
+        fmu_log_error(core, "fmi2SetDebugLogging: NULL categories for nCategories = %lu",
+                      (unsigned long)nCategories);
         return fmi2Error;
     }
     core->logging_on = on;
@@ -439,10 +445,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     case FMU_STEP_ENDED:
         /* the master reads fmi2Terminated = true and stops at lastSuccessfulTime */
         fmu_log_call(core, "fmi2DoStep: the model ended the run at t = %.17g", fmu_time(core));
-        return fmi2Discard;
-    case FMU_STEP_WAS_ENDED:
-        fmu_log_warning(core, "fmi2DoStep: the run ended at t = %.17g; nothing more to "
-                              "simulate", fmu_time(core));
         return fmi2Discard;
     default:
         return fmi2Error;

@@ -8,7 +8,7 @@
  * a logged message. The shared work (state machine, value references, get/set, stepping,
  * FMU state, logging) is done by the version-neutral fmu_core.c; this file maps the fmi3
  * API onto it. All data is instance-local; instances use calloc/free (FMI 3.0 has no
- * memory callbacks). A communication step must be a whole multiple of the internal step.
+ * memory callbacks). A communication step may have any size h > 0 (see fmu_core.c).
  *
  * End of run: when the core reports MODEL_FINISHED (step taken) or MODEL_STOPPED (step
  * not taken), fmi3DoStep sets *terminateSimulation = true and *lastSuccessfulTime to the
@@ -107,6 +107,11 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
     FmuCore *core = CORE(instance);
     size_t k;
     if (!fmu_allowed(core, "fmi3SetDebugLogging", FMU_M_ANY)) {
+        return fmi3Error;
+    }
+    if (nCategories > 0 && categories == NULL) {
+        fmu_log_error(core, "fmi3SetDebugLogging: NULL categories for nCategories = %lu",
+                      (unsigned long)nCategories);
         return fmi3Error;
     }
     for (k = 0; k < nCategories; ++k) {
@@ -666,9 +671,6 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     case FMU_STEP_ENDED:
         if (terminateSimulation) *terminateSimulation = fmi3True;
         break;
-    case FMU_STEP_WAS_ENDED:
-        if (terminateSimulation) *terminateSimulation = fmi3True;
-        return fmi3OK;
     default:
         return fmi3Error;
     }

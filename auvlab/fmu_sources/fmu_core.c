@@ -1,13 +1,20 @@
 /*
  * fmu_core.c -- the FMI-version-neutral part of the co-simulation layers (fmu_core.h).
  *
- * Time: t = t_start + n_steps * h where h is the core's fixed internal step, so time
- * never drifts however many communication steps are taken. A communication step must be
- * a whole multiple of h (to a relative 1e-9) and start at the FMU's current time;
- * otherwise it is refused with an error and a logged message.
+ * Time: a communication step may have any size h > 0 and must start at the FMU's current
+ * time (to a relative 1e-9); the core integrates up to t + h on its own grid and fires its
+ * discrete events at their own instants (model_advance), so the results at a given time
+ * do not depend on h. The FMU's time is the master's last communication point. Steps that
+ * are not finite or > 0, or that go past a defined stop time (FMI 2.0) or beyond 1e12
+ * internal steps, are refused with an error and a logged message, and nothing changes.
+ *
+ * Every Real output is checked finite after initialisation and after every step; a
+ * non-finite one is an error naming the variable (the instance goes to the error state).
  *
  * FMU state: the snapshot and the model's private state are plain data, so getting and
- * setting a state is a copy and serialising it a byte dump behind a small header.
+ * setting a state is a copy and serialising it a byte dump behind a small header. A state
+ * is validated field by field (phase, flags, finite times and outputs, the core's own
+ * counters via model_check_state) before it is accepted.
  *
  * Only libc and libm. C99.
  */
@@ -109,6 +116,9 @@ int fmu_allowed(FmuCore *c, const char *fn, unsigned mask)
     if (c == NULL) {
         return 0;
     }
+    if ((unsigned)c->s.phase > (unsigned)FMU_PH_ERROR) {
+        c->s.phase = FMU_PH_ERROR; /* cannot happen with validated states; never shift */
+    }
     if (!(mask & (1u << c->s.phase))) {
         fmu_log_error(c, "%s: not allowed in phase '%s'", fn, phase_name(c, c->s.phase));
         return 0;
@@ -150,7 +160,28 @@ void fmu_core_reset(FmuCore *c)
 
 double fmu_time(const FmuCore *c)
 {
-    return c->s.t_start + (double)c->s.n_steps * c->s.h;
+    return c->s.initialized ? c->s.t_now : c->s.t_start;
+}
+
+/* Is every Real output (and local/calculated variable) finite? Logs the first that is not. */
+static int outputs_finite(const FmuCore *c, const char *fn)
+{
+    int k;
+    for (k = 0; k < MODEL_N_VARS; ++k) {
+        const ModelVarInfo *vi = &MODEL_VARS[k];
+        double x;
+        if (vi->type != MV_REAL || vi->causality == MC_PARAMETER || vi->causality == MC_INPUT) {
+            continue;
+        }
+        x = c->s.v.r[vi->index];
+        if (!isfinite(x)) {
+            fmu_log_error(c, "%s: output %s = %g is not finite at t = %.17g (the run "
+                             "diverged or the parameters are not meaningful)",
+                          fn, vi->name, x, fmu_time(c));
+            return 0;
+        }
+    }
+    return 1;
 }
 
 /* Run the model's initialisation if the parameters changed since the last one. */
@@ -170,8 +201,13 @@ static FmuStatus ensure_initialized(FmuCore *c, const char *fn)
         return FMU_ERROR;
     }
     c->s.h = h;
-    c->s.n_steps = 0;
+    c->s.t_now = c->s.t_start;
+    c->s.finished = 0;
     c->s.initialized = 1;
+    if (!outputs_finite(c, fn)) {
+        c->s.initialized = 0;
+        return FMU_ERROR;
+    }
     return FMU_OK;
 }
 
@@ -275,7 +311,12 @@ static int check_args(FmuCore *c, const char *fn, size_t nvr, size_t nvalues,
                       (unsigned long)nvalues, (unsigned long)nvr);
         return 0;
     }
-    return !(nvr > 0 && (vr == NULL || values == NULL));
+    if (nvr > 0 && (vr == NULL || values == NULL)) {
+        fmu_log_error(c, "%s: NULL %s array for %lu values", fn,
+                      vr == NULL ? "value reference" : "value", (unsigned long)nvr);
+        return 0;
+    }
+    return 1;
 }
 
 FmuStatus fmu_get(FmuCore *c, const char *fn, ModelVarType type, const FmuValueReference vr[],
@@ -301,6 +342,11 @@ FmuStatus fmu_get(FmuCore *c, const char *fn, ModelVarType type, const FmuValueR
         }
         vi = lookup(c, fn, vr[k], type);
         if (vi == NULL) {
+            return FMU_ERROR;
+        }
+        if (!c->s.initialized && vi->causality != MC_PARAMETER && vi->causality != MC_INPUT) {
+            fmu_log_error(c, "%s: output '%s' has no value before initialisation (phase "
+                             "'%s')", fn, vi->name, phase_name(c, c->s.phase));
             return FMU_ERROR;
         }
         switch (type) {
@@ -348,31 +394,31 @@ FmuStatus fmu_set(FmuCore *c, const char *fn, ModelVarType type, const FmuValueR
 /* stepping                                                                             */
 /* ------------------------------------------------------------------------------------ */
 
+/* Refuse a step that would need more than this many internal steps of the core. */
+#define MAX_INTERNAL_STEPS 1e12
+
 FmuStepResult fmu_do_step(FmuCore *c, const char *fn, double t, double dt)
 {
     double t_now = fmu_time(c);
     double tol = 1e-9 * (fabs(t_now) > c->s.h ? fabs(t_now) : c->s.h);
-    double ratio;
-    long long n, k;
+    double t_end, reached = 0.0;
+    int rc;
     if (!isfinite(t) || fabs(t - t_now) > tol) {
         fmu_log_error(c, "%s: currentCommunicationPoint %.17g is not the FMU's time %.17g",
                       fn, t, t_now);
         return FMU_STEP_ERROR;
     }
-    if (!(dt >= 0.0) || !isfinite(dt)) {
-        fmu_log_error(c, "%s: communicationStepSize %g must be >= 0", fn, dt);
+    if (!(dt > 0.0) || !isfinite(dt)) {
+        fmu_log_error(c, "%s: communicationStepSize %g must be a finite number > 0", fn, dt);
         return FMU_STEP_ERROR;
     }
-    ratio = dt / c->s.h;
-    n = llround(ratio);
-    if (fabs(ratio - (double)n) > 1e-9 * (ratio > 1.0 ? ratio : 1.0)) {
-        fmu_log_error(c, "%s: communicationStepSize %.17g is not a whole multiple of the "
-                         "internal step %.17g; use a multiple of it (output interval)",
-                      fn, dt, c->s.h);
+    t_end = t + dt;
+    if (!isfinite(t_end) || !((t_end - c->s.t_start) / c->s.h <= MAX_INTERNAL_STEPS)) {
+        fmu_log_error(c, "%s: the step to %.17g is too long (more than %g internal steps "
+                         "of %g s from the start)", fn, t_end, MAX_INTERNAL_STEPS, c->s.h);
         return FMU_STEP_ERROR;
     }
     if (c->fl->check_stop_time && c->s.stop_time_defined) {
-        double t_end = c->s.t_start + (double)(c->s.n_steps + n) * c->s.h;
         double t_stop = c->s.t_stop;
         if (t_end > t_stop + 1e-9 * (fabs(t_stop) > 1.0 ? fabs(t_stop) : 1.0)) {
             fmu_log_error(c, "%s: the step to %.17g goes past the stop time %.17g", fn, t_end,
@@ -381,24 +427,29 @@ FmuStepResult fmu_do_step(FmuCore *c, const char *fn, double t, double dt)
         }
     }
     if (c->s.finished) {
-        return FMU_STEP_WAS_ENDED;
+        fmu_log_error(c, "%s: the run already ended at t = %.17g; no step is possible (call "
+                         "terminate or reset)", fn, t_now);
+        return FMU_STEP_ERROR;
     }
-    for (k = 0; k < n; ++k) {
-        int rc = model_do_step(c->model, &c->s.v, fmu_time(c), c);
-        if (rc != 0 && rc != MODEL_FINISHED && rc != MODEL_STOPPED) {
-            fmu_log_error(c, "%s: the model failed at t = %.17g", fn, fmu_time(c));
-            c->s.phase = FMU_PH_ERROR;
-            return FMU_STEP_ERROR;
-        }
-        if (rc != MODEL_STOPPED) {
-            c->s.n_steps += 1;
-        }
-        if (rc != 0) {
-            c->s.finished = 1;
-            return FMU_STEP_ENDED;
-        }
+    rc = model_advance(c->model, &c->s.v, t_end - c->s.t_start, &reached, c);
+    if (rc != 0 && rc != MODEL_FINISHED && rc != MODEL_STOPPED) {
+        fmu_log_error(c, "%s: the model failed in the step from t = %.17g to %.17g", fn,
+                      t_now, t_end);
+        c->s.phase = FMU_PH_ERROR;
+        return FMU_STEP_ERROR;
     }
-    return FMU_STEP_DONE;
+    if (rc == 0) {
+        c->s.t_now = t_end;
+    } else {
+        double t_r = c->s.t_start + reached;
+        c->s.t_now = fabs(t_r - t_end) <= tol ? t_end : t_r;
+        c->s.finished = 1;
+    }
+    if (!outputs_finite(c, fn)) {
+        c->s.phase = FMU_PH_ERROR;
+        return FMU_STEP_ERROR;
+    }
+    return rc == 0 ? FMU_STEP_DONE : FMU_STEP_ENDED;
 }
 
 /* ------------------------------------------------------------------------------------ */
@@ -413,6 +464,48 @@ static size_t saved_size(const FmuCore *c)
 static int is_own_state(const FmuCore *c, const SavedState *st)
 {
     return st != NULL && st->magic == c->fl->state_magic && st->core_size == c->model_size;
+}
+
+static int is_flag(int x) { return x == 0 || x == 1; }
+
+/* Is the saved state self-consistent? Logs the first problem found. */
+static int state_valid(const FmuCore *c, const char *fn, const SavedState *st)
+{
+    const FmuSnapshot *s = &st->s;
+    const char *why = NULL;
+    int k;
+    if ((unsigned)s->phase > (unsigned)FMU_PH_ERROR) {
+        why = "phase out of range";
+    } else if (!is_flag(s->initialized) || !is_flag(s->finished) ||
+               !is_flag(s->start_time_set) || !is_flag(s->stop_time_defined)) {
+        why = "a flag is neither 0 nor 1";
+    } else if (!isfinite(s->t_start) || !isfinite(s->t_now) ||
+               (s->stop_time_defined && !(s->t_stop >= s->t_start && isfinite(s->t_stop)))) {
+        why = "a time is not finite or the stop time precedes the start";
+    } else if ((s->phase == FMU_PH_STEP || s->phase == FMU_PH_TERMINATED) && !s->initialized) {
+        why = "step mode without initialisation";
+    } else if (s->initialized && (!(s->h > 0.0) || !isfinite(s->h) || !(s->t_now >= s->t_start)
+                                  || (s->t_now - s->t_start) / s->h > MAX_INTERNAL_STEPS)) {
+        why = "internal step or time out of range";
+    }
+    for (k = 0; why == NULL && k < MODEL_N_VARS; ++k) {
+        const ModelVarInfo *vi = &MODEL_VARS[k];
+        if (vi->type == MV_BOOLEAN && !is_flag(s->v.b[vi->index])) {
+            why = "a Boolean value is neither 0 nor 1";
+        } else if (s->initialized && vi->type == MV_REAL && vi->causality != MC_PARAMETER &&
+                   vi->causality != MC_INPUT && !isfinite(s->v.r[vi->index])) {
+            why = "an output is not finite";
+        }
+    }
+    if (why == NULL && s->initialized &&
+        model_check_state((const unsigned char *)st + sizeof(SavedState), &s->v) != 0) {
+        why = "the model's own state is inconsistent";
+    }
+    if (why != NULL) {
+        fmu_log_error(c, "%s: corrupt FMU state (%s); not accepted", fn, why);
+        return 0;
+    }
+    return 1;
 }
 
 /* Serialised layout: the flavour's magic text (with its NUL), the GUID (with its NUL),
@@ -458,6 +551,9 @@ FmuStatus fmu_set_state(FmuCore *c, const char *fn, const void *state)
     }
     if (!is_own_state(c, st)) {
         fmu_log_error(c, "%s: not a state of this FMU", fn);
+        return FMU_ERROR;
+    }
+    if (!state_valid(c, fn, st)) {
         return FMU_ERROR;
     }
     c->s = st->s;
@@ -535,21 +631,27 @@ FmuStatus fmu_deserialize(FmuCore *c, const char *fn, const void *bytes, size_t 
             return FMU_ERROR;
         }
     }
-    st = (SavedState *)*state;
+    /* checked in a fresh copy first: a corrupt state never overwrites the caller's */
+    st = (SavedState *)c->fl->alloc(c, saved_size(c));
     if (st == NULL) {
-        st = (SavedState *)c->fl->alloc(c, saved_size(c));
-        if (st == NULL) {
-            fmu_log_error(c, "%s: out of memory", fn);
-            return FMU_ERROR;
-        }
+        fmu_log_error(c, "%s: out of memory", fn);
+        return FMU_ERROR;
     }
     memcpy(st, p, saved_size(c));
-    if (!is_own_state(c, st)) {
+    if (!is_own_state(c, st) || !state_valid(c, fn, st)) {
         fmu_log_error(c, "%s: corrupt state", fn);
-        if (*state == NULL) {
-            c->fl->release(c, st);
-        }
+        c->fl->release(c, st);
         return FMU_ERROR;
+    }
+    if (*state != NULL) {
+        if (!is_own_state(c, (const SavedState *)*state)) {
+            fmu_log_error(c, "%s: the state to overwrite was not made by this FMU", fn);
+            c->fl->release(c, st);
+            return FMU_ERROR;
+        }
+        memcpy(*state, st, saved_size(c));
+        c->fl->release(c, st);
+        return FMU_OK;
     }
     *state = st;
     return FMU_OK;

@@ -21,6 +21,12 @@
 
 #include "model_api.h"
 
+/* the layer's functions are internal to the FMU (see model_api.h) */
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(__CYGWIN__)
+#pragma GCC visibility push(hidden)
+#define FMU_CORE_VISIBILITY_PUSHED 1
+#endif
+
 /* Status codes; the values are those of fmi2Status and fmi3Status (OK..Error). */
 typedef enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3 } FmuStatus;
 
@@ -54,7 +60,7 @@ typedef struct {
     double t_start;
     double t_stop;
     double h;             /* internal step of the core, fixed at initialisation */
-    long long n_steps;    /* internal steps taken since t_start */
+    double t_now;         /* the FMU's time: the last communication point reached */
     ModelValues v;
 } FmuSnapshot;
 
@@ -109,7 +115,7 @@ void fmu_core_free(FmuCore *c);
 /* Is c an instance and the call fn allowed in its phase? Logs the call or the refusal. */
 int fmu_allowed(FmuCore *c, const char *fn, unsigned mask);
 
-/* t_start + n_steps * h */
+/* the FMU's current time (t_start before initialisation) */
 double fmu_time(const FmuCore *c);
 
 /* the state machine (fmu_allowed already passed) */
@@ -128,12 +134,12 @@ FmuStatus fmu_get(FmuCore *c, const char *fn, ModelVarType type, const FmuValueR
 FmuStatus fmu_set(FmuCore *c, const char *fn, ModelVarType type, const FmuValueReference vr[],
                   size_t nvr, const void *values, size_t nvalues);
 
-/* One communication step (fmu_allowed already passed). */
+/* One communication step of any size dt > 0 (fmu_allowed already passed): the core
+ * integrates up to t + dt on its own grid (model_advance). */
 typedef enum {
-    FMU_STEP_DONE = 0,        /* all internal steps taken */
-    FMU_STEP_ENDED = 1,       /* the model ended the run during this step */
-    FMU_STEP_WAS_ENDED = 2,   /* the run had already ended; nothing was done */
-    FMU_STEP_ERROR = 3        /* refused or failed; logged */
+    FMU_STEP_DONE = 0,        /* t + dt reached */
+    FMU_STEP_ENDED = 1,       /* the model ended the run during this step (at fmu_time) */
+    FMU_STEP_ERROR = 3        /* refused (nothing changed) or failed; logged */
 } FmuStepResult;
 FmuStepResult fmu_do_step(FmuCore *c, const char *fn, double t, double dt);
 
@@ -146,5 +152,9 @@ FmuStatus fmu_serialize(FmuCore *c, const char *fn, const void *state, void *byt
                         size_t size);
 FmuStatus fmu_deserialize(FmuCore *c, const char *fn, const void *bytes, size_t size,
                           void **state);
+
+#if defined(FMU_CORE_VISIBILITY_PUSHED)
+#pragma GCC visibility pop
+#endif
 
 #endif /* AUVLAB_FMU_CORE_H */

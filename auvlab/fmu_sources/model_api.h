@@ -13,8 +13,23 @@
  *                                        and the outputs at the start time; 0 = OK. Must be
  *                                        idempotent (it may be called again after a
  *                                        parameter changes in initialisation mode).
- *   double model_internal_step(v)        the fixed internal step (s) of the core, > 0;
- *                                        communication steps must be whole multiples of it
+ *   double model_internal_step(v)        the fixed internal step (s) of the core, > 0
+ *                                        (its discrete-time period; the layer uses it for
+ *                                        tolerances and to refuse absurdly long steps)
+ *   int    model_advance(st, v, t_to, &t_reached, log)
+ *                                        advance from the core's current time to the model
+ *                                        time t_to (any later time, not only whole internal
+ *                                        steps): integrate on the core's own grid, fire its
+ *                                        discrete events at their instants, take a partial
+ *                                        integration step to reach a t_to off the grid, and
+ *                                        leave the outputs at t_to in v. Returns 0 (reached
+ *                                        t_to), MODEL_FINISHED or MODEL_STOPPED (the run is
+ *                                        over; *t_reached = time of the outputs in v), or
+ *                                        anything else = error.
+ *   int    model_check_state(st, v)      0 if a restored private state is self-consistent
+ *                                        (counters, flags, sizes in range, finite values)
+ *                                        for the parameters in v; used on deserialised FMU
+ *                                        states before they are accepted
  *   int    model_do_step(st, v, t, log)  advance one internal step from time t and update
  *                                        the outputs in v; 0 = OK, MODEL_FINISHED = OK and
  *                                        the run is over after this step, MODEL_STOPPED =
@@ -32,7 +47,37 @@
 #ifndef AUVLAB_MODEL_API_H
 #define AUVLAB_MODEL_API_H
 
+#include <math.h>
 #include <stddef.h>
+
+/* Symbol visibility: everything declared from here on (the layer's and the cores'
+ * functions) is hidden, whatever flags a rebuild uses; only the FMI functions, declared
+ * by the standard's headers with FMI2_Export / FMI3_Export (visibility "default"), are
+ * exported. Two FMUs loaded into one process (even RTLD_GLOBAL) then never bind each
+ * other's internals. */
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(__CYGWIN__)
+#pragma GCC visibility push(hidden)
+#define AUVLAB_VISIBILITY_PUSHED 1
+#endif
+
+/* Old glibc: bind the libm functions whose default symbol version is newer than 2.17
+ * (exp, log, pow got new versions in glibc 2.29, without the SVID error wrapper; the
+ * results are the same) to their original versions, so the binary loads on any glibc
+ * >= 2.17. Only for glibc on the architectures listed (base version of each). */
+#if defined(__linux__) && defined(__GLIBC__) && !defined(AUVLAB_NO_SYMVER)
+#if defined(__x86_64__) && !defined(__ILP32__)
+#define AUVLAB_LIBM_BASE "GLIBC_2.2.5"
+#elif defined(__aarch64__)
+#define AUVLAB_LIBM_BASE "GLIBC_2.17"
+#elif defined(__i386__)
+#define AUVLAB_LIBM_BASE "GLIBC_2.0"
+#endif
+#if defined(AUVLAB_LIBM_BASE)
+__asm__(".symver exp,exp@" AUVLAB_LIBM_BASE);
+__asm__(".symver log,log@" AUVLAB_LIBM_BASE);
+__asm__(".symver pow,pow@" AUVLAB_LIBM_BASE);
+#endif
+#endif
 
 typedef enum { MV_REAL = 0, MV_INTEGER = 1, MV_BOOLEAN = 2 } ModelVarType;
 
@@ -61,6 +106,9 @@ typedef struct {
     ModelVariability variability;
     double start;         /* start value (Real, or Integer/Boolean as a double) */
     int has_start;
+    double min;           /* declared range [min, max] (modelDescription.xml min/max) */
+    double max;
+    int has_range;        /* 1: a parameter whose value must lie in [min, max] */
 } ModelVarInfo;
 
 #include "model_vars.h"   /* generated: MODEL_N_*, R_/I_/B_ macros, MODEL_VARS table */
@@ -91,5 +139,11 @@ size_t model_state_size(void);
 int model_initialize(void *state, ModelValues *v, void *log);
 double model_internal_step(const ModelValues *v);
 int model_do_step(void *state, ModelValues *v, double t, void *log);
+int model_advance(void *state, ModelValues *v, double t_to, double *t_reached, void *log);
+int model_check_state(const void *state, const ModelValues *v);
+
+#if defined(AUVLAB_VISIBILITY_PUSHED)
+#pragma GCC visibility pop
+#endif
 
 #endif /* AUVLAB_MODEL_API_H */

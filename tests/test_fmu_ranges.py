@@ -1,0 +1,202 @@
+"""The parameter ranges of the closed-loop FMU (issue 10, item 2): one table
+(auvlab.fmu.closed_loop.RANGES) gives the min/max of modelDescription.xml and the C range
+checks of closed_loop.c; it is checked here against the Python validation of
+auvlab.params (every value Python refuses the FMU refuses too), and the values the FMU
+refuses although Python accepts them (subnormal gains, coordinates far outside the
+seabed, ...) are listed: they are the changes params.py needs to enforce the same table.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+
+from auvlab.errors import ParameterError  # noqa: E402
+from auvlab.fmu import build_fmu  # noqa: E402
+from auvlab.fmu.closed_loop import closed_loop_spec, range_of  # noqa: E402
+from auvlab.fmu.cosim import start_values  # noqa: E402
+from auvlab.fmu.slave import LoggedSlave  # noqa: E402
+from auvlab.params import Scenario  # noqa: E402
+
+#: FMU parameter -> (Scenario section path, field); None: no single Python field.
+_SECTIONS = {"gains": ("gains",), "mpc": ("guidance", "mpc"), "los": ("guidance", "los"),
+             "vehicle": ("vehicle",), "plant": ("plant",), "initial": ("initial",)}
+_RUN = {"run.u_rd": "u_rd", "run.T": "guidance_period", "run.substeps": "substeps"}
+
+#: Python-side changes needed (params.py is not this module's): the FMU parameters with
+#: values Python accepts and the FMU refuses, i.e. where Python must adopt the table.
+PYTHON_CHANGES_NEEDED = {
+    "run.u_rd": "(0, 2.5] -> [0.01, 2.5]",
+    "mpc.T1": "> 0 -> [1e-3, 1e4]", "mpc.T2": "> 0 -> [1e-3, 1e4]",
+    "mpc.Q_max": "> 0 -> [1e-6, 1e9]",
+    "mpc.Q33": ">= 0 -> [0, 1e9]", "mpc.Q44": ">= 0 -> [0, 1e9]",
+    "mpc.R11": "> 0 -> [1e-6, 1e9]", "mpc.R22": "> 0 -> [1e-6, 1e9]",
+    "mpc.Delta_L": ">= 0 -> [0, 1e4]",
+    "mpc.theta_ed_max": "(0, pi/2) -> [1e-6, pi/2 - 1e-6]",
+    "mpc.psi_ed_max": "(0, pi] -> [1e-6, pi]",
+    "los.lookahead": "(0, 1e4] -> [1e-3, 1e4]",
+    "los.theta_ed_max": "(0, pi/2) -> [1e-6, pi/2 - 1e-6]",
+    "los.psi_ed_max": "(0, pi] -> [1e-6, pi]",
+    "gains.*": "(0, 1000] -> [1e-6, 1000]",
+    "vehicle.* (positive)": "> 0 -> [1e-6, 1e6]",
+    "vehicle.* (signed)": "finite -> [-1e6, 1e6]",
+    "vehicle.fin_limit": "(0, pi/2] -> [1e-6, pi/2]",
+    "vehicle.M_uuds/N_uudr": "non-zero -> |x| >= 1e-6",
+    "initial.xi/eta": "finite -> [-1e4, 1e4] m", "initial.zeta": "finite -> [-1e3, 1e4] m",
+    "initial.theta": "(-pi/2, pi/2) -> [-(pi/2 - 1e-6), pi/2 - 1e-6]",
+    "initial.psi": "finite -> [-1e3, 1e3]",
+    "initial.surge/sway/heave/pitch_rate/yaw_rate": "finite -> [-10, 10]",
+    "path.waypoints": "finite -> xi, eta in [-1e4, 1e4] m, zeta in [-1e3, 1e4] m",
+}
+
+
+def _group(name: str) -> str:
+    """The PYTHON_CHANGES_NEEDED key covering FMU parameter ``name``."""
+    sec, _, field = name.partition(".")
+    if sec == "gains":
+        return "gains.*"
+    if sec == "vehicle":
+        if field in ("M_uuds", "N_uudr"):
+            return "vehicle.M_uuds/N_uudr"
+        if field == "fin_limit":
+            return "vehicle.fin_limit"
+        lo = range_of(name)[0]  # type: ignore[index]
+        return "vehicle.* (positive)" if lo > 0 else "vehicle.* (signed)"
+    if name in ("initial.xi", "initial.eta"):
+        return "initial.xi/eta"
+    if name in ("initial.surge", "initial.sway", "initial.heave", "initial.pitch_rate",
+                "initial.yaw_rate"):
+        return "initial.surge/sway/heave/pitch_rate/yaw_rate"
+    if sec == "path":
+        return "path.waypoints"
+    return name
+
+
+def python_accepts(name: str, value: float) -> bool | None:
+    """Does auvlab.params accept ``value`` for FMU parameter ``name``? None: not a field."""
+    if name in ("plant.model", "guidance.law"):
+        return None  # choices: strings in Python, 0/1 in the FMU
+    sc = Scenario()
+    sec, _, field = name.partition(".")
+    try:
+        if name in _RUN:
+            sc.with_changes(run={_RUN[name]: value})
+        elif sec in _SECTIONS:
+            path = _SECTIONS[sec]
+            change: dict = {field: value}
+            for part in reversed(path[1:]):
+                change = {part: change}
+            sc.with_changes(**{path[0]: change})
+        elif sec == "path" and field.startswith(("xi[", "eta[", "zeta[")):
+            axis = ("xi", "eta", "zeta").index(field.split("[")[0])
+            pts = [list(p) for p in sc.path.waypoints]
+            pts[2][axis] = value
+            sc.with_changes(path={"waypoints": pts})
+        else:
+            return None
+    except (ParameterError, TypeError, ValueError):
+        return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_fmu(closed_loop_spec(), tmp_path_factory.mktemp("ranges"))
+
+
+@pytest.fixture(scope="module")
+def slave(fmu: Path, tmp_path_factory: pytest.TempPathFactory) -> LoggedSlave:
+    s = LoggedSlave(extract(str(fmu), str(tmp_path_factory.mktemp("ranges_x"))))
+    yield s
+    s.fmu.freeInstance()
+
+
+def fmu_accepts(slave: LoggedSlave, name: str, value: float) -> bool:
+    values = start_values(Scenario(), 16, 64)
+    values[name] = value
+    slave.fmu.reset()
+    slave.messages.clear()
+    try:
+        slave.initialize(values)
+    except FMICallException:
+        assert any(name in m for m in slave.errors()), slave.messages
+        return False
+    return True
+
+
+def _relation_refuses(name: str, value: float) -> bool:
+    """Values inside the declared range that a relation between parameters refuses."""
+    return name in ("vehicle.M_uuds", "vehicle.N_uudr") and abs(value) < 1e-6
+
+
+def _probes(lo: float, hi: float, integer: bool) -> list[float]:
+    if integer:
+        return [int(lo), int(hi), int(lo) - 1, int(hi) + 1]
+    eps = 1e-9
+    return [lo, hi, lo - max(abs(lo), 1.0) * eps, hi + max(abs(hi), 1.0) * eps, 0.0,
+            5e-324, -5e-324, 1e-7, 1e300, -1e300, math.nan, math.inf]
+
+
+def test_declared_min_max_are_the_table(fmu: Path, tmp_path: Path) -> None:
+    md = read_model_description(str(fmu))
+    fmu3 = build_fmu(closed_loop_spec(), tmp_path, fmi_version="3.0")
+    md3 = read_model_description(str(fmu3))
+    for desc in (md, md3):
+        params = [v for v in desc.modelVariables if v.causality == "parameter"]
+        ranged = 0
+        for v in params:
+            base = v.name.split("[")[0]
+            rng = range_of(base)
+            if rng is None:
+                continue
+            ranged += 1
+            assert float(v.min) == rng[0] and float(v.max) == rng[1], v.name
+            assert rng[0] <= float(v.start) <= rng[1]
+        # every Real and Integer parameter has a range (Booleans have none)
+        numeric = [v for v in params if v.type != "Boolean"]
+        assert all(v.min is not None and v.max is not None for v in numeric)
+        assert ranged >= 100
+
+
+def test_fmu_refuses_all_python_refuses_and_the_differences_are_listed(
+        slave: LoggedSlave) -> None:
+    md = slave.model_description
+    stricter: dict[str, list[float]] = {}
+    checked = 0
+    for v in md.modelVariables:
+        if v.causality != "parameter" or v.type == "Boolean":
+            continue
+        if v.name.startswith("path.") and not v.name.endswith("[2]"):
+            continue  # one waypoint stands for all
+        if v.name.startswith("waves."):
+            continue  # components derived from the wave settings: no Python field
+        lo, hi = float(v.min), float(v.max)
+        for value in _probes(lo, hi, v.type == "Integer"):
+            py = python_accepts(v.name, value)
+            if py is None:
+                continue
+            checked += 1
+            c = fmu_accepts(slave, v.name, value)
+            if not py:
+                assert not c, (v.name, value)  # the FMU is never looser than Python
+            elif not c:
+                stricter.setdefault(v.name, []).append(value)
+            if lo <= value <= hi and py and not _relation_refuses(v.name, value):
+                assert c, (v.name, value)  # inside the declared range the FMU accepts
+    assert checked > 500
+    assert {_group(n) for n in stricter} == set(PYTHON_CHANGES_NEEDED), sorted(stricter)
+
+
+@pytest.mark.parametrize("name, value", [("gains.k4", 5e-324), ("initial.xi", 1e300),
+                                         ("path.eta[3]", -1e300), ("vehicle.M_uuds", 5e-324),
+                                         ("waves.water_depth", 1e-300)])
+def test_meaningless_values_are_refused_with_a_message(slave: LoggedSlave, name: str,
+                                                       value: float) -> None:
+    assert not fmu_accepts(slave, name, value)
+    assert any(f"parameter {name} = " in m and "is not allowed" in m for m in slave.errors())
