@@ -18,7 +18,8 @@
   ``AUVLAB_HEADLESS=1`` (sliders fall back to static figures), ``AUVLAB_LESSON_OUTPUT``
   (a temporary folder for the PNGs the lessons save, removed after the build) and the
   inline matplotlib backend (CI exports ``MPLBACKEND=Agg``, which would keep every figure
-  out of the page). ``on_shutdown`` restores the previous values.
+  out of the page). ``on_post_build`` (and ``on_shutdown``, after a failed build) restore
+  the previous values and remove the folder.
 """
 
 from __future__ import annotations
@@ -187,7 +188,17 @@ def on_post_page(output: str, page, config) -> str:
     return output
 
 
+def on_post_build(config) -> None:
+    _restore()
+
+
 def on_shutdown() -> None:
+    _restore()
+
+
+def _restore() -> None:
+    """The environment as it was before on_config, and the lessons' figure folder removed
+    (the pages already hold the figures inline)."""
     global _lesson_output
     for name, value in _saved_env.items():
         if value is None:
