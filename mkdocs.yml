@@ -76,8 +76,4 @@ nav:
       - 07 Cascade stability: lessons/07_cascade_stability.py
       - 08 LOS vs MPC in waves: lessons/08_los_vs_mpc_waves.py
       - 09 The FMU: lessons/09_fmu.py
-      # 10 is appended by docs/hooks/mathjax.py from extra.pending_lessons below once
-      # lessons/10_pitch_oscillation.py is in the repository; then move it here.
-extra:
-  pending_lessons:
-    - 10 The pitch oscillation: lessons/10_pitch_oscillation.py
+      - 10 The pitch oscillation: lessons/10_pitch_oscillation.py

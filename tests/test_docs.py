@@ -99,6 +99,6 @@ def test_every_lesson_is_in_the_nav_and_the_lesson_lists():
     index = (REPO / "docs" / "index.md").read_text(encoding="utf-8")
     for lesson in sorted((REPO / "lessons").glob("[0-9][0-9]_*.py")):
         rel = f"lessons/{lesson.name}"
-        assert rel in config, f"{rel} missing from mkdocs.yml (nav or extra.pending_lessons)"
+        assert rel in config, f"{rel} missing from the nav of mkdocs.yml"
         assert rel in readme, f"{rel} missing from the README's lesson table"
         assert rel in index, f"{rel} missing from docs/index.md"

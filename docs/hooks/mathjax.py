@@ -12,8 +12,6 @@
   MathJax 2 loader (an empty ``<script src="">`` with the default options, a CDN script
   otherwise). ``on_post_page`` removes that block: the site-wide loader of mkdocs.yml
   (``extra_javascript``) typesets lesson pages with the same local MathJax.
-* A lesson listed under ``extra.pending_lessons`` in mkdocs.yml joins the Lessons nav as
-  soon as its file exists (``on_config``).
 * Before the lessons execute, ``on_config`` sets the environment their kernels inherit:
   ``AUVLAB_HEADLESS=1`` (sliders fall back to static figures), ``AUVLAB_LESSON_OUTPUT``
   (a temporary folder for the PNGs the lessons save, removed after the build) and the
@@ -116,30 +114,11 @@ def _set_env(name: str, value: str) -> None:
     os.environ[name] = value
 
 
-def _add_pending_lessons(config) -> None:
-    """Append ``extra.pending_lessons`` (title: path) to the Lessons section of the nav for
-    each lesson file that exists, so a lesson being written joins the nav when it lands."""
-    pending = (config.extra or {}).get("pending_lessons") or []
-    section = next((item for item in config.nav or [] if isinstance(item, dict)
-                    and "Lessons" in item), None)
-    if section is None:
-        return
-    lessons = section["Lessons"]
-    listed = {path for entry in lessons if isinstance(entry, dict) for path in entry.values()}
-    for entry in pending:
-        for title, path in entry.items():
-            if path not in listed and (Path(config.docs_dir) / path).is_file():
-                lessons.append({title: path})
-            elif path not in listed:
-                log.info("auvlab docs: %s not written yet, left out of the nav", path)
-
-
 def on_config(config):
     global _lesson_output
     check_mathjax()
     for name in STATIC:
         check_static(name)
-    _add_pending_lessons(config)
     if _lesson_output is None:
         _lesson_output = tempfile.mkdtemp(prefix="auvlab-docs-lessons-")
     _set_env("AUVLAB_LESSON_OUTPUT", _lesson_output)
