@@ -45,6 +45,13 @@ CORE_SOURCES = ("fmu_core.c", "fmu_core.h", "model_api.h")
 LAYER_SOURCES = ("fmi2_cs.c",) + CORE_SOURCES
 LAYER3_SOURCES = ("fmi3_cs.c",) + CORE_SOURCES
 FMI_VERSIONS = ("2.0", "3.0")
+#: Defined for the binary auvlab ships: bind libm's exp/log/pow to their glibc 2.2.5
+#: (x86_64) versions, so the FMU needs no glibc newer than 2.17 (model_api.h).
+SHIPPED_DEFINES = ("AUVLAB_GLIBC_COMPAT",)
+#: CMake settings a rebuild through fmpy.build.build_platform_binary needs: fmpy's
+#: CMakeLists.txt links no libraries (it ignores buildDescription.xml's <Library>).
+REBUILD_CMAKE_OPTIONS = {"CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+                         "CMAKE_C_FLAGS:STRING": "-ffp-contract=off"}
 GENERATION_TOOL = "auvlab.fmu"
 
 #: The fixed time stamp written into the zip, so that equal inputs give equal archives.
@@ -489,7 +496,7 @@ def build_fmu(spec: ModelSpec, out_dir: str | Path = ".", *, werror: bool = Fals
         for name, text in texts.items():
             Path(src, name).write_text(text)
         lib = compile_shared([src / n for n in names], Path(tmp, lib_name), [src],
-                             werror=werror)
+                             werror=werror, defines=SHIPPED_DEFINES)
         out = Path(out_dir) / fmu_name
         with atomic_open(out, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
             _add(zf, "modelDescription.xml", xml.encode())
@@ -504,3 +511,22 @@ def _add(zf: zipfile.ZipFile, name: str, data: bytes, executable: bool = False) 
     info.compress_type = zipfile.ZIP_DEFLATED
     info.external_attr = (0o755 if executable else 0o644) << 16
     zf.writestr(info, data)
+
+
+def rebuild_binary(unzipdir: str | Path) -> Path:
+    """Rebuild the binary of an extracted FMU from its ``sources/`` with
+    ``fmpy.build.build_platform_binary`` (CMake), linking libm (REBUILD_CMAKE_OPTIONS);
+    returns the library. The rebuild binds the local glibc's symbol versions."""
+    from fmpy import read_model_description
+    from fmpy.build import build_platform_binary
+
+    unzipdir = Path(unzipdir).resolve()
+    md = read_model_description(str(unzipdir))
+    ident = md.coSimulation.modelIdentifier
+    plat, ext = platform_dir() if md.fmiVersion == "2.0" else platform_tuple()
+    lib = unzipdir / "binaries" / plat / f"{ident}{ext}"
+    lib.unlink(missing_ok=True)
+    build_platform_binary(str(unzipdir), cmake_options=dict(REBUILD_CMAKE_OPTIONS))
+    if not lib.is_file():
+        raise FMUBuildError(f"the rebuild did not produce {lib}")
+    return lib

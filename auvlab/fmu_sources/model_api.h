@@ -60,11 +60,13 @@
 #define AUVLAB_VISIBILITY_PUSHED 1
 #endif
 
-/* Old glibc: bind the libm functions whose default symbol version is newer than 2.17
- * (exp, log, pow got new versions in glibc 2.29, without the SVID error wrapper; the
- * results are the same) to their original versions, so the binary loads on any glibc
- * >= 2.17. Only for glibc on the architectures listed (base version of each). */
-#if defined(__linux__) && defined(__GLIBC__) && !defined(AUVLAB_NO_SYMVER)
+/* Old glibc (AUVLAB_GLIBC_COMPAT, defined by auvlab's own build of the shipped binary):
+ * bind the libm functions whose default symbol version is newer than 2.17 (exp, log, pow
+ * got new versions in glibc 2.29, without the SVID error wrapper; the results are the
+ * same) to their original versions, so the binary loads on any glibc >= 2.17. Only for
+ * glibc on the architectures listed (base version of each). A versioned reference needs
+ * libm on the link line; a rebuild without the macro binds the local glibc's versions. */
+#if defined(AUVLAB_GLIBC_COMPAT) && defined(__linux__) && defined(__GLIBC__)
 #if defined(__x86_64__) && !defined(__ILP32__)
 #define AUVLAB_LIBM_BASE "GLIBC_2.2.5"
 #elif defined(__aarch64__)
