@@ -16,12 +16,11 @@ import pytest
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract  # noqa: E402
+from test_fmu_steps import host, host_spec, run_host  # noqa: E402, F401
 
 from auvlab.fmu import build_fmu, oscillator_spec  # noqa: E402
 from auvlab.fmu.build import platform_dir, platform_tuple, rebuild_binary  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
-
-from test_fmu_steps import host, host_spec, run_host  # noqa: E402, F401
 
 NEWEST_GLIBC = (2, 17)
 
