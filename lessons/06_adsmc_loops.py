@@ -55,7 +55,7 @@ print(f"fin limit {FIN_LIMIT_DEG:.0f} deg; gains: {gains}")
 
 # %%
 diagram = cascade_diagram(highlight="adsmc")
-_ = save(diagram, "06_cascade")
+save(diagram, "06_cascade")
 diagram  # noqa: B018  (a notebook shows the figure)
 
 # %% [markdown]
@@ -96,8 +96,11 @@ diagram  # noqa: B018  (a notebook shows the figure)
 #   - \tilde q - k_8 s_2 - \varepsilon_3\,\mathrm{sgn}(s_2)\Big], \qquad
 #   \dot{\hat d}_q = k_7 c_2 s_2,$$
 #
-# and, with $d_q$ constant, $\dot V_4 = -k_6\tilde\theta_e^2 - c_2\tilde q^2 - k_8 s_2^2
-# - \varepsilon_3|s_2| \le 0$. ($k_\delta = M_{uu\delta_s}u_r^2 < 0$ depends on $u_r$,
+# and, with $d_q$ constant,
+#
+# $$\dot V_4 = -k_6\tilde\theta_e^2 - c_2\tilde q^2 - k_8 s_2^2 - \varepsilon_3|s_2| \le 0.$$
+#
+# ($k_\delta = M_{uu\delta_s}u_r^2 < 0$ depends on $u_r$,
 # hence the $\dot k_\delta$ term the paper's constant $k_\delta$ hides.)
 #
 # **Yaw (52)–(55).** With $\tilde\psi_e = \psi_e - \psi_{ed}$,
@@ -180,7 +183,7 @@ axes[1, 1].semilogy(t, V2)
 axes[1, 1].set(xlabel="time (s)", ylabel="$V_2$ (45) (mixed units)",
                title="Lyapunov function of the surge loop")
 fig.tight_layout()
-_ = save(fig, "06_surge")
+save(fig, "06_surge")
 
 # %% [markdown]
 # The speed reaches $u_{rd}$ within about 3 s. The estimate $\hat d_u$ reaches
@@ -250,7 +253,7 @@ ax.set(xlim=(10, 13), xlabel="time (s)", ylabel=r"thrust rate $\dot X_\tau$ (N/s
        title="20 Hz surge law: the thrust rate against $k_3$")
 ax.legend(ncol=2)
 fig.tight_layout()
-_ = save(fig, "06_chattering")
+save(fig, "06_chattering")
 
 # %% [markdown]
 # Read the table: for $k_3 = 3$ and $30$ the sign of $s_1$ changes only a few times
@@ -339,7 +342,7 @@ def draw_pitch(k8=0.1):
 
 
 fig = explore(draw_pitch, Slider("k8", 0.1, 0.05, 5.0, 0.05, label="reaching gain k8"))
-_ = save(fig, "06_pitch_lyapunov")
+save(fig, "06_pitch_lyapunov")
 free = run["saturated"] < 0.5
 gap = np.abs(run["V_dot_num"] - run["V_dot_closed"])[free]
 print(f"fin free: largest numerical V4-dot {run['V_dot_num'][free].max():+.2e} 1/s, "
@@ -388,7 +391,7 @@ ax[1].set(xlabel="time (s)", ylabel="Lyapunov function (mixed units)", ylim=(1e-
           title="the three loops (red: a fin saturated)")
 ax[1].legend()
 fig.tight_layout()
-_ = save(fig, "06_cascade_lyapunov")
+save(fig, "06_cascade_lyapunov")
 
 # %% [markdown]
 # Here the horizontal rudder $\delta_s$ swings from one limit to the other and back, about

@@ -59,7 +59,7 @@ mpc = MPCSettings()
 
 # %%
 diagram = cascade_diagram(highlight=("guidance", "adsmc"))
-_ = save(diagram, "07_cascade")
+save(diagram, "07_cascade")
 diagram  # noqa: B018  (a notebook shows the figure)
 
 # %% [markdown]
@@ -130,7 +130,7 @@ ax.plot(np.cos(th), np.sin(th), "k:", lw=0.8, label="unit circle")
 ax.set(xlabel="real part", ylabel="imaginary part", xlim=(-1.1, 1.1), ylim=(-1.1, 1.1))
 ax.set_aspect("equal")
 ax.legend(loc="lower left")
-_ = save(fig, "07_pzmap")
+save(fig, "07_pzmap")
 
 # %% [markdown]
 # All four poles lie inside the unit circle, two of them close to it: with
@@ -244,7 +244,7 @@ ax2.grid(False)
 ax[1].legend(loc="center left")
 ax2.legend(loc="upper left")
 fig.tight_layout()
-_ = save(fig, "07_root_locus")
+save(fig, "07_root_locus")
 print(f"damping of the pair: {-pair[0].real / abs(pair[0]):.3f} at k8 = 0.01, "
       f"{-pair[-1].real / abs(pair[-1]):.3f} at k8 = 100; fastest pole "
       f"{fast[0]:.1f} -> {fast[-1]:.1f} 1/s")
@@ -289,7 +289,7 @@ ax[2].set(xlabel="real part", ylabel="imaginary part", title="Nyquist", xlim=(-2
 ax[2].set_aspect("equal")
 ax[2].legend(fontsize=8, loc="lower right")
 fig.tight_layout()
-_ = save(fig, "07_bode_nyquist")
+save(fig, "07_bode_nyquist")
 
 # %% [markdown]
 # ### Exercise 5 — margins of the cascade
@@ -323,7 +323,7 @@ ax.plot(real.time, np.squeeze(real.outputs), "--", label="linearised ADSMC pitch
 ax.set(xlabel="time (s)", ylabel=r"$\theta_e$ per unit step of $\theta_{ed}$ (-)",
        title="what the MPC assumes vs what the inner loop does")
 ax.legend()
-_ = save(fig, "07_inner_loop")
+save(fig, "07_inner_loop")
 y_real = np.squeeze(real.outputs)
 print(f"ADSMC pitch loop: peak {y_real.max():.2f} at {real.time[np.argmax(y_real)]:.1f} s, "
       f"value at 20 s {y_real[-1]:.3f}")
@@ -396,7 +396,7 @@ ax.axvline(45, color="k", ls=":", lw=0.8)
 ax.set(xlabel="time (s)", ylabel="path error (m)", ylim=(-2, 2),
        title="errors in a 1 m wave: bounded, not zero (dotted: start of the measured window)")
 ax.legend(ncol=4, loc="lower right")
-_ = save(fig, "07_uub")
+save(fig, "07_uub")
 
 # %% [markdown]
 # Read the printed lines: over 45–90 s the lateral and vertical errors stay within

@@ -47,8 +47,10 @@ def output_dir() -> Path:
     return out
 
 
-def save(fig: Any, name: str) -> Path:
-    """Save ``fig`` as ``<output_dir>/<name>.png`` and return the path."""
-    path = output_dir() / f"{name}.png"
-    fig.savefig(path)
-    return path
+def save(fig: Any, name: str) -> None:
+    """Save ``fig`` as ``<output_dir>/<name>.png``.
+
+    Returns nothing on purpose: as the last line of a notebook cell it prints nothing,
+    and the figure itself is what the cell shows.
+    """
+    fig.savefig(output_dir() / f"{name}.png")
