@@ -421,16 +421,17 @@ def _apply_overrides(obj: T, values: Mapping[str, Any], prefix: str) -> T:
     Unknown keys raise ParameterError naming the key and the known ones."""
     if not dataclasses.is_dataclass(obj):
         raise TypeError(obj)
-    known = {f.name: f for f in fields(obj)}
+    known = _field_names(obj)
     changes: dict[str, Any] = {}
     for key, value in values.items():
         name = f"{prefix}{key}"
         if key not in known:
             raise ParameterError(name, value, "a known key: " + ", ".join(sorted(known)))
         current = getattr(obj, key)
-        if dataclasses.is_dataclass(current) and isinstance(value, type(current)):
+        section = _is_section(current)
+        if section and isinstance(value, type(current)):
             changes[key] = value  # a whole section replaced
-        elif dataclasses.is_dataclass(current):
+        elif section:
             if not isinstance(value, Mapping):
                 raise ParameterError(name, value, f"a table of {type(current).__name__} "
                                      "fields, e.g. [" + name + "]")
@@ -494,26 +495,62 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {v!r} to TOML")
 
 
+#: TOML lines of section objects already written, keyed by identity (frozen dataclasses
+#: are immutable, and the sections a sweep's cases share are shared objects); the object
+#: is kept in the value so its id cannot be reused while the entry lives.
+_TOML_SECTIONS: dict[tuple[str, int], tuple[Any, tuple[str, ...]]] = {}
+_TOML_SECTIONS_MAX = 4096
+#: Per dataclass type: its field names (field order).
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _is_section(v: Any) -> bool:
+    """dataclasses.is_dataclass(v) for an instance (a dataclass *class* is not a value
+    here), without its extra checks."""
+    return hasattr(type(v), "__dataclass_fields__")
+
+
+def _field_names(obj: Any) -> tuple[str, ...]:
+    cls = type(obj)
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in fields(obj))
+    return names
+
+
+def _toml_section(prefix: str, obj: Any) -> tuple[str, ...]:
+    """The lines of table ``[prefix]`` (and its sub-tables) for one section object."""
+    key = (prefix, id(obj))
+    hit = _TOML_SECTIONS.get(key)
+    if hit is not None and hit[0] is obj:
+        return hit[1]
+    scalars, subs = [], []
+    for name in _field_names(obj):
+        v = getattr(obj, name)
+        (subs if _is_section(v) else scalars).append((name, v))
+    lines = ["", f"[{prefix}]"]
+    for k, v in scalars:
+        if v is not None:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in subs:
+        lines.extend(_toml_section(f"{prefix}.{k}", v))
+    out = tuple(lines)
+    if len(_TOML_SECTIONS) >= _TOML_SECTIONS_MAX:
+        _TOML_SECTIONS.clear()
+    _TOML_SECTIONS[key] = (obj, out)
+    return out
+
+
 def scenario_to_toml(scenario: Scenario) -> str:
     """Every field of ``scenario`` as TOML that [`load_scenario()`][auvlab.params.load_scenario]
-    reads back."""
+    reads back.
+
+    Each section's text is remembered for that (immutable) section object, so the many
+    scenarios of a sweep, which share most of their sections, are written cheaply; the
+    text is the same as writing every field afresh."""
     lines = [f"name = {_toml_value(scenario.name)}"]
-
-    def table(prefix: str, obj: Any) -> None:
-        scalars, subs = [], []
-        for f in fields(obj):
-            v = getattr(obj, f.name)
-            (subs if dataclasses.is_dataclass(v) else scalars).append((f.name, v))
-        lines.append("")
-        lines.append(f"[{prefix}]")
-        for k, v in scalars:
-            if v is not None:
-                lines.append(f"{k} = {_toml_value(v)}")
-        for k, v in subs:
-            table(f"{prefix}.{k}", v)
-
-    for f in fields(scenario):
-        v = getattr(scenario, f.name)
-        if dataclasses.is_dataclass(v):
-            table(f.name, v)
+    for name in _field_names(scenario):
+        v = getattr(scenario, name)
+        if _is_section(v):
+            lines.extend(_toml_section(name, v))
     return "\n".join(lines) + "\n"

@@ -369,10 +369,15 @@ class KillAfter:
 
 def test_interrupted_10000_row_sweep_resumes_without_loss_or_duplicates(
         tmp_path: Path) -> None:
+    # The cases run through a cheap stand-in (fake_metrics): what is tested is the table
+    # machinery at 10,000 rows, not the closed loop. One uninterrupted run is the
+    # reference (its ids are the cases in order, checked against build_cases once).
     spec = spec_from_mapping({**SMALL, "sweep": {"design": "random", "samples": 5000,
                                                  "seed": 3}})
-    cases = build_cases(spec)
-    assert len(cases) == 10000
+    fresh = run_sweep(spec, tmp_path / "fresh", evaluate=fake_metrics, parquet=False)
+    assert fresh.computed == 10000
+    case_ids = [r["case_id"] for r in fresh.rows]
+    assert case_ids == [c.case_id for c in build_cases(spec)]
     out = tmp_path / "big"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(spec, out, evaluate=KillAfter(6001), parquet=False)
@@ -381,16 +386,14 @@ def test_interrupted_10000_row_sweep_resumes_without_loss_or_duplicates(
     assert len(saved) == 6000  # appended as they finished
     # a kill in the middle of writing a row leaves a torn last line
     with open(csv_path, "a") as fh:
-        fh.write(cases[6000].case_id + ",deadbeef,3")
+        fh.write(case_ids[6000] + ",deadbeef,3")
     counter = Counter()
     resumed = run_sweep(spec, out, evaluate=counter)
     assert (resumed.reused, resumed.computed) == (6000, 4000)
     assert len(counter.ids) == len(set(counter.ids)) == 4000
     ids = [r["case_id"] for r in read_rows(csv_path)]
-    assert ids == [c.case_id for c in cases]  # every case once, in case order
-    fresh = run_sweep(spec, tmp_path / "fresh", evaluate=fake_metrics, parquet=False)
+    assert ids == case_ids  # every case once, in case order
     assert csv_path.read_bytes() == (tmp_path / "fresh" / "sweep.csv").read_bytes()
-    assert fresh.computed == 10000
     timing = read_rows(out / "timing.csv")
     assert [r["case_id"] for r in timing] == ids
 

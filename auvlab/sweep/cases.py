@@ -71,9 +71,14 @@ def case_hash(scenario: Scenario, metrics: MetricSettings) -> str:
                     "metrics": metrics.to_dict()})
 
 
+#: The guidance section a setting's hash is taken with (one shared object, so its TOML
+#: text is written once, see auvlab.params.scenario_to_toml).
+_DEFAULT_GUIDANCE = GuidanceSettings()
+
+
 def setting_hash(scenario: Scenario, metrics: MetricSettings) -> str:
     """Id of a case's environment: its hash with the guidance section reset."""
-    return case_hash(scenario.with_changes(guidance=GuidanceSettings()), metrics)
+    return case_hash(scenario.with_changes(guidance=_DEFAULT_GUIDANCE), metrics)
 
 
 def _draw(axis: Axis, seed: int, sample: int) -> Any:
