@@ -213,6 +213,19 @@ class CoupledPlant:
             "X_uu", "Y_vv", "Z_ww", "M_qq", "N_rr", "Y_rr", "Z_qq", "M_ww", "N_vv",
             "Y_uv", "Y_ur", "Z_uw", "Z_uq", "M_uw", "M_uq", "N_uv", "N_ur",
             "Y_uudr", "Z_uuds", "M_uuds", "N_uudr")}
+        # plain floats for accelerations(), the hot path (4 calls per RK4 step): the same
+        # products as forces() evaluates, formed once (m z_g, z_g W and W - B are the
+        # first operations of their terms there, so the sums come out bit-identical)
+        c = self._c
+        self._fast = (
+            c["X_uu"], v.X_wq, v.X_qq, v.X_vr, v.X_rr, v.weight - v.buoyancy, m,
+            c["Y_vv"], c["Y_rr"], c["Y_uv"], c["Y_ur"], c["Y_uudr"], v.z_g,
+            c["Z_ww"], c["Z_qq"], c["Z_uw"], c["Z_uq"], c["Z_uuds"],
+            c["M_ww"], c["M_qq"], c["M_uw"], c["M_uq"], c["M_uuds"], v.z_g * v.weight,
+            m * v.z_g,
+            c["N_vv"], c["N_rr"], c["N_uv"], c["N_ur"], c["N_uudr"],
+        )
+        self._inv_flat = tuple(x for row in self._inv for x in row)
 
     def forces(
         self, u: float, v: float, w: float, q: float, r: float, theta: float,
@@ -244,13 +257,37 @@ class CoupledPlant:
         self, u: float, v: float, w: float, q: float, r: float, theta: float,
         X_tau: float, delta_s: float, delta_r: float,
     ) -> tuple[float, float, float, float, float]:
-        """nu_r' = M^-1 f."""
-        f = self.forces(u, v, w, q, r, theta, X_tau, delta_s, delta_r)
-        inv = self._inv
-        return tuple(  # type: ignore[return-value]
-            inv[i][0] * f[0] + inv[i][1] * f[1] + inv[i][2] * f[2] + inv[i][3] * f[3]
-            + inv[i][4] * f[4] for i in range(5)
-        )
+        """nu_r' = M^-1 f, f = [`forces()`][auvlab.vehicle.remus100.CoupledPlant.forces].
+
+        The forces are written out here once more with the constants pre-bound (this is
+        the simulator's hot path); every sum is evaluated in the same order as in
+        ``forces()``, so the result is bit-identical (tests/test_vehicle.py)."""
+        (X_uu, X_wq, X_qq, X_vr, X_rr, WB, m, Y_vv, Y_rr, Y_uv, Y_ur, Y_uudr, zg,
+         Z_ww, Z_qq, Z_uw, Z_uq, Z_uuds, M_ww, M_qq, M_uw, M_uq, M_uuds, zgW, mzg,
+         N_vv, N_rr, N_uv, N_ur, N_uudr) = self._fast
+        st, ct = math.sin(theta), math.cos(theta)
+        uu = u * u
+        au, av, aw, aq, ar = abs(u), abs(v), abs(w), abs(q), abs(r)
+        vr_wq = v * r - w * q
+        f0 = (X_uu * u * au + X_wq * w * q + X_qq * q * q + X_vr * v * r
+              + X_rr * r * r - WB * st + X_tau + m * vr_wq)
+        f1 = (Y_vv * v * av + Y_rr * r * ar + Y_uv * u * v
+              + Y_ur * u * r + Y_uudr * uu * delta_r - m * (u * r + zg * q * r))
+        f2 = (Z_ww * w * aw + Z_qq * q * aq + Z_uw * u * w
+              + Z_uq * u * q + Z_uuds * uu * delta_s + WB * ct
+              + m * (u * q + zg * q * q))
+        f3 = (M_ww * w * aw + M_qq * q * aq + M_uw * u * w
+              + M_uq * u * q + M_uuds * uu * delta_s - zgW * st
+              + mzg * vr_wq)
+        f4 = (N_vv * v * av + N_rr * r * ar + N_uv * u * v
+              + N_ur * u * r + N_uudr * uu * delta_r)
+        (a00, a01, a02, a03, a04, a10, a11, a12, a13, a14, a20, a21, a22, a23, a24,
+         a30, a31, a32, a33, a34, a40, a41, a42, a43, a44) = self._inv_flat
+        return (a00 * f0 + a01 * f1 + a02 * f2 + a03 * f3 + a04 * f4,
+                a10 * f0 + a11 * f1 + a12 * f2 + a13 * f3 + a14 * f4,
+                a20 * f0 + a21 * f1 + a22 * f2 + a23 * f3 + a24 * f4,
+                a30 * f0 + a31 * f1 + a32 * f2 + a33 * f3 + a34 * f4,
+                a40 * f0 + a41 * f1 + a42 * f2 + a43 * f3 + a44 * f4)
 
 
 def make_plant(vehicle: Remus100, settings: PlantSettings, u_rd: float,
