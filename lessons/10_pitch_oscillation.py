@@ -59,10 +59,11 @@ def run(scenario):
 # %% [markdown]
 # ## 1. The claim and the loop
 #
-# The theory page (section 6) reports that with the paper's gains, in still water, the
-# MPC run's stern plane $\delta_s$ oscillates by about 2.5° peak to peak with a period of
-# about 5 s after 60 s — far inside the fin limit of 20° — and calls it a limit cycle.
-# Four nonlinearities of the cascade could sustain such an oscillation:
+# With the paper's gains, in still water, the MPC run's stern plane $\delta_s$ still
+# oscillates after 60 s, by about 2.5° peak to peak with a period of about 5 s — far
+# inside the fin limit of 20°, while LOS holds it within 0.01°. Looked at in that one
+# window it could be a limit cycle (an earlier version of this package's theory page
+# called it one). Four nonlinearities of the cascade could sustain such an oscillation:
 #
 # 1. **fin saturation** $|\delta_s| \le 20°$ (the integrated fin state is clipped);
 # 2. **the switching term** of the pitch law (51),
@@ -153,8 +154,8 @@ _ = save(fig, "10_measured")
 # Read the print-out and the lower panel: the fin hits its limits for most of the first
 # 40 s; after that, the swing **shrinks at a steady rate** — a straight line on the log
 # scale — through the window from 60 s, where it passes the 2.5° of the theory page on
-# its way down. A limit cycle would keep a constant swing; this one does not. What the
-# theory page reports is one window of a decaying oscillation.
+# its way down. A limit cycle would keep a constant swing; this one does not. The 2.5°
+# is one window of a decaying oscillation.
 #
 # ## 3. Which nonlinearity? Remove one at a time
 #
@@ -502,8 +503,8 @@ print(f"a* = {a_star:.3f}: windows above it: {', '.join(above) or 'none'}")
 #
 # ## 6. What the fixes do
 #
-# The theory page lists settings that quench the oscillation: the nominal plant (18)
-# (no Munk moment or fin lift), $T_1 = 2$ s, $c_2 = 1$, $k_6 = 0.5$. For each, the
+# The theory page (section 6) lists settings that damp the oscillation: the nominal
+# plant (18) (no Munk moment or fin lift), $T_1 = 2$ s, $c_2 = 1$, $k_6 = 0.5$. For each, the
 # linearised pitch pair, the threshold $g^*$ of the describing-function argument, and the
 # measured swing from 60 s:
 
@@ -549,7 +550,7 @@ for name, change in fixes.items():
 #
 # * Measured first: with the paper's gains the still-water stern-plane oscillation after
 #   60 s is **not a limit cycle** — its swing shrinks by a steady factor every 10 s
-#   (section 2). The 2.5° peak to peak of the theory page is one window of it.
+#   (section 2). The 2.5° peak to peak after 60 s is one window of it.
 # * Removing the candidates one at a time: the gain switch at $\pi/12$ does nothing;
 #   removing fin saturation, the switching term $\varepsilon(s)\,\mathrm{sgn}(s)$ or the
 #   constraint (40) each makes the oscillation larger and lasting. None sustains it.

@@ -27,7 +27,6 @@ from typing import Any
 from auvlab.errors import ParameterError
 from auvlab.teaching import store as _store
 
-#: Mistakes that any checker may diagnose, with their tiered hints.
 COMMON_MISTAKES: dict[str, tuple[str, ...]] = {
     "none": ("Your answer is None: the function (or cell) must *return* its result, "
              "not print it.",),
@@ -48,6 +47,7 @@ COMMON_MISTAKES: dict[str, tuple[str, ...]] = {
             "negative number somewhere. Check the operating point where it happens.",),
     "pair": ("Return exactly the values asked for, as a tuple in the stated order.",),
 }
+"""Mistakes that any checker may diagnose, with their tiered hints."""
 
 
 @dataclass(frozen=True)
