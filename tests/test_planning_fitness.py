@@ -129,3 +129,24 @@ def test_swarm_is_evaluated_at_once_and_matches_one_by_one():
     np.testing.assert_allclose(batch.fitness.reshape(12), s.fitness)
     pos, kappa = sample_paths(swarm, 0.02)
     assert pos.shape == (12, 251, 3) and kappa.shape == (12, 251)
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical", "3d"])
+def test_swarm_fitness_is_evaluate_paths_fitness_bit_for_bit(plane: str) -> None:
+    """The optimiser's objective (contiguous x/y/z samples, no unused statistics) gives
+    exactly evaluate_paths(...).fitness, on swarms that hit hills and exceed c_max."""
+    from auvlab.planning.fitness import swarm_fitness
+    from auvlab.planning.planner import make_encoding
+    from auvlab.planning.settings import PlannerSettings
+
+    s = PlannerSettings(plane=plane)
+    enc = make_encoding(s)
+    rng = np.random.default_rng(5)
+    planar = plane == "horizontal"
+    for i in range(40):
+        x = enc.initial_positions(7 + i % 5, rng, s.init, s.init_spread * (1 + i % 4),
+                                  s.init_depth_spread * (1 + i % 3))
+        pts = enc.decode(x)
+        ref = evaluate_paths(pts, s.seabed, s.d_omega, s.c_max, s.clearance, planar=planar)
+        got = swarm_fitness(pts, s.seabed, s.d_omega, s.c_max, s.clearance, planar=planar)
+        assert np.array_equal(got.view(np.int64), ref.fitness.view(np.int64))

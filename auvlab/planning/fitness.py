@@ -28,7 +28,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auvlab.planning.seabed import Seabed
-from auvlab.planning.spline import curvature, sample_batch, sample_linear, spline_coefficients
+from auvlab.planning.spline import (
+    curvature,
+    sample_batch,
+    sample_linear,
+    sampling_matrices,
+    spline_coefficients,
+)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -98,3 +104,43 @@ def evaluate_paths(waypoints: ArrayLike, seabed: Seabed, d_omega: float = 0.02,
     """
     pos, kappa = sample_paths(waypoints, d_omega, planar=planar, reference=reference)
     return score_samples(pos, kappa, seabed, c_max, clearance)
+
+
+def _column(a: FloatArray, i: int) -> FloatArray:
+    return np.ascontiguousarray(a[..., i])
+
+
+def swarm_fitness(waypoints: ArrayLike, seabed: Seabed, d_omega: float = 0.02,
+                  c_max: float = 0.1, clearance: float = 0.0, *,
+                  planar: bool = False) -> FloatArray:
+    """Only F = L (1 + N1 + N2) of (14), for the optimiser, which asks for nothing else
+    thousands of times per plan: ``evaluate_paths(...).fitness``, bit for bit.
+
+    The samples are the same matrix products as
+    [`sample_linear()`][auvlab.planning.spline.sample_linear]; each coordinate is then
+    copied into its own contiguous array (x, y, z instead of (..., M, 3) rows), so every
+    later elementwise operation runs on contiguous memory, and the statistics that F does
+    not use (max curvature, min clearance) are not formed. Each sum keeps the order
+    numpy's reductions over a length-2 or length-3 last axis use, ``(a + b) + c``, and
+    the seabed is evaluated by the same [`Seabed.depth()`][auvlab.planning.seabed.Seabed.depth]
+    on the same values (tests/test_planning_fitness.py checks equality bit for bit).
+    """
+    p = np.asarray(waypoints, dtype=float)
+    pos, d1, d2 = (m @ p for m in sampling_matrices(p.shape[-2] - 1, d_omega, (0, 1, 2)))
+    px, py, pz = _column(pos, 0), _column(pos, 1), _column(pos, 2)
+    if planar:
+        a0, a1, b0, b1 = _column(d1, 0), _column(d1, 1), _column(d2, 0), _column(d2, 1)
+        cross = np.abs(a0 * b1 - a1 * b0)
+        speed = np.sqrt(a0 * a0 + a1 * a1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = cross / speed**3
+        kappa = np.where(speed > 0, k, np.inf)
+    else:
+        kappa = curvature(d1, d2)
+    dx, dy, dz = (np.diff(c, axis=-1) for c in (px, py, pz))
+    length = np.sum(np.sqrt(dx * dx + dy * dy + dz * dz), axis=-1)
+    water = seabed.depth(px, py) - pz
+    inside = (water < clearance) | (pz < 0.0)
+    n1 = np.count_nonzero(inside, axis=-1)
+    n2 = np.count_nonzero(kappa > c_max, axis=-1)
+    return length * (1.0 + n1 + n2)

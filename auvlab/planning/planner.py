@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from auvlab.errors import ParameterError
 from auvlab.planning.encoding import Encoding
-from auvlab.planning.fitness import evaluate_paths
+from auvlab.planning.fitness import evaluate_paths, swarm_fitness
 from auvlab.planning.pso import run_ipso, run_pso
 from auvlab.planning.settings import PlannerSettings
 
@@ -79,9 +79,9 @@ def make_objective(settings: PlannerSettings,
     planar = settings.plane == "horizontal"
 
     def objective(x: FloatArray) -> FloatArray:
-        scores = evaluate_paths(encoding.decode(x), settings.seabed, settings.d_omega,
-                                settings.c_max, settings.clearance, planar=planar)
-        return scores.fitness
+        # evaluate_paths(...).fitness, bit for bit, without the unused statistics
+        return swarm_fitness(encoding.decode(x), settings.seabed, settings.d_omega,
+                             settings.c_max, settings.clearance, planar=planar)
 
     return objective
 
