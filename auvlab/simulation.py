@@ -374,7 +374,10 @@ class ClosedLoop:
     def rk4_step(self, t: float, x: list[float], dt: float, theta_ed: float, psi_ed: float,
                  ) -> list[float]:
         """One classical Runge-Kutta step, then actuator clipping and the path-end clamp."""
-        f = self.rates
+        # The readable derivative is the Python reference: the lessons read it and patch
+        # its laws (lesson 10); the fast path is the C engine (--engine c). Do not
+        # integrate a second, fused copy of the loop here.
+        f = self.derivative
         half = 0.5 * dt  # the first product of "a + 0.5 * dt * b", formed once
         sixth = dt / 6.0
         k1 = f(t, x, theta_ed, psi_ed)

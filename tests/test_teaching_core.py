@@ -104,3 +104,14 @@ def test_match_sets_pairs_in_any_order():
     assert match_sets(np.array([1, 2, 3j]), np.array([3j, 1, 2])) == 0.0
     assert match_sets(np.array([1.0]), np.array([1.0, 2.0])) == float("inf")
     assert match_sets(np.array([1.1]), np.array([1.0])) == pytest.approx(0.05)
+
+
+def test_a_numpy_vector_counts_as_a_tuple_of_its_items():
+    from auvlab.teaching.answers import as_pair
+
+    got, bad = as_pair(np.array([1.5, 0.2]), "(omega_n, zeta)")
+    assert bad is None and got == (1.5, 0.2)
+    _, bad = as_pair(np.array([1.5, 0.2, 3.0]), "(omega_n, zeta)")
+    assert bad is not None and bad.mistake == "pair"
+    _, bad = as_pair(3.0, "(omega_n, zeta)")
+    assert bad is not None and bad.mistake == "pair"

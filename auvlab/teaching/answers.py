@@ -35,7 +35,7 @@ def as_array(value: Any, name: str, shape: tuple[int, ...] | None = None,
             return None, wrong(f"{name} is not numeric ({type(value).__name__}).",
                                "not_numeric")
     if shape is not None and arr.shape != shape:
-        return None, wrong(f"{name} has shape {arr.shape}, expected {shape}.", "shape")
+        return None, wrong(f"{name}: shape {arr.shape}, expected {shape}.", "shape")
     if not np.all(np.isfinite(arr)):
         return None, wrong(f"{name} contains NaN or inf.", "nan")
     return arr, None
@@ -67,6 +67,8 @@ def call(func: Any, name: str, *args: Any, **kwargs: Any) -> tuple[Any, Outcome 
 def as_pair(value: Any, what: str, n: int = 2) -> tuple[tuple[Any, ...] | None,
                                                         Outcome | None]:
     """The answer as a tuple of exactly ``n`` items (e.g. ``(A, B)``)."""
+    if isinstance(value, np.ndarray) and value.ndim >= 1:
+        value = list(value)  # a numpy vector of n numbers is n items too
     if not isinstance(value, tuple | list) or len(value) != n:
         got = f"{len(value)} items" if isinstance(value, tuple | list) else type(value).__name__
         return None, wrong(f"expected {what} ({n} items), got {got}.", "pair")

@@ -39,9 +39,9 @@ COMMON_MISTAKES: dict[str, tuple[str, ...]] = {
                "lesson's numbers."),
     "not_numeric": ("Return numbers (a float or a numpy array), not text or a list of "
                     "mixed types.",),
-    "shape": ("The array has the wrong shape. Write down the size of every block "
-              "before you build it: rows are equations or outputs, columns unknowns or "
-              "inputs.",
+    "shape": ("The answer has the wrong shape or the wrong number of values. Count what "
+              "the exercise asks for (how many poles, time constants, rows and columns) "
+              "and write down the size of every block before you build it.",
               "np.shape(x) on each intermediate result shows where the size goes wrong."),
     "nan": ("The result holds NaN or inf: a division by zero or a log/sqrt of a "
             "negative number somewhere. Check the operating point where it happens.",),
