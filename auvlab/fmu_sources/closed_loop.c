@@ -45,6 +45,17 @@
 #include "boxqp.h"
 #include "model_api.h"
 
+/* A part FMU (model_vars.h of auvlab.fmu.parts defines MODEL_PART_PLANT or
+ * MODEL_PART_CONTROLLER): the same functions, but the model API of the part
+ * (closed_loop_parts.h, included at the end) instead of the closed loop's; each part
+ * uses a subset of the functions below. */
+#if defined(MODEL_PART_PLANT) || defined(MODEL_PART_CONTROLLER)
+#define MODEL_PART 1
+#if defined(__GNUC__)
+#pragma GCC diagnostic ignored "-Wunused-function"
+#endif
+#endif
+
 #define PI 3.14159265358979323846
 #define N_STATE 18
 #define I_SIGMA 10
@@ -131,9 +142,11 @@ typedef struct {
     double xc[N_STATE];
 } CL;
 
+#if !defined(MODEL_PART)
 size_t model_state_size(void) { return sizeof(CL); }
 
 double model_internal_step(const ModelValues *v) { return v->r[R_run_T]; }
+#endif
 
 static double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
@@ -664,14 +677,46 @@ static double saturated_rate(double value, double rate, double low, double high)
 
 /* ---------------------------------------------------------------- derivative ------- */
 
-/* ClosedLoop.derivative; with `rec` non-NULL the signals are written to the outputs. */
-static void derivative(const CL *cl, ModelValues *v, double t, const double *x,
-                       double theta_ed, double psi_ed, double *dx, int rec)
+/* The plant half of the derivative: the REMUS 100 kinematics and accelerations (15)-(18)
+ * (coupled or nominal) in the waves, for the pose and velocities x[0..9] and the
+ * actuator states X_tau, delta_s, delta_r in x[12..14]. */
+static void plant_rates(const CL *cl, const ModelValues *v, double t, const double *x,
+                        double wave[3], double eta_dot[5], double acc[5])
+{
+    double xi = x[0], eta = x[1], zeta = x[2], theta = x[3], psi = x[4];
+    double u = x[5], vv = x[6], w = x[7], q = x[8], r = x[9];
+    double X_tau = x[12], delta_s = x[13], delta_r = x[14];
+    wave_velocity(cl, t, xi, eta, zeta, wave);
+    kinematics(theta, psi, u, vv, w, q, r, wave, eta_dot);
+    if (cl->coupled) {
+        coupled_accelerations(cl, v, u, vv, w, q, r, theta, X_tau, delta_s, delta_r, acc);
+    } else {
+        nominal_accelerations(&cl->plant_nom, u, vv, w, q, r, theta, X_tau, delta_s, delta_r,
+                              acc);
+    }
+}
+
+/* What the controller half computes besides its rates (the recorded signals). */
+typedef struct {
+    PathPoint target;
+    Errors e;
+    double u_F, d_hat_x;
+    LoopOutput surge, pitch, yaw;
+} ControlSignals;
+
+/* The controller half of the derivative: virtual target (26)-(30) and the ADSMC laws
+ * (44)-(55) on the measured pose and velocities x[0..9] and the measured accelerations
+ * acc[0] = u_dot, acc[3] = q_dot, acc[4] = r_dot (acc[1], acc[2] are not used), for the
+ * controller's states x[10..17] (sigma, d_xp, X_tau, delta_s, delta_r, d_hat_u, d_hat_q,
+ * d_hat_r). Writes their 8 rates to dc (if not NULL) and the signals to sg. */
+static void control_rates(const CL *cl, const ModelValues *v, const double *x,
+                          const double acc[5], double theta_ed, double psi_ed, double *dc,
+                          ControlSignals *sg)
 {
     const Nominal *model = &cl->model;
     double u_rd = v->r[R_run_u_rd], k_xp = G(k_xp);
     double xi = x[0], eta = x[1], zeta = x[2], theta = x[3], psi = x[4];
-    double u = x[5], vv = x[6], w = x[7], q = x[8], r = x[9];
+    double u = x[5], q = x[8], r = x[9];
     double sigma = x[10], d_xp = x[11], X_tau = x[12], delta_s = x[13], delta_r = x[14];
     double d_hat_u = x[15], d_hat_q = x[16], d_hat_r = x[17];
     PathPoint target = path_point(cl, sigma);
@@ -681,7 +726,7 @@ static void derivative(const CL *cl, ModelValues *v, double t, const double *x,
     double eps1 = switching_gain(e.x_e, G(k2), G(k3));
     double u_F = along + G(k1) * e.x_e + d_hat_x + eps1 * sgn(e.x_e);
     int at_end = sigma >= cl->n_seg;
-    double sigma_dot, d_xp_dot, q_F, r_F, wave[3], eta_dot[5], acc[5];
+    double sigma_dot, d_xp_dot, q_F, r_F;
     double lim, xlim, X_rate, ds_rate, dr_rate;
     LoopOutput surge, pitch, yaw;
     u_F = pymax(u_F, 0.0);
@@ -693,15 +738,6 @@ static void derivative(const CL *cl, ModelValues *v, double t, const double *x,
     q_F = target.dtheta_dsigma * sigma_dot;
     r_F = cos(target.theta_F) * target.dpsi_dsigma * sigma_dot;
 
-    wave_velocity(cl, t, xi, eta, zeta, wave);
-    kinematics(theta, psi, u, vv, w, q, r, wave, eta_dot);
-    if (cl->coupled) {
-        coupled_accelerations(cl, v, u, vv, w, q, r, theta, X_tau, delta_s, delta_r, acc);
-    } else {
-        nominal_accelerations(&cl->plant_nom, u, vv, w, q, r, theta, X_tau, delta_s, delta_r,
-                              acc);
-    }
-
     surge = surge_law(v, model, u, acc[0], X_tau, d_hat_u, u_rd);
     pitch = pitch_law(v, model, theta, e.theta_e, theta_ed, q, acc[3], q_F, delta_s, d_hat_q,
                       u, acc[0]);
@@ -712,24 +748,53 @@ static void derivative(const CL *cl, ModelValues *v, double t, const double *x,
     X_rate = saturated_rate(X_tau, surge.actuator_rate, 0.0, xlim);
     ds_rate = saturated_rate(delta_s, pitch.actuator_rate, -lim, lim);
     dr_rate = saturated_rate(delta_r, yaw.actuator_rate, -lim, lim);
+    sg->target = target;
+    sg->e = e;
+    sg->u_F = u_F;
+    sg->d_hat_x = d_hat_x;
+    sg->surge = surge;
+    sg->pitch = pitch;
+    sg->yaw = yaw;
+    if (dc != NULL) {
+        dc[0] = at_end ? 0.0 : sigma_dot;
+        dc[1] = d_xp_dot;
+        dc[2] = X_rate;
+        dc[3] = ds_rate;
+        dc[4] = dr_rate;
+        dc[5] = X_rate == surge.actuator_rate ? surge.estimate_rate : 0.0;
+        dc[6] = ds_rate == pitch.actuator_rate ? pitch.estimate_rate : 0.0;
+        dc[7] = dr_rate == yaw.actuator_rate ? yaw.estimate_rate : 0.0;
+    }
+}
 
+#if !defined(MODEL_PART)
+/* ClosedLoop.derivative = the plant half then the controller half on the plant's own
+ * accelerations (the monolithic loop: the laws see the accelerations of the current
+ * RK4 stage); with `rec` non-NULL the signals are written to the outputs. */
+static void derivative(const CL *cl, ModelValues *v, double t, const double *x,
+                       double theta_ed, double psi_ed, double *dx, int rec)
+{
+    double wave[3], eta_dot[5], acc[5];
+    ControlSignals sg;
+    plant_rates(cl, v, t, x, wave, eta_dot, acc);
+    control_rates(cl, v, x, acc, theta_ed, psi_ed, dx != NULL ? dx + 10 : NULL, &sg);
     if (rec) {
         double *o = v->r;
-        o[R_xi] = xi; o[R_eta] = eta; o[R_zeta] = zeta; o[R_theta] = theta; o[R_psi] = psi;
-        o[R_u_r] = u; o[R_v_r] = vv; o[R_w_r] = w; o[R_q] = q; o[R_r] = r;
-        o[R_x_e] = e.x_e; o[R_y_e] = e.y_e; o[R_z_e] = e.z_e;
-        o[R_theta_e] = e.theta_e; o[R_psi_e] = e.psi_e;
+        o[R_xi] = x[0]; o[R_eta] = x[1]; o[R_zeta] = x[2]; o[R_theta] = x[3]; o[R_psi] = x[4];
+        o[R_u_r] = x[5]; o[R_v_r] = x[6]; o[R_w_r] = x[7]; o[R_q] = x[8]; o[R_r] = x[9];
+        o[R_x_e] = sg.e.x_e; o[R_y_e] = sg.e.y_e; o[R_z_e] = sg.e.z_e;
+        o[R_theta_e] = sg.e.theta_e; o[R_psi_e] = sg.e.psi_e;
         o[R_theta_ed] = theta_ed; o[R_psi_ed] = psi_ed;
-        o[R_u_F] = u_F; o[R_sigma] = sigma;
-        o[R_xi_P] = target.position[0]; o[R_eta_P] = target.position[1];
-        o[R_zeta_P] = target.position[2];
-        o[R_theta_F] = target.theta_F; o[R_psi_F] = target.psi_F;
-        o[R_X_tau] = X_tau; o[R_n_p] = propeller_speed(v, X_tau);
-        o[R_delta_s] = delta_s; o[R_delta_r] = delta_r;
-        o[R_d_hat_x] = d_hat_x; o[R_d_hat_u] = d_hat_u; o[R_d_hat_q] = d_hat_q;
-        o[R_d_hat_r] = d_hat_r;
-        o[R_s1] = surge.s; o[R_s2] = pitch.s; o[R_s3] = yaw.s;
-        o[R_V_surge] = surge.V; o[R_V_pitch] = pitch.V; o[R_V_yaw] = yaw.V;
+        o[R_u_F] = sg.u_F; o[R_sigma] = x[10];
+        o[R_xi_P] = sg.target.position[0]; o[R_eta_P] = sg.target.position[1];
+        o[R_zeta_P] = sg.target.position[2];
+        o[R_theta_F] = sg.target.theta_F; o[R_psi_F] = sg.target.psi_F;
+        o[R_X_tau] = x[12]; o[R_n_p] = propeller_speed(v, x[12]);
+        o[R_delta_s] = x[13]; o[R_delta_r] = x[14];
+        o[R_d_hat_x] = sg.d_hat_x; o[R_d_hat_u] = x[15]; o[R_d_hat_q] = x[16];
+        o[R_d_hat_r] = x[17];
+        o[R_s1] = sg.surge.s; o[R_s2] = sg.pitch.s; o[R_s3] = sg.yaw.s;
+        o[R_V_surge] = sg.surge.V; o[R_V_pitch] = sg.pitch.V; o[R_V_yaw] = sg.yaw.V;
         o[R_u_w] = wave[0]; o[R_v_w] = wave[1]; o[R_w_w] = wave[2];
     }
     if (dx != NULL) {
@@ -738,14 +803,6 @@ static void derivative(const CL *cl, ModelValues *v, double t, const double *x,
             dx[i] = eta_dot[i];
             dx[5 + i] = acc[i];
         }
-        dx[10] = at_end ? 0.0 : sigma_dot;
-        dx[11] = d_xp_dot;
-        dx[12] = X_rate;
-        dx[13] = ds_rate;
-        dx[14] = dr_rate;
-        dx[15] = X_rate == surge.actuator_rate ? surge.estimate_rate : 0.0;
-        dx[16] = ds_rate == pitch.actuator_rate ? pitch.estimate_rate : 0.0;
-        dx[17] = dr_rate == yaw.actuator_rate ? yaw.estimate_rate : 0.0;
     }
 }
 
@@ -770,6 +827,8 @@ static void rk4_step(const CL *cl, ModelValues *v, double t, double *x, double d
     x[I_DR] = pymin(pymax(x[I_DR], -lim), lim);
     x[I_SIGMA] = pymin(x[I_SIGMA], (double)cl->n_seg);
 }
+
+#endif /* !MODEL_PART */
 
 /* ---------------------------------------------------------------- guidance --------- */
 
@@ -970,6 +1029,7 @@ static int all_finite(const double *x)
     return 1;
 }
 
+#if !defined(MODEL_PART)
 /* The row of the trajectory at t = k T; returns 1 if the run ends here (divergence). */
 static int record_row(CL *cl, ModelValues *v)
 {
@@ -987,6 +1047,8 @@ static int record_row(CL *cl, ModelValues *v)
     }
     return 0;
 }
+
+#endif /* !MODEL_PART */
 
 /* ---------------------------------------------------------------- validation ------- */
 
@@ -1082,9 +1144,12 @@ static int validate(const ModelValues *v, void *log)
 
 /* ---------------------------------------------------------------- API -------------- */
 
-int model_initialize(void *state, ModelValues *v, void *log)
+/* Everything ClosedLoop.__init__ and ClosedLoop.initial_state derive from the
+ * parameters (shared by the closed loop and both parts): validation, spline, models,
+ * inverse mass matrix, limits, waves, MPC factors and the initial state x(0) in cl->x.
+ * Returns 0, or -1 (logged) if the parameters are refused. */
+static int cl_setup(CL *cl, ModelValues *v, void *log)
 {
-    CL *cl = (CL *)state;
     const double *p = v->r;
     double u_rd, s, mass[5][5], n_rev, pose[3];
     PathPoint target;
@@ -1183,6 +1248,16 @@ int model_initialize(void *state, ModelValues *v, void *log)
         x0[8] = p[R_initial_pitch_rate]; x0[9] = p[R_initial_yaw_rate];
         x0[10] = s; x0[11] = -G(k_xp) * err.x_e; x0[12] = X0;
         memcpy(cl->x, x0, sizeof x0);
+    }
+    return 0;
+}
+
+#if !defined(MODEL_PART)
+int model_initialize(void *state, ModelValues *v, void *log)
+{
+    CL *cl = (CL *)state;
+    if (cl_setup(cl, v, log) != 0) {
+        return -1;
     }
     cl->k = 0;
     cl->end_k = cl->cur_k = -1; /* no look-ahead, no cursor yet */
@@ -1374,3 +1449,8 @@ int model_check_state(const void *state, const ModelValues *v)
     }
     return 0;
 }
+#endif /* !MODEL_PART */
+
+#if defined(MODEL_PART)
+#include "closed_loop_parts.h"
+#endif

@@ -363,6 +363,9 @@ FmuStatus fmu_set(FmuCore *c, const char *fn, ModelVarType type, const FmuValueR
 {
     const unsigned phases = FMU_M_INST | FMU_M_INIT | FMU_M_STEP;
     size_t k;
+#if defined(MODEL_FEEDTHROUGH)
+    int inputs_set = 0;
+#endif
     if (c != NULL && c->fl->set_checks_args_first) {
         if (!check_args(c, fn, nvr, nvalues, vr, values) || !fmu_allowed(c, fn, phases)) {
             return FMU_ERROR;
@@ -386,7 +389,21 @@ FmuStatus fmu_set(FmuCore *c, const char *fn, ModelVarType type, const FmuValueR
         if (vi->causality == MC_PARAMETER && c->s.phase != FMU_PH_STEP) {
             c->s.initialized = 0;
         }
+#if defined(MODEL_FEEDTHROUGH)
+        if (vi->causality == MC_INPUT) {
+            inputs_set = 1;
+        }
+#endif
     }
+#if defined(MODEL_FEEDTHROUGH)
+    /* outputs that depend directly on the inputs follow them (model_api.h) */
+    if (inputs_set && c->s.initialized && !c->s.finished) {
+        model_refresh_outputs(c->model, &c->s.v);
+        if (!outputs_finite(c, fn)) {
+            return FMU_ERROR; /* names the output; a finite input brings it back */
+        }
+    }
+#endif
     return FMU_OK;
 }
 

@@ -30,6 +30,8 @@
  *                                        (counters, flags, sizes in range, finite values)
  *                                        for the parameters in v; used on deserialised FMU
  *                                        states before they are accepted
+ *   void   model_refresh_outputs(st, v)  only with MODEL_FEEDTHROUGH: outputs for new
+ *                                        inputs at the current time (see below)
  *   int    model_do_step(st, v, t, log)  advance one internal step from time t and update
  *                                        the outputs in v; 0 = OK, MODEL_FINISHED = OK and
  *                                        the run is over after this step, MODEL_STOPPED =
@@ -143,6 +145,14 @@ double model_internal_step(const ModelValues *v);
 int model_do_step(void *state, ModelValues *v, double t, void *log);
 int model_advance(void *state, ModelValues *v, double t_to, double *t_reached, void *log);
 int model_check_state(const void *state, const ModelValues *v);
+
+/* Only for a core with outputs that depend directly on its inputs (model_vars.h defines
+ * MODEL_FEEDTHROUGH): recompute the outputs in v for the inputs now in v, at the core's
+ * current time, without advancing. The layer calls it after an input is set once the
+ * model is initialised, so that outputs read next reflect the new inputs. */
+#if defined(MODEL_FEEDTHROUGH)
+void model_refresh_outputs(void *state, ModelValues *v);
+#endif
 
 #if defined(AUVLAB_VISIBILITY_PUSHED)
 #pragma GCC visibility pop
