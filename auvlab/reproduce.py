@@ -25,8 +25,11 @@ included), and both statistics over both spans in results.json.
 from __future__ import annotations
 
 import math
+import os
+import platform
+import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -518,32 +521,88 @@ def results_json(r: Reproduction) -> dict[str, Any]:
 
 def write_outputs(r: Reproduction, out: str | Path, *, figures: bool = True) -> list[Path]:
     """Figures (PNG, unless ``figures=False``), trajectories (CSV), results.json and
-    results.md in ``out``."""
+    results.md in ``out``.
+
+    Where processes can be forked (Linux), the Fig. 4 and rudder figures are drawn in a
+    forked child while this process draws Fig. 3 and writes the tables, so on two cores
+    the figures cost about half their serial time; if the child fails, its figures are
+    drawn here. The files are the same either way."""
     out = Path(out)
-    written = []
+    written: list[Path] = []
+    child = None
     if figures:
-        written += write_figures(r, out)
+        child = _start_figure_child(r, out, _CHILD_FIGURES)
+        names = [n for n in FIGURES if child is None or n not in _CHILD_FIGURES]
+        written += _draw_figures(r, out, names)
     for case, tr in r.trajectories.items():
         written.append(tr.to_csv(out / "trajectories" / f"{case}.csv"))
     written.append(write_json(out / "results.json", results_json(r)))
     written.append(write_text(out / "results.md", markdown_report(r)))
+    if child is not None:
+        child.join()
+        if child.exitcode != 0:  # draw them here after all
+            _draw_figures(r, out, _CHILD_FIGURES)
+        written += [out / FIGURES[n][0] for n in _CHILD_FIGURES]
     return written
+
+
+#: zlib level of the PNGs (1: fastest; files about 10 % larger than the default 6).
+PNG_COMPRESSION = 1
+#: The figures of a reproduction: name -> (file, dpi).
+FIGURES: dict[str, tuple[str, int]] = {
+    "fig3": ("fig3_still_water.png", 80),
+    "fig4": ("fig4_waves.png", 80),
+    "rudder": ("rudder_statistics.png", 90),
+}
+_CHILD_FIGURES: tuple[str, ...] = ("fig4", "rudder")
+
+
+def _draw_figures(r: Reproduction, out: Path, names: Sequence[str]) -> list[Path]:
+    from auvlab.plotting import case_figure, rudder_bar_figure
+
+    path = NaturalCubicSpline(r.waypoints)
+    written = []
+    for name in names:
+        if name == "rudder":
+            fig = rudder_bar_figure({c: r.metrics[c] for c in PAPER_CASES},
+                                    "Rudder statistics over the window")
+        else:
+            water, title = (("still", "Still water (cf. Fig. 3)") if name == "fig3"
+                            else ("wave", "1 m wave (cf. Fig. 4)"))
+            cases = {c: r.trajectories[c] for c in
+                     (f"{water}_mpc", f"{water}_los1", f"{water}_los2")}
+            fig = case_figure(cases, path, title)
+        file, dpi = FIGURES[name]
+        written.append(save_figure(fig, out / file, dpi=dpi,
+                                   pil_kwargs={"compress_level": PNG_COMPRESSION}))
+    return written
+
+
+def _figure_child(r: Reproduction, out: Path, names: Sequence[str]) -> None:
+    try:
+        _draw_figures(r, out, names)
+    except BaseException:  # noqa: BLE001 - the parent redraws; a child never prints
+        sys.exit(1)
+    sys.exit(0)
+
+
+def _start_figure_child(r: Reproduction, out: Path, names: Sequence[str]) -> Any:
+    """A forked process drawing ``names`` (started), or None where fork is unavailable."""
+    if platform.system() != "Linux" or (os.cpu_count() or 1) < 2:
+        return None
+    import multiprocessing
+
+    try:
+        import auvlab.plotting  # noqa: F401 - imported once, before the fork
+
+        proc = multiprocessing.get_context("fork").Process(
+            target=_figure_child, args=(r, out, tuple(names)), daemon=True)
+        proc.start()
+    except (OSError, ValueError, RuntimeError):
+        return None
+    return proc
 
 
 def write_figures(r: Reproduction, out: str | Path) -> list[Path]:
     """The Fig. 3 / Fig. 4 figures and the rudder statistics (PNG) in ``out``."""
-    from auvlab.plotting import case_figure, rudder_bar_figure
-
-    out = Path(out)
-    path = NaturalCubicSpline(r.waypoints)
-    written = []
-    still = {c: r.trajectories[c] for c in ("still_mpc", "still_los1", "still_los2")}
-    wave = {c: r.trajectories[c] for c in ("wave_mpc", "wave_los1", "wave_los2")}
-    written.append(save_figure(case_figure(still, path, "Still water (cf. Fig. 3)"),
-                               out / "fig3_still_water.png", dpi=80))
-    written.append(save_figure(case_figure(wave, path, "1 m wave (cf. Fig. 4)"),
-                               out / "fig4_waves.png", dpi=80))
-    written.append(save_figure(rudder_bar_figure(
-        {c: r.metrics[c] for c in PAPER_CASES}, "Rudder statistics over the window"),
-        out / "rudder_statistics.png", dpi=90))
-    return written
+    return _draw_figures(r, Path(out), list(FIGURES))
