@@ -32,6 +32,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="closed loop: start values from this scenario TOML file")
     build.add_argument("--fmi", choices=("2.0", "3.0"), default="2.0",
                        help="FMI version (default: %(default)s; 3.0 from the same C core)")
+    build.add_argument("--part", choices=("closed-loop", "plant", "controller"),
+                       default="closed-loop",
+                       help="closed loop: which FMU -- the whole loop (default), the plant "
+                            "(vehicle + waves) or the controller (target, guidance, ADSMC)")
     build.add_argument("--validate", action="store_true",
                        help="also run fmpy's validate_fmu on the result")
     build.set_defaults(func=_build)
@@ -50,6 +54,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="FMI version of the FMU to co-simulate (default: %(default)s)")
     cosim.add_argument("--all-signals", action="store_true",
                        help="list every signal, not only the worst few per case")
+    cosim.add_argument("--parts", action="store_true",
+                       help="couple the plant and controller FMUs with a fixed-step master "
+                            "and print the coupling error per communication step H against "
+                            "the monolithic FMU and the Python reference")
+    cosim.add_argument("--scheme", choices=("jacobi", "gauss-seidel", "both"), default="both",
+                       help="--parts: coupling scheme (default: %(default)s)")
+    cosim.add_argument("--step", action="append", type=float, dest="steps", metavar="H",
+                       help="--parts: communication step H in s, a divisor or multiple of "
+                            "run.T (repeatable; default 0.01 0.02 0.05 0.1 0.2 0.5 1)")
+    cosim.add_argument("--duration", type=float,
+                       help="--parts: simulated time in s (default: the case's duration)")
     cosim.set_defaults(func=_cosim)
 
 
@@ -65,7 +80,15 @@ def _build(args: argparse.Namespace) -> int:
         sc = paper_scenario(args.case, base=base) if args.case else base
         spec = closed_loop_spec(sc)
     else:
+        sc = None
         spec = MODELS[args.model]()
+    if args.part != "closed-loop":
+        from auvlab.errors import ParameterError
+        from auvlab.fmu.parts import PARTS
+
+        if args.model != "closed_loop":
+            raise ParameterError("--part", args.part, "closed-loop for --model " + args.model)
+        spec = PARTS[args.part](sc)
     try:
         path = build_fmu(spec, args.out, fmi_version=args.fmi)
     except FMUBuildError as exc:
@@ -95,6 +118,12 @@ def _cosim(args: argparse.Namespace) -> int:
     for c in cases:
         if c not in PAPER_CASES:
             raise ParameterError("--case", c, "one of " + ", ".join(PAPER_CASES))
+    if args.parts:
+        return _cosim_parts(args, args.cases or ["wave_mpc"])
+    if args.steps is not None:
+        raise ParameterError("--step", args.steps[0], "only with --parts")
+    if args.duration is not None:
+        raise ParameterError("--duration", args.duration, "only with --parts")
     try:
         fmu = build_fmu(closed_loop_spec(), args.out, fmi_version=args.fmi)
     except FMUBuildError as exc:
@@ -121,3 +150,39 @@ def _cosim(args: argparse.Namespace) -> int:
         for f in r.files:
             print(f"  wrote {f}")
     return 0 if all_ok else 1
+
+
+def _cosim_parts(args: argparse.Namespace, cases: list[str]) -> int:
+    from auvlab.experiments import paper_scenario
+    from auvlab.fmu.build import FMUBuildError
+    from auvlab.fmu.master import (
+        SCHEMES,
+        build_parts,
+        check_options,
+        coupling_errors,
+        with_duration,
+    )
+
+    steps = args.steps or [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0]
+    schemes = list(SCHEMES) if args.scheme == "both" else [args.scheme]
+    for case in cases:
+        sc = paper_scenario(case)
+        if args.duration is not None:
+            sc = with_duration(sc, args.duration)
+        for scheme in schemes:
+            for h in steps:
+                check_options(scheme, h, sc.run.guidance_period, sc.run.duration)
+        try:
+            fmus = build_parts(sc, args.out, fmi_version=args.fmi)
+        except FMUBuildError as exc:
+            print(f"auvlab fmu cosim: {exc}")
+            return 1
+        print(f"{case}: plant {fmus.plant}, controller {fmus.controller}, "
+              f"monolithic {fmus.closed_loop}; {sc.run.duration:g} s")
+        rows = coupling_errors(fmus, sc, steps, schemes)
+        print(f"  {'scheme':13s} {'H (s)':>7s} {'pos vs FMU (m)':>15s} {'att vs FMU (rad)':>17s} "
+              f"{'pos vs Python (m)':>18s} {'samples':>8s}  end")
+        for r in rows:
+            print(f"  {r.scheme:13s} {r.step:7.4g} {r.position_fmu:15.3e} {r.attitude_fmu:17.3e} "
+                  f"{r.position_python:18.3e} {r.samples:8d}  {r.stop_reason}")
+    return 0

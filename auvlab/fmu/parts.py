@@ -2,37 +2,39 @@
 
 Both are built from the closed loop's C core ``closed_loop.c`` (its derivative is the plant
 half ``plant_rates`` then the controller half ``control_rates``); the part's model API is
-``closed_loop_parts.h``, selected by ``MODEL_PART_PLANT`` / ``MODEL_PART_CONTROLLER`` in the
-generated ``model_vars.h``. No equation is written twice.
+``closed_loop_parts.h``, selected by ``MODEL_PART_PLANT`` / ``MODEL_PART_CONTROLLER`` in
+the generated ``model_vars.h``. No equation is written twice.
 
 * **plant** ([`plant_spec()`][auvlab.fmu.parts.plant_spec]) -- the REMUS 100 kinematics and
-  dynamics (15)-(18), coupled or nominal, in the waves. Inputs [`PLANT_INPUTS`][auvlab.fmu.parts.PLANT_INPUTS]
-  (fin angles and thrust), outputs [`PLANT_OUTPUTS`][auvlab.fmu.parts.PLANT_OUTPUTS]: pose,
-  relative velocities and the accelerations u_dot, v_dot, w_dot, q_dot, r_dot, which the
-  ADSMC laws (44)-(55) consume. The accelerations depend directly on the inputs (direct
-  feedthrough): after an input is set they are recomputed for it.
-* **controller** ([`controller_spec()`][auvlab.fmu.parts.controller_spec]) -- virtual target
-  (26)-(30), guidance (LTV-MPC (31)-(43) or LOS) fired at k T, ADSMC (44)-(55) with the
-  actuator states. Inputs [`CONTROLLER_INPUTS`][auvlab.fmu.parts.CONTROLLER_INPUTS] (the
-  measured state), outputs the actuator commands [`ACTUATORS`][auvlab.fmu.parts.ACTUATORS]
-  (states: no direct feedthrough) and diagnostic signals.
+  dynamics (15)-(18), coupled or nominal, in the waves. Inputs
+  [`PLANT_INPUTS`][auvlab.fmu.parts.PLANT_INPUTS] (fin angles and thrust), outputs
+  [`PLANT_OUTPUTS`][auvlab.fmu.parts.PLANT_OUTPUTS]: pose, relative velocities and the
+  accelerations u_dot, v_dot, w_dot, q_dot, r_dot, which the ADSMC laws (44)-(55) consume.
+  The accelerations depend directly on the inputs (direct feedthrough): after an input is
+  set they are recomputed for it.
+* **controller** ([`controller_spec()`][auvlab.fmu.parts.controller_spec]) -- virtual
+  target (26)-(30), guidance (LTV-MPC (31)-(43) or LOS) fired at k T, ADSMC (44)-(55) with
+  the actuator states. Inputs [`CONTROLLER_INPUTS`][auvlab.fmu.parts.CONTROLLER_INPUTS]
+  (the measured state), outputs the actuator commands
+  [`ACTUATORS`][auvlab.fmu.parts.ACTUATORS] (states: no direct feedthrough) and diagnostic
+  signals.
 
 Both parts take the closed loop's whole parameter set (same names, start values and
-ranges), so one scenario's start values ([`auvlab.fmu.cosim.start_values`][auvlab.fmu.cosim.start_values])
-configure both; each part uses what it needs. The internal step of both is
-``run.T / run.substeps`` (RK4).
+ranges), so one scenario's start values
+([`auvlab.fmu.cosim.start_values`][auvlab.fmu.cosim.start_values]) configure both; each
+part uses what it needs. The internal step of both is ``run.T / run.substeps`` (RK4).
 """
 
 from __future__ import annotations
 
 import math
 
+from auvlab.errors import MIN_WAYPOINT_GAP
 from auvlab.fmu.closed_loop import (
     MIN_FIN_MOMENT,
     MIN_WATER_DEPTH,
     closed_loop_variables,
 )
-from auvlab.errors import MIN_WAYPOINT_GAP
 from auvlab.fmu.spec import ModelSpec, Variable
 from auvlab.params import Scenario
 from auvlab.trajectory import SIGNAL_INFO
