@@ -6,7 +6,7 @@
 # * how the paper joins waypoints with a *natural cubic spline*, one cubic per segment
 #   parameterised by $\omega \in [0, 1]$ (eqs. 1–4);
 # * how the knot slopes $D_k$ follow from the tridiagonal system (8) — you build and
-#   solve it yourself, and a checker compares it with `scipy.interpolate.CubicSpline`;
+#   solve it yourself, and a checker compares it with an independent spline;
 # * how the coefficients (4) of every segment follow from the waypoints and the slopes;
 # * why a curvature-continuous path matters for an underactuated vehicle, by comparing
 #   it with a path of straight lines joined by circular arcs.
@@ -26,7 +26,6 @@ from auvlab.planning.spline import (
     NaturalCubicSpline,
     curvature,
     sample_batch,
-    solve_tangents,
     spline_coefficients,
 )
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
@@ -83,9 +82,10 @@ print("N_s =", N_s, " xi =", xi)
 #
 # **Exercise 1.** Write `spline_tangents(xi)`: given the coordinates $\xi_0,\dots,\xi_{N_s}$
 # of the waypoints along one axis (a 1-D array), build the matrix and the right-hand side
-# of (8) and return the slopes $D_0,\dots,D_{N_s}$. The checker tries waypoint sets of
-# several sizes against scipy's natural spline. `hint("spline_tangents", 2)` gives more
-# help after a wrong answer.
+# of (8) and return the slopes $D_0,\dots,D_{N_s}$ (with numpy; the point is to build
+# the system, so a spline library that solves it for you does not count). The checker
+# tries waypoint sets of several sizes. `hint("spline_tangents", 2)` gives more help
+# after a wrong answer.
 
 # %%
 def spline_tangents(xi):
@@ -96,28 +96,7 @@ def spline_tangents(xi):
 print(check("spline_tangents", spline_tangents))
 
 # %% [markdown]
-# The library solves the same system with the Thomas algorithm (forward sweep, back
-# substitution: $O(N_s)$ operations instead of the $O(N_s^3)$ of a dense solve), for all
-# three axes and a whole swarm of waypoint sets at once:
-
-# %% [markdown]
-# ## 3. Compare with scipy
-#
-# With the knots at $t = 0, 1, \dots, N_s$ the global parameter $\sigma = k + \omega$ is
-# exactly scipy's abscissa, so `CubicSpline(..., bc_type="natural")` must give the same
-# curve, and its first derivative at the knots is our $D_k$. The library's slopes and
-# curve, against scipy's, for all three axes:
-
-# %%
-D_library = solve_tangents(waypoints)  # (N_s + 1, 3), Thomas algorithm
-sp = CubicSpline(np.arange(N_s + 1), waypoints, bc_type="natural")
-path = NaturalCubicSpline(waypoints)
-sigma = np.linspace(0.0, N_s, 501)
-print("max |D_library - D_scipy|  :", np.max(np.abs(D_library - sp(np.arange(N_s + 1), 1))))
-print("max |curve - scipy curve| (m):", np.max(np.abs(path.position(sigma) - sp(sigma))))
-
-# %% [markdown]
-# ## 4. The coefficients (4) — Exercise 2
+# ## 3. The coefficients (4) — Exercise 2
 #
 # Once the slopes are known, each segment's cubic is fixed by its value and slope at both
 # ends, eq. (2):
@@ -139,11 +118,24 @@ def segment_coefficients(xi, D):
 print(check("segment_coefficients", segment_coefficients))
 
 # %% [markdown]
-# The library keeps the coefficients of all axes in one array of shape $(N_s, 4, 3)$
-# (`spline_coefficients`); the path below is evaluated from it.
+# ## 4. From here on: the library, checked against scipy
+#
+# The rest of the lesson uses the package (`auvlab.planning.spline`), so it runs whatever
+# your answers. The library solves system (8) with the Thomas algorithm (forward sweep,
+# back substitution: $O(N_s)$ operations instead of the $O(N_s^3)$ of a dense solve), for
+# all three axes and a whole swarm of waypoint sets at once, and keeps the coefficients
+# of all axes in one array of shape $(N_s, 4, 3)$.
+#
+# With the knots at $t = 0, 1, \dots, N_s$ the global parameter $\sigma = k + \omega$ is
+# exactly scipy's abscissa, so `CubicSpline(..., bc_type="natural")` must give the same
+# curve. The library's curve against scipy's, for all three axes:
 
 # %%
+path = NaturalCubicSpline(waypoints)
 coef = spline_coefficients(waypoints)  # (N_s, 4, 3)
+sp = CubicSpline(np.arange(N_s + 1), waypoints, bc_type="natural")
+sigma = np.linspace(0.0, N_s, 501)
+print("max |curve - scipy curve| (m):", np.max(np.abs(path.position(sigma) - sp(sigma))))
 print("coefficient array:", coef.shape, "| path length", round(path.length(), 2), "m")
 
 # %% [markdown]
@@ -238,7 +230,7 @@ print(f"spline: largest change between neighbouring samples "
 #   tridiagonal system (8), $D_{k-1} + 4D_k + D_{k+1} = 3(\xi_{k+1}-\xi_{k-1})$ inside and
 #   the natural rows $2, 1$ and $1, 2$ at the ends.
 # * Your hand-built system (Exercise 1), the library's Thomas algorithm and scipy's
-#   natural spline give the same slopes; the coefficients (4) (Exercise 2) follow from
+#   natural spline give the same curve; the coefficients (4) (Exercise 2) follow from
 #   the end conditions (2)-(3) of each segment.
 # * The spline passes through every waypoint with continuous curvature; a line-and-arc
 #   path jumps between $0$ and $1/R$ at every junction, which an underactuated vehicle

@@ -74,3 +74,39 @@ def test_coefficients_right_and_wrong():
     })
     assert keys == {"reversed": "column_order", "b = D_k+1": "start", "d sign": "endpoint",
                     "end slope": "end_slope", "shape": "shape"}
+
+
+def test_library_answers_are_recognised():
+    """The package's own functions (and scipy's spline, the checker's reference) are not
+    accepted as the learner's answer, however they are wrapped."""
+    import functools
+
+    import auvlab.planning.spline as spline
+    from auvlab.planning.spline import solve_tangents, spline_coefficients
+
+    def via_module(xi):
+        return spline.solve_tangents(xi)
+
+    def helper(xi):
+        return CubicSpline(np.arange(xi.size), xi, bc_type="natural")(np.arange(xi.size), 1)
+
+    def via_helper(xi):
+        return helper(xi)
+
+    for answer in (solve_tangents, functools.partial(solve_tangents), via_module,
+                   via_helper, lambda xi: solve_tangents(xi)):
+        r = check("spline_tangents", answer)
+        assert not r.passed and r.mistake == "library", str(r)
+        assert "library" in r.hint
+    r = check("segment_coefficients", lambda xi, D: spline_coefficients(xi))
+    assert r.mistake == "library"
+    r = check("segment_coefficients",
+              lambda xi, D: CubicSpline(np.arange(xi.size), xi, bc_type="natural").c[::-1].T)
+    assert r.mistake == "library"
+    # a hand-written answer with a helper of its own is not flagged
+    assert check("spline_tangents", lambda xi: _system(xi))
+
+
+def test_tangent_hints_do_not_state_the_system():
+    tiers = get_exercise("spline_tangents").hints
+    assert not any("3 (xi[k+1] - xi[k-1])" in t for t in tiers)

@@ -10,12 +10,16 @@
 
 from __future__ import annotations
 
+import dis
+import functools
+import types
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
+from auvlab.planning.spline import solve_tangents, spline_coefficients
 from auvlab.teaching.answers import as_array, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
@@ -51,6 +55,113 @@ def _scipy_slopes(xi: FloatArray) -> FloatArray:
     return CubicSpline(np.arange(xi.size), xi, bc_type="natural")(np.arange(xi.size), 1)
 
 
+def _unwrap(func: Any) -> Any:
+    """The function behind partials, bound methods and ``functools.wraps`` wrappers."""
+    seen: set[int] = set()
+    while id(func) not in seen:
+        seen.add(id(func))
+        if isinstance(func, functools.partial):
+            func = func.func
+        elif isinstance(func, types.MethodType):
+            func = func.__func__
+        elif getattr(func, "__wrapped__", None) is not None:
+            func = func.__wrapped__
+        else:
+            break
+    return func
+
+
+def _label(obj: Any) -> str:
+    return getattr(obj, "__qualname__", None) or getattr(obj, "__name__", None) or repr(obj)
+
+
+def uses_library(answer: Any, *library: Any, depth: int = 3) -> str | None:
+    """The name of the library object ``answer`` is, or calls, if it is one of ``library``.
+
+    An exercise asks the learner to *write* a step the package already implements; this
+    recognises an answer that hands the work back to the package: the library function
+    itself (also behind ``functools.partial``, a bound method or ``__wrapped__``), a
+    function with the same ``__code__``, or a function (or lambda, or helper it calls, up
+    to ``depth`` levels) whose code loads one of ``library`` as a global, a closure
+    variable or an attribute of that name (``spline.solve_tangents``). Returns None for an
+    answer written by hand.
+    """
+    targets = [_unwrap(obj) for obj in library]
+    by_name = {getattr(t, "__name__", None): t for t in targets}
+    by_name.pop(None, None)
+
+    def hit(value: Any) -> str | None:
+        value = _unwrap(value)
+        for t in targets:
+            if value is t:
+                return _label(t)
+            code = getattr(t, "__code__", None)
+            if code is not None and getattr(value, "__code__", None) is code:
+                return _label(t)
+        return None
+
+    first = hit(answer)
+    if first:
+        return first
+    seen: set[int] = set()
+
+    def scan(func: Any, level: int) -> str | None:
+        func = _unwrap(func)
+        code = getattr(func, "__code__", None)
+        if code is None or id(func) in seen or level > depth:
+            return None
+        seen.add(id(func))
+        glob = getattr(func, "__globals__", {}) or {}
+        for cell in getattr(func, "__closure__", None) or ():
+            try:
+                content = cell.cell_contents
+            except ValueError:
+                continue
+            found = hit(content) or (scan(content, level + 1)
+                                     if isinstance(content, types.FunctionType) else None)
+            if found:
+                return found
+        stack = [code]
+        while stack:
+            c = stack.pop()
+            for ins in dis.get_instructions(c):
+                if ins.opname in ("LOAD_GLOBAL", "LOAD_NAME"):
+                    value = glob.get(ins.argval)
+                    found = hit(value)
+                    if found:
+                        return found
+                    if isinstance(value, types.FunctionType) and value is not func:
+                        found = scan(value, level + 1)
+                        if found:
+                            return found
+                elif ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and ins.argval in by_name:
+                    return _label(by_name[ins.argval])
+            stack.extend(k for k in c.co_consts if isinstance(k, types.CodeType))
+        return None
+
+    return scan(answer, 0)
+
+
+def library_mistake(answer: Any, exercise_name: str, *library: Any) -> Outcome | None:
+    """``wrong(..., "library")`` when ``answer`` is, or calls, one of ``library``."""
+    used = uses_library(answer, *library)
+    if used is None:
+        return None
+    return wrong(f"your {exercise_name} uses {used}, the package's own implementation of "
+                 "this step: it would pass without you writing it.", "library")
+
+
+def library_hints(what: str) -> tuple[str, ...]:
+    """Tiered hints for the ``library`` mistake of an exercise that asks for ``what``."""
+    return (
+        "That is the library's implementation (or a call to it) -- the exercise is to "
+        f"write {what} yourself, from the equations of the lesson.",
+        "Start again from the skeleton; numpy (and python-control or cvxpy where the "
+        "exercise names them) are fine, the package function that already computes the "
+        "answer is not. hint(name, 1) after your next attempt guides you from there.",
+    )
+
+
 def _close(a: FloatArray, b: FloatArray) -> bool:
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-7, atol=1e-8))
 
@@ -63,10 +174,13 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
         "rows come from (6), the first and last from the natural end conditions (7).",
         "Fill a zero matrix row by row: row 0 and row N_s have two non-zeros, every inner "
         "row k has three, at columns k - 1, k, k + 1. Then np.linalg.solve.",
-        "Inner row k: entries 1, 4, 1 and right-hand side 3 (xi[k+1] - xi[k-1]). End rows: "
-        "the diagonal entry is 2, not 4, and the right-hand side uses the two end waypoints.",
+        "Recipe: n = len(xi); M = np.zeros((n, n)), b = np.zeros(n); for k = 1 .. n-2 copy "
+        "the three coefficients of (6) into M[k, k-1:k+2] and its right-hand side into "
+        "b[k]; fill row 0 and row n-1 from the two equations (7); D = np.linalg.solve(M, b). "
+        "Test it on three waypoints (0, 1, 0) by hand.",
     ),
     mistakes={
+        "library": library_hints("the tangent system (8) and its solution"),
         "size": (
             "D needs one slope per waypoint -- N_s + 1 values, the end knots included: the "
             "ends have slopes too, fixed by the natural end conditions (7).",
@@ -109,6 +223,10 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
     },
 )
 def _check_tangents(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "spline_tangents", solve_tangents, CubicSpline,
+                          _scipy_slopes, _tangent_system)
+    if lib:
+        return lib
     variants = {
         "not_natural": lambda xi: _tangent_system(xi, end_diag=4.0),
         "rhs_neighbours": lambda xi: _tangent_system(xi, rhs="neighbours"),
@@ -162,6 +280,7 @@ def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
         "conditions at omega = 1 (eq. 3).",
     ),
     mistakes={
+        "library": library_hints("the coefficients (4) of each segment"),
         "column_order": (
             "Your columns are in the reverse order: the lesson's convention is the constant "
             "coefficient a_k first (np.polyval and scipy store the highest power first).",
@@ -189,6 +308,10 @@ def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
     },
 )
 def _check_coefficients(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "segment_coefficients", spline_coefficients, CubicSpline,
+                          _hermite_coefficients)
+    if lib:
+        return lib
     for xi in _CASES:
         D = _scipy_slopes(xi)
         n_s = xi.size - 1
