@@ -42,7 +42,6 @@ from auvlab.params import Scenario
 from auvlab.planning.spline import NaturalCubicSpline
 from auvlab.trajectory import SIGNALS, Trajectory
 from auvlab.vehicle.remus100 import (
-    MIN_FIN_SPEED,
     NominalModel,
     kinematics,
     make_plant,
@@ -102,7 +101,6 @@ class ClosedLoop:
         v = scenario.vehicle
         self.fin_limit = v.fin_limit
         self.thrust_limit = v.max_thrust
-        self._rates_setup()
 
     # ------------------------------------------------------------------ initial state
     def initial_state(self) -> list[float]:
@@ -195,181 +193,6 @@ class ClosedLoop:
         return [*eta_dot, u_dot, v_dot, w_dot, q_dot, r_dot,
                 0.0 if at_end else sigma_dot, d_xp_dot, X_rate, ds_rate, dr_rate,
                 du_rate, dq_rate, dr_est_rate]
-
-    # ------------------------------------------------------------------ fast path
-    def _rates_setup(self) -> None:
-        """Constants of [`rates()`][auvlab.simulation.ClosedLoop.rates], bound once."""
-        sc, m = self.scenario, self.model
-        g = sc.gains
-        self._gain_values = (
-            g.k_xp, g.k1, g.k2, g.k3, g.c1, g.k4, g.k5, g.c2, g.k6, g.k7, g.k8,
-            g.c3, g.k9, g.k10, g.k11)
-        self._model_values = (
-            m.X_u, m.X_uu, m.surge_mass, m.F_X, 2.0 * m.X_uu,
-            m.M_q, m.M_qq, m.pitch_inertia, m.F_M, 2.0 * m.M_qq, m.z_g_weight, m.M_uuds,
-            m.N_r, m.N_rr, m.yaw_inertia, m.F_N, 2.0 * m.N_rr, m.N_uudr)
-        self._coef = self.path._coef_list  # noqa: SLF001 - the spline's plain-float copy
-        self._u_rd = sc.run.u_rd
-
-    def rates(self, t: float, x: list[float], theta_ed: float, psi_ed: float,
-              ) -> list[float]:
-        """x' = [`derivative()`][auvlab.simulation.ClosedLoop.derivative]
-        without ``record``, in one function.
-
-        The same equations -- path point (1)-(8), errors (20), observer (26), target
-        speed (29), update (30), frame rates (25), waves and kinematics (15), plant
-        accelerations, ADSMC (44)-(55), anti-windup -- with every constant bound once
-        and no intermediate objects, because the integrator calls this four times per
-        RK4 step. Every expression is evaluated with the same operations in the same
-        order as the readable functions it stands for
-        ([`NaturalCubicSpline.point()`][auvlab.planning.spline.NaturalCubicSpline.point],
-        [`frenet_errors()`][auvlab.guidance.frenet.frenet_errors],
-        [`target_speed()`][auvlab.guidance.virtual_target.target_speed],
-        [`surge_law()`][auvlab.controllers.adsmc.surge_law], ...), so the two paths give
-        bit-identical numbers (tests/test_simulation.py checks it).
-        """
-        sin, cos, exp, sqrt, atan2 = math.sin, math.cos, math.exp, math.sqrt, math.atan2
-        (xi, eta, zeta, theta, psi, u, v, w, q, r, sigma, d_xp,
-         X_tau, delta_s, delta_r, d_hat_u, d_hat_q, d_hat_r) = x
-        (k_xp, k1, k2, k3, c1, k4, k5, c2, k6, k7, k8, c3, k9, k10, k11) = self._gain_values
-        (X_u, X_uu, surge_mass, FX, X_uu2, M_q, M_qq, pitch_inertia, FM, M_qq2, zgw,
-         M_uuds, N_r, N_rr, yaw_inertia, FN, N_rr2, N_uudr) = self._model_values
-
-        # path point at sigma (NaturalCubicSpline.point, spline._geometry)
-        n_seg = self.path.n_segments
-        k = int(math.floor(sigma))
-        k = 0 if k < 0 else (n_seg - 1 if k > n_seg - 1 else k)
-        om = sigma - k
-        ca, cb, cc, cd = self._coef[k]
-        om2 = om * om
-        px = ca[0] + cb[0] * om + cc[0] * om2 + cd[0] * om2 * om
-        py = ca[1] + cb[1] * om + cc[1] * om2 + cd[1] * om2 * om
-        pz = ca[2] + cb[2] * om + cc[2] * om2 + cd[2] * om2 * om
-        x1 = cb[0] + 2.0 * cc[0] * om + 3.0 * cd[0] * om2
-        y1 = cb[1] + 2.0 * cc[1] * om + 3.0 * cd[1] * om2
-        z1 = cb[2] + 2.0 * cc[2] * om + 3.0 * cd[2] * om2
-        x2 = 2.0 * cc[0] + 6.0 * cd[0] * om
-        y2 = 2.0 * cc[1] + 6.0 * cd[1] * om
-        z2 = 2.0 * cc[2] + 6.0 * cd[2] * om
-        h2 = x1 * x1 + y1 * y1
-        h = sqrt(h2)
-        speed = sqrt(h2 + z1 * z1)
-        psi_F = atan2(y1, x1)
-        theta_F = atan2(-z1, h)
-        dpsi = (x1 * y2 - y1 * x2) / h2 if h2 > 0.0 else 0.0
-        dh = (x1 * x2 + y1 * y2) / h if h > 0.0 else 0.0
-        dtheta = (h * (-z2) - (-z1) * dh) / (speed * speed) if speed > 0.0 else 0.0
-
-        # errors (20) (frenet.frenet_errors, wrap_angle)
-        dx, dy, dz = xi - px, eta - py, zeta - pz
-        ctF, stF = cos(theta_F), sin(theta_F)
-        cpF, spF = cos(psi_F), sin(psi_F)
-        x_e = cpF * ctF * dx + spF * ctF * dy - stF * dz
-        theta_e = theta - theta_F
-        wr = math.fmod(psi - psi_F + math.pi, 2.0 * math.pi)
-        if wr <= 0.0:
-            wr += 2.0 * math.pi
-        psi_e = ctF * (wr - math.pi)
-
-        # observer (26), target speed (29), update (30), frame rates (25)
-        along = u * cos(psi_e) * cos(theta_e)
-        d_hat_x = d_xp + k_xp * x_e
-        sg = 1.0 if x_e > 0.0 else (-1.0 if x_e < 0.0 else 0.0)
-        u_F = along + k1 * x_e + d_hat_x + k2 * (1.0 - exp(-k3 * abs(x_e))) * sg
-        if u_F < 0.0:  # max(u_F, 0.0)
-            u_F = 0.0
-        at_end = sigma >= n_seg
-        if at_end:
-            u_F = 0.0
-        sigma_dot = u_F / speed
-        d_xp_dot = -k_xp * d_xp - k_xp * (along - u_F + k_xp * x_e)
-        q_F = dtheta * sigma_dot
-        r_F = cos(theta_F) * dpsi * sigma_dot
-
-        # waves and kinematics (15) (remus100.kinematics), plant accelerations
-        wave = self.waves.velocity(t, xi, eta, zeta)
-        ct, st = cos(theta), sin(theta)
-        cp, sp = cos(psi), sin(psi)
-        xi_dot = cp * ct * u - sp * v + cp * st * w + wave[0]
-        eta_dot = sp * ct * u + cp * v + sp * st * w + wave[1]
-        zeta_dot = -st * u + ct * w + wave[2]
-        u_dot, v_dot, w_dot, q_dot, r_dot = self.plant.accelerations(
-            u, v, w, q, r, theta, X_tau, delta_s, delta_r)
-        au = abs(u)
-        fs = au if not (au < MIN_FIN_SPEED) else MIN_FIN_SPEED  # max(|u|, floor)
-        rate_factor = 2.0 * u if au > MIN_FIN_SPEED else 0.0
-
-        # surge (44)-(46) (adsmc.surge_law)
-        ut = u - self._u_rd
-        s1 = c1 * ut + u_dot
-        Fu_u = (X_u + X_uu * au) / surge_mass * u
-        dFu_u = (X_u + X_uu2 * au) * FX * u_dot
-        sg = 1.0 if s1 > 0.0 else (-1.0 if s1 < 0.0 else 0.0)
-        surge_rate = (-c1 * (Fu_u + FX * X_tau + d_hat_u) - dFu_u - ut - k5 * s1
-                      - k2 * (1.0 - exp(-k3 * abs(s1))) * sg) / FX
-        surge_est = k4 * c1 * s1
-
-        # pitch (48)-(51) (adsmc.pitch_law)
-        tt = theta_e - theta_ed
-        tt_dot = q - q_F
-        q_d_dot = -k6 * tt_dot
-        q_d_ddot = -k6 * q_dot
-        qt = q - (q_F - k6 * tt)
-        s2 = c2 * qt + (q_dot - q_d_dot) + tt
-        M_HS = -zgw * sin(theta)
-        M_HS_dot = -zgw * cos(theta) * q
-        kd = M_uuds * fs * fs
-        kd_dot = M_uuds * rate_factor * u_dot
-        aq = abs(q)
-        Fq_q = (M_q + M_qq * aq) / pitch_inertia * q
-        dFq_q = (M_q + M_qq2 * aq) * FM * q_dot
-        sg = 1.0 if s2 > 0.0 else (-1.0 if s2 < 0.0 else 0.0)
-        model_acc = Fq_q + FM * M_HS + FM * kd * delta_s
-        pitch_rate = (-c2 * (model_acc + d_hat_q - q_d_dot) - dFq_q - FM * M_HS_dot
-                      - FM * kd_dot * delta_s + q_d_ddot - tt_dot - qt - k8 * s2
-                      - k2 * (1.0 - exp(-k3 * abs(s2))) * sg) / (FM * kd)
-        pitch_est = k7 * c2 * s2
-
-        # yaw (52)-(55) (adsmc.yaw_law)
-        a = q_F * math.tan(theta_F)
-        b = cos(theta_F)
-        pt = psi_e - psi_ed
-        psi_e_dot = -a * psi_e + b * r / ct - r_F
-        psi_e_ddot = -a * psi_e_dot + b * (r_dot * ct + r * st * q) / (ct * ct)
-        gg = a * psi_e + r_F - k9 * pt
-        g_dot = (a - k9) * psi_e_dot
-        g_ddot = (a - k9) * psi_e_ddot
-        r_d = gg * ct / b
-        r_d_dot = (g_dot * ct - gg * st * q) / b
-        r_d_ddot = (g_ddot * ct - 2.0 * g_dot * st * q - gg * ct * q * q - gg * st * q_dot) / b
-        k_r = pt * b / ct
-        k_r_dot = b * (psi_e_dot * ct + pt * st * q) / (ct * ct)
-        rt = r - r_d
-        s3 = c3 * rt + (r_dot - r_d_dot) + k_r
-        kd = N_uudr * fs * fs
-        kd_dot = N_uudr * rate_factor * u_dot
-        Fr_r = (N_r + N_rr * abs(r)) / yaw_inertia * r
-        dFr_r = (N_r + N_rr2 * abs(r)) * FN * r_dot
-        sg = 1.0 if s3 > 0.0 else (-1.0 if s3 < 0.0 else 0.0)
-        model_acc = Fr_r + FN * kd * delta_r
-        yaw_rate = (-c3 * (model_acc + d_hat_r - r_d_dot) - dFr_r - FN * kd_dot * delta_r
-                    + r_d_ddot - k_r_dot - rt - k11 * s3
-                    - k2 * (1.0 - exp(-k3 * abs(s3))) * sg) / (FN * kd)
-        yaw_est = k10 * c3 * s3
-
-        # anti-windup (adsmc.saturated_rate), adaptation frozen at a limit
-        lim, xlim = self.fin_limit, self.thrust_limit
-        X_rate = 0.0 if ((X_tau >= xlim and surge_rate > 0.0)
-                         or (X_tau <= 0.0 and surge_rate < 0.0)) else surge_rate
-        ds_rate = 0.0 if ((delta_s >= lim and pitch_rate > 0.0)
-                          or (delta_s <= -lim and pitch_rate < 0.0)) else pitch_rate
-        dr_rate = 0.0 if ((delta_r >= lim and yaw_rate > 0.0)
-                          or (delta_r <= -lim and yaw_rate < 0.0)) else yaw_rate
-        return [xi_dot, eta_dot, zeta_dot, q, r / ct, u_dot, v_dot, w_dot, q_dot, r_dot,
-                0.0 if at_end else sigma_dot, d_xp_dot, X_rate, ds_rate, dr_rate,
-                surge_est if X_rate == surge_rate else 0.0,
-                pitch_est if ds_rate == pitch_rate else 0.0,
-                yaw_est if dr_rate == yaw_rate else 0.0]
 
     def rk4_step(self, t: float, x: list[float], dt: float, theta_ed: float, psi_ed: float,
                  ) -> list[float]:

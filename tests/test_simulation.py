@@ -143,35 +143,3 @@ def test_a_malformed_csv_cell_is_named_by_row_and_column(tmp_path):
     f.write_text("t,y_e\n0.0\n")
     with pytest.raises(ParameterError, match="2 cells"):
         Trajectory.from_csv(f)
-
-
-@pytest.mark.parametrize("changes", [
-    {},
-    {"waves": {"kind": "regular", "water_depth": 20.0}},
-    {"waves": {"kind": "irregular", "components": 12}, "plant": {"hydro_scale": 1.2}},
-    {"plant": {"model": "nominal", "hydro_scale": 0.8}},
-])
-def test_fast_rates_are_bit_identical_to_the_readable_derivative(changes):
-    """ClosedLoop.rates (the integrator's fused path) == ClosedLoop.derivative, bit for
-    bit, on random states: near the path, at the path end, at actuator limits, slow."""
-    loop = ClosedLoop(Scenario().with_changes(**changes))
-    rng = np.random.default_rng(11)
-    x0 = np.array(loop.initial_state())
-    scale = np.array([3, 3, 1, 0.2, 0.5, 0.3, 0.1, 0.1, 0.1, 0.1, 2.0, 0.2, 5, 0.2, 0.2,
-                      0.1, 0.1, 0.1])
-    lim = loop.fin_limit
-    for i in range(300):
-        x = x0 + scale * rng.standard_normal(18)
-        x[10] = abs(x[10]) % (loop.path.n_segments + 0.5)
-        if i % 5 == 0:
-            x[10] = float(loop.path.n_segments)  # target at the end
-        if i % 7 == 0:
-            x[12], x[13], x[14] = loop.thrust_limit, lim, -lim  # at the limits
-        if i % 11 == 0:
-            x[5] = 0.1 * rng.standard_normal()  # below the fin-speed floor
-        x = [float(v) for v in x]
-        t = float(rng.uniform(0.0, 100.0))
-        cmd = (float(rng.normal(0, 0.2)), float(rng.normal(0, 0.2)))
-        fast = loop.rates(t, x, *cmd)
-        ref = loop.derivative(t, x, *cmd)
-        assert np.array_equal(np.array(fast).view(np.int64), np.array(ref).view(np.int64))
