@@ -59,9 +59,10 @@ def run(scenario):
 # %% [markdown]
 # ## 1. The claim and the loop
 #
-# With the paper's gains, in still water, the MPC run's stern plane $\delta_s$ still
-# oscillates after 60 s, by about 2.5° peak to peak with a period of about 5 s — far
-# inside the fin limit of 20°, while LOS holds it within 0.01°. Looked at in that one
+# The claim (the theory page, section 6): with the paper's gains, in still water, the MPC
+# run's stern plane $\delta_s$ still oscillates after 60 s, by about 2.5° peak to peak
+# with a period of about 5 s — far inside the fin limit of 20°, while LOS holds it within
+# 0.01°. Section 2 measures both numbers again. Looked at in that one
 # window it could be a limit cycle (an earlier version of this package's theory page
 # called it one). Four nonlinearities of the cascade could sustain such an oscillation:
 #
@@ -127,6 +128,17 @@ _, pp0_theta = ptp_windows(run0, "theta_e")
 print("window (s)        " + " ".join(f"{a:5.0f}" for a in starts))
 print("delta_s p-p (deg) " + " ".join(f"{v:5.2f}" for v in pp0))
 print("theta_e p-p (deg) " + " ".join(f"{v:5.2f}" for v in pp0_theta))
+
+
+def at_limit_share(tr, a, b, limit):
+    """Share (%) of the samples in [a, b) with the fin at +-limit."""
+    tt, dd = np.asarray(tr.t), np.abs(np.asarray(tr["delta_s"]))
+    m = (tt >= a) & (tt < b)
+    return 100.0 * float(np.mean(dd[m] >= limit - 1e-9))
+
+
+print("at a limit (%)    " + " ".join(f"{at_limit_share(run0, a, a + 10, lim):5.0f}"
+                                      for a in starts))
 P0 = period_of(run0, "delta_s", 60.0, 80.0)
 sigma0 = decay_rate(starts, pp0, 50.0, 80.0)
 print(f"60-80 s: period {P0:.2f} s; the swing shrinks as exp(-sigma t), sigma = {sigma0:.3f} 1/s, "
@@ -151,8 +163,10 @@ fig.tight_layout()
 _ = save(fig, "10_measured")
 
 # %% [markdown]
-# Read the print-out and the lower panel: the fin hits its limits for most of the first
-# 40 s; after that, the swing **shrinks at a steady rate** — a straight line on the log
+# Read the print-out and the lower panel: in each 10 s window of the first 30 s the fin
+# swings from one limit to the other (40° peak to peak) and sits at a limit for a share of
+# the samples (the row "at a limit": about a quarter in the first 20 s); after 40 s it
+# no longer reaches them, and the swing **shrinks at a steady rate** — a straight line on the log
 # scale — through the window from 60 s, where it passes the 2.5° of the theory page on
 # its way down. A limit cycle would keep a constant swing; this one does not. The 2.5°
 # is one window of a decaying oscillation.
@@ -161,7 +175,7 @@ _ = save(fig, "10_measured")
 #
 # Each run changes one thing, with the library's settings where they exist:
 #
-# * fin saturation: `vehicle.fin_limit` = 80° (nothing reaches it by much);
+# * fin saturation: `vehicle.fin_limit` = 80°, four times the paper's 20°;
 # * the switching term: a small wrapper, `PitchSwitchScale(0)`, that sets $k_2 \to 0$ in
 #   the pitch law only (the simulator calls the wrapper instead of `pitch_law`);
 # * the constraint (40): `guidance.mpc.stability_constraints = False`;
@@ -193,15 +207,19 @@ for name, (sc, change) in variants.items():
         with change:
             runs[name] = simulate(sc)
 print(f"{'variant':28s} {'p-p 60-70 s':>12s} {'p-p 70-80 s':>12s} {'max|δ_s| >60 s':>15s} "
-      f"{'period':>8s}")
+      f"{'at limit >60 s':>15s} {'period':>8s} {'max|θ_e|':>9s}")
 summary = {}
 for name, tr in runs.items():
     st, pp = ptp_windows(tr, "delta_s")
     tt, dd = np.asarray(tr.t), np.abs(np.asarray(tr["delta_s"])) * DEG
     peak = dd[tt >= 60.0].max()
     P = period_of(tr, "delta_s", 60.0, DUR)
+    lim_run = math.radians(80.0) if "80" in name else lim
+    share = at_limit_share(tr, 60.0, DUR + 1.0, lim_run)
+    theta_max = np.abs(np.asarray(tr["theta_e"])).max() * DEG
     summary[name] = (pp[-2], pp[-1], peak, P)
-    print(f"{name:28s} {pp[-2]:10.2f}°  {pp[-1]:10.2f}°  {peak:13.1f}°  {P:6.2f} s")
+    print(f"{name:28s} {pp[-2]:10.2f}°  {pp[-1]:10.2f}°  {peak:13.1f}°  {share:13.0f} %"
+          f"  {P:6.2f} s {theta_max:8.1f}°")
 
 # %%
 fig, ax = plt.subplots(figsize=(9, 4.5))
@@ -218,11 +236,15 @@ _ = save(fig, "10_candidates")
 
 # %% [markdown]
 # Read the table: **no removal stops the oscillation, and none is needed for it to
-# decay.** Removing the gain switch changes nothing measurable (after the first seconds
-# $|\theta_e|$ stays far below $\pi/12 = 15°$). The other three removals make it *worse*:
-# without the switching term or without (40) the fin keeps slamming between its ±20°
-# limits to the end, and with the limit moved to 80° the fin swings between ±80°. These
-# nonlinearities damp the oscillation rather than sustain it. The oscillation itself must
+# decay.** Removing the gain switch changes the swing by 1-3 %: $|\theta_e|$ never
+# reaches $\pi/12 = 15°$ in this run (last column), so the switch is never crossed, and
+# what `SmoothCoupling` changes is $k_z = 1$ into $\sin\theta_e/\theta_e$, which differs
+# from 1 by less than 1.2 % below 15°. The other three removals make it *worse*: without
+# the switching term the fin swings from one 20° limit to the other to the end of the run
+# and sits at a limit for about half of the samples after 60 s; without (40) it also
+# swings between ±20° (at a limit for about a fifth of the samples); with the limit
+# moved to 80° it swings between ±80°. These nonlinearities damp the oscillation rather
+# than sustain it. The oscillation itself must
 # be a property of the loop near its operating point: we linearise.
 #
 # ## 4. The linear explanation
@@ -483,7 +505,8 @@ _ = save(fig, "10_nyquist")
 # describing-function "limit cycle" at $a^*$ that is **unstable** — a threshold, larger
 # oscillations grow (until the fin limit stops them), smaller ones decay. With the
 # switching term removed ($g = 0$) the pitch pair is unstable at every amplitude, which is
-# the run of section 3 that never leaves the fin limit. The measured swing of $s_2$:
+# the run of section 3 whose fin goes from one limit to the other until the end. The
+# measured swing of $s_2$:
 
 # %%
 st2, pp2 = ptp_windows(run0, "s2", scale=1.0)
@@ -496,8 +519,8 @@ print(f"a* = {a_star:.3f}: windows above it: {', '.join(above) or 'none'}")
 # The describing function of the switching term does not produce the oscillation of
 # section 2: its threshold $a^*$ is an unstable cycle, and the measured $s_2$ amplitude
 # falls below it within the first 10 s and then decays with the linear mode. From 10 s
-# to 40 s the fin is still at its limits while $s_2$ is already below $a^*$: that phase
-# is held by the fin saturation, which this describing function leaves out. What the
+# to 40 s the fin still reaches its limits (section 2) while $s_2$ is already below
+# $a^*$: that phase is held by the fin saturation, which this describing function leaves out. What the
 # describing function does explain is why the switching term matters: most of the pitch
 # mode's damping comes from its slope $k_2k_3$ at $s_2 = 0$.
 #
@@ -553,7 +576,8 @@ for name, change in fixes.items():
 #   (section 2). The 2.5° peak to peak after 60 s is one window of it.
 # * Removing the candidates one at a time: the gain switch at $\pi/12$ does nothing;
 #   removing fin saturation, the switching term $\varepsilon(s)\,\mathrm{sgn}(s)$ or the
-#   constraint (40) each makes the oscillation larger and lasting. None sustains it.
+#   constraint (40) each makes the oscillation larger and lasting (the fin swings
+#   between its limits to the end). None sustains it.
 # * The numerical linearisation of the sampled cascade, $z = e^{sT}$, gives a stable,
 #   lightly damped pitch pair whose period and decay rate agree with the measured ones
 #   within 20 %; the oscillation is that mode ringing down after the saturated

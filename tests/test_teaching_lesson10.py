@@ -36,6 +36,8 @@ RELAY = {
     "peak_to_peak": lambda a, M: 8 * M / (math.pi * a),
     "phase_sign": lambda a, M: -4 * M / (math.pi * a),
     "amplitude_power": lambda a, M: 4 * M / (math.pi * a * a),
+    "not_real": lambda a, M: 4 * M / (math.pi * a) * (1 + 0.5j),
+    "other": lambda a, M: 4 * a / (math.pi * M),  # a and M swapped: no specific slip
 }
 
 
@@ -57,6 +59,10 @@ MODE = {
     "angular_period": lambda z, T, s: (1 / abs(s.imag), -s.real / abs(s)),
     "zeta_sign": lambda z, T, s: (2 * math.pi / abs(s.imag), s.real / abs(s)),
     "natural_period": lambda z, T, s: (2 * math.pi / abs(s), -s.real / abs(s)),
+    "sigma_not_zeta": lambda z, T, s: (2 * math.pi / abs(s.imag), -s.real),
+    "period_sign": lambda z, T, s: (2 * math.pi / s.imag, -s.real / abs(s)),
+    "zeta_over_imag": lambda z, T, s: (2 * math.pi / abs(s.imag), -s.real / abs(s.imag)),
+    "other": lambda z, T, s: (1.0, 0.3),
 }
 
 
@@ -64,6 +70,23 @@ MODE = {
 def test_mode_mistakes(key):
     result = check("mode_from_eigenvalue", _mode(MODE[key]))
     assert not result.passed and result.mistake == key
+
+
+def test_relay_complex_answer_is_not_cast_silently():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no ComplexWarning from a cast to float
+        result = check("relay_df", RELAY["not_real"])
+    assert result.mistake == "not_real"
+    # a complex number with a zero imaginary part is a real answer
+    assert check("relay_df", lambda a, M: complex(4 * M / (math.pi * a), 0.0)).passed
+
+
+def test_negative_period_on_one_case_is_the_sign_slip():
+    result = check("mode_from_eigenvalue",
+                   _mode(lambda z, T, s: (-2 * math.pi / abs(s.imag), -s.real / abs(s))))
+    assert result.mistake == "period_sign"
 
 
 def test_common_mistakes_and_distinct_hints():
@@ -92,6 +115,22 @@ def test_wrappers_restore_the_library():
         k_y, k_z = mpc.coupling_gains(0.1, 0.0)
         assert np.isclose(k_z, math.sin(0.1) / 0.1)
     assert sim.pitch_law is before_p and mpc.coupling_gains is before_c
+
+
+def test_pitch_switch_scale_changes_the_trajectory():
+    """The wrapper must reach the integrator: a refactor of the simulator that stops
+    calling auvlab.simulation.pitch_law would make lesson 10's experiment a no-op."""
+    from auvlab.experiments import paper_scenario
+
+    sc = paper_scenario("still_mpc").with_changes(run={"duration": 6.0})
+    plain = np.asarray(sim.simulate(sc)["delta_s"])
+    with PitchSwitchScale(0.0):
+        removed = np.asarray(sim.simulate(sc)["delta_s"])
+    with PitchSwitchScale(1.0):
+        same = np.asarray(sim.simulate(sc)["delta_s"])
+    assert np.max(np.abs(removed - plain)) > 1e-3  # rad: the switching term matters
+    assert np.max(np.abs(same - plain)) < 1e-9  # factor 1 is the library's law
+    assert np.all(np.isfinite(removed))
 
 
 def test_switch_loop_without_feedback_is_the_loop_without_the_switching_term():

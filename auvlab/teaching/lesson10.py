@@ -194,6 +194,24 @@ def _relay_reference(a: float, M: float) -> float:
     return N.real
 
 
+def _first_common(per_case: list[set[str]], order: tuple[str, ...]) -> str:
+    """The first key (in ``order``) that every case suspects, else the neutral "other"."""
+    common = set(order)
+    for keys in per_case:
+        common &= keys
+    return next((k for k in order if k in common), "other")
+
+
+_RELAY_VARIANTS: dict[str, Callable[[float, float], float]] = {
+    "phase_sign": lambda a, M: -4.0 * M / (math.pi * a),
+    "missing_4_over_pi": lambda a, M: M / a,
+    "half_period": lambda a, M: 2.0 * M / (math.pi * a),
+    "peak_to_peak": lambda a, M: 8.0 * M / (math.pi * a),
+    "amplitude_power": lambda a, M: 4.0 * M / (math.pi * a * a),
+    "amplitude_power_0": lambda a, M: 4.0 * M / math.pi,
+}
+
+
 @exercise(
     "relay_df", lesson=10,
     title="Describing function of an ideal relay M sgn(x)",
@@ -201,20 +219,25 @@ def _relay_reference(a: float, M: float) -> float:
         "Feed the relay a sine a sin(wt): its output is a square wave of height +-M. The "
         "describing function is the ratio of the output's first harmonic to the input's "
         "amplitude.",
-        "The first harmonic of a square wave of height M has the amplitude (4/pi) M (the "
-        "Fourier series of a square wave); the relay adds no phase.",
-        "N(a) = (4/pi) M / a, a real number that falls as 1/a.",
+        "Compute the output's first Fourier coefficients with the integrals of the lesson: "
+        "b1 (against sin) and a1 (against cos). The square wave is odd and in step with "
+        "the input, so one of the two vanishes.",
+        "Steps: split the integral for b1 at theta = pi, where sgn(sin theta) changes; on "
+        "each half the integrand is M |sin theta|; integrate sin over a half period, add "
+        "the halves, multiply by 1/pi, divide by a.",
     ),
     mistakes={
         "missing_4_over_pi": (
-            "The square wave's first harmonic is larger than the square wave itself: the "
-            "Fourier coefficient b1 = (2/pi) * integral over a half period of M sin.",
-            "Your N is the ratio M/a: it misses the factor of the first harmonic.",
+            "The square wave's first harmonic is larger than the square wave itself: its "
+            "Fourier coefficient is not M.",
+            "Your N is the ratio M/a on every case: compute b1 = (1/pi) * integral over "
+            "0..2 pi of M sgn(sin theta) sin theta d theta instead of taking M.",
         ),
         "half_period": (
             "The first Fourier coefficient is (1/pi) * integral over a whole period "
             "(0 to 2 pi) of y(theta) sin(theta); you seem to have integrated over half.",
-            "Your value is half the right one on every case.",
+            "Your value is half the right one on every case: the negative half wave "
+            "contributes as much as the positive one.",
         ),
         "peak_to_peak": (
             "a is the amplitude of the input (half its peak-to-peak swing) and the output "
@@ -224,41 +247,59 @@ def _relay_reference(a: float, M: float) -> float:
         "phase_sign": (
             "An ideal relay has the same sign as its input: its output harmonic is in "
             "phase with the input, so N is real and positive.",
-            "Check the sign of your result.",
+            "Your value has the right size and the wrong sign on every case: check the "
+            "sign of sgn(sin theta) sin theta.",
         ),
         "amplitude_power": (
             "The describing function is an amplitude ratio: output amplitude over input "
             "amplitude, so it falls as 1/a, not as another power of a.",
-            "Divide by a once.",
+            "Divide the first harmonic's amplitude by a once.",
+        ),
+        "not_real": (
+            "Your N is complex. A relay without hysteresis answers a sine with a square "
+            "wave in step with it: the output's cos-coefficient a1 is zero, so N has no "
+            "imaginary part.",
+            "Evaluate a1 = (1/pi) * integral of M sgn(sin theta) cos theta over a period: "
+            "the two halves cancel. Return the real number b1 / a.",
+        ),
+        "other": (
+            "Your N does not match the harmonic balance, and not by one of the usual slips "
+            "(a sign, a factor 2, a missing 4/pi, a wrong power of a). Evaluate your "
+            "function at a = 1, M = 1 and at a = 2, M = 1: N must halve.",
+            "Write N(a) = b1 / a and compute b1 on paper from its integral; then check that "
+            "N doubles when M doubles and halves when a doubles.",
         ),
     },
 )
 def _check_relay(answer: Any) -> Outcome:
+    per_case: list[set[str]] = []
+    first_bad = ""
     for a, M in _RELAY_CASES:
         value, bad = call(answer, "relay_df", a, M)
         if bad:
             return bad
-        got, bad = as_float(np.real_if_close(value), f"relay_df({a}, {M})")
+        try:
+            z = complex(np.asarray(value).reshape(()))
+        except (TypeError, ValueError):
+            z = None
+        if z is not None and math.isfinite(z.imag) and abs(z.imag) > 1e-9 * (1 + abs(z.real)):
+            return wrong(f"relay_df({a}, {M}) = {z:.5g} is complex.", "not_real")
+        got, bad = as_float(np.real(value) if z is not None else value, f"relay_df({a}, {M})")
         if bad:
             return bad
         assert got is not None
         want = _relay_reference(a, M)
-        if math.isclose(got, want, rel_tol=2e-3):
-            continue
-        shown = f"relay_df({a}, {M}) = {got:.5g}, harmonic balance gives {want:.5g}"
-        if math.isclose(got, -want, rel_tol=2e-3):
-            return wrong(shown, "phase_sign")
-        if math.isclose(got, M / a, rel_tol=2e-3):
-            return wrong(shown, "missing_4_over_pi")
-        if math.isclose(got, want / 2.0, rel_tol=2e-3):
-            return wrong(shown, "half_period")
-        if math.isclose(got, 2.0 * want, rel_tol=2e-3):
-            return wrong(shown, "peak_to_peak")
-        if any(math.isclose(got, 4.0 * M / (math.pi * a**p), rel_tol=2e-3) for p in (0, 2)):
-            return wrong(shown, "amplitude_power")
-        return wrong(shown, "missing_4_over_pi")
-    return right("N(a) = 4M/(pi a) agrees with the FFT harmonic balance of M sgn(a sin wt) "
-                 f"on {len(_RELAY_CASES)} amplitudes and relay heights.")
+        keys = {k for k, f in _RELAY_VARIANTS.items()
+                if math.isclose(got, f(a, M), rel_tol=2e-3)}
+        keys |= {"amplitude_power"} if "amplitude_power_0" in keys else set()
+        per_case.append(keys)
+        if not math.isclose(got, want, rel_tol=2e-3) and not first_bad:
+            first_bad = f"relay_df({a}, {M}) = {got:.5g}, harmonic balance gives {want:.5g}"
+    if not first_bad:
+        return right("N(a) agrees with the FFT harmonic balance of M sgn(a sin wt) on "
+                     f"{len(_RELAY_CASES)} amplitudes and relay heights.")
+    key = _first_common(per_case, tuple(k for k in _RELAY_VARIANTS if k != "amplitude_power_0"))
+    return wrong(first_bad, key)
 
 
 # ------------------------------------------------------------------ exercise: pitch mode
@@ -277,15 +318,52 @@ def _mode_z(period: float, zeta: float, T: float) -> complex:
     return cmath.exp(s * T)
 
 
+def _period_variants(z: complex, T: float) -> dict[str, float]:
+    s = cmath.log(z) / T
+    return {
+        "right": 2.0 * math.pi / abs(s.imag),
+        "missing_T": 2.0 * math.pi / abs((s * T).imag),
+        "missing_T_times": 2.0 * math.pi / abs(s.imag) * T * T,
+        "angular_period": 1.0 / abs(s.imag),
+        "natural_period": 2.0 * math.pi / abs(s),
+        "no_log": 2.0 * math.pi / abs(z.imag),
+        "period_sign": 2.0 * math.pi / s.imag,  # signed: wrong only when Im z < 0
+        "period_sign_neg": -2.0 * math.pi / abs(s.imag),
+    }
+
+
+def _zeta_variants(z: complex, T: float) -> dict[str, float]:
+    s = cmath.log(z) / T
+    return {
+        "right": -s.real / abs(s),
+        "zeta_sign": s.real / abs(s),
+        "sigma_not_zeta": -s.real,
+        "sigma_not_zeta_sign": s.real,
+        "no_log": -z.real / abs(z),
+        "zeta_over_imag": -s.real / abs(s.imag),
+    }
+
+
+_ALIAS = {"missing_T_times": "missing_T", "period_sign_neg": "period_sign",
+          "sigma_not_zeta_sign": "sigma_not_zeta"}
+# which mistakes each part of the answer may show; "right" means that part is right
+_MODE_ORDER = ("missing_T", "no_log", "period_sign", "angular_period", "natural_period",
+               "sigma_not_zeta", "zeta_sign", "zeta_over_imag")
+
+
 @exercise(
     "mode_from_eigenvalue", lesson=10,
     title="Period and damping ratio of a mode from an eigenvalue of the sampled loop",
     hints=(
         "An eigenvalue z of the one-period map multiplies the mode by z every T seconds; "
         "a continuous mode e^{s t} does the same with z = e^{s T}.",
-        "Invert: s = ln(z)/T (complex logarithm). The damped frequency is Im s, and the "
-        "damping ratio compares the decay -Re s with the natural frequency |s|.",
-        "s = cmath.log(z) / T; period = 2 pi / |Im s|; zeta = -Re s / |s|.",
+        "Invert that relation for s (z is complex, so use the complex logarithm). Then read "
+        "period and damping from s with the definitions of the lesson: which part of s is "
+        "the damped frequency, and which two quantities does zeta compare?",
+        "Steps: (1) s from z and T; (2) the damped angular frequency from s, then the "
+        "period as one full turn at that frequency (a positive time); (3) the decay rate "
+        "and the natural frequency from s, then their ratio. Test it on z = e^{sT} built "
+        "from an s you choose.",
     ),
     mistakes={
         "no_log": (
@@ -299,23 +377,53 @@ def _mode_z(period: float, zeta: float, T: float) -> complex:
             "Divide ln(z) by T to get s in 1/s.",
         ),
         "angular_period": (
-            "Im s is an angular frequency (rad/s); one period is a full turn of 2 pi.",
-            "period = 2 pi / Im s, not 1 / Im s.",
+            "Im s is an angular frequency (rad/s): the oscillation repeats after one full "
+            "turn, not after one radian.",
+            "Your period is short by the same factor on every case: how many radians does "
+            "one period of the oscillation take?",
+        ),
+        "period_sign": (
+            "A period is a length of time, positive whichever of the two conjugate "
+            "eigenvalues (Im s > 0 or < 0) you were given.",
+            "Your period has the right size and the wrong sign: the checker passes "
+            "eigenvalues with Im z < 0 as well as > 0; make the frequency positive.",
         ),
         "zeta_sign": (
             "A decaying mode has Re s < 0 and a positive damping ratio.",
-            "zeta = -Re s / |s|.",
+            "Your zeta has the right size and the wrong sign: the decay rate is -Re s.",
+        ),
+        "sigma_not_zeta": (
+            "You returned the decay rate (1/s) of the mode, not its damping ratio: zeta is "
+            "dimensionless, the decay rate relative to the natural frequency.",
+            "Divide the decay rate by the natural frequency |s| (and check its sign: zeta "
+            "> 0 for a decaying mode).",
+        ),
+        "zeta_over_imag": (
+            "The damping ratio compares the decay rate with the natural frequency |s|, not "
+            "with the damped frequency Im s (they differ by sqrt(1 - zeta^2)).",
+            "For the lightly damped case the two almost agree; for zeta = 0.5 they differ "
+            "by 15 %: use |s|.",
         ),
         "natural_period": (
             "The oscillation you see in a run has the damped frequency Im s; |s| is the "
             "natural frequency of the undamped mode.",
             "Use Im s (not |s|) for the period.",
         ),
+        "other": (
+            "Your (period, zeta) differ from the mode's, and not by one of the usual slips. "
+            "Build a test: pick s = -0.2 + 1.5i, T = 0.1, z = cmath.exp(s T) and call your "
+            "function; you should get 2 pi/1.5 s and 0.2/|s|.",
+            "Check each step on that test: your s must come back as -0.2 + 1.5i, then the "
+            "period and zeta follow from the definitions of the lesson.",
+        ),
     },
 )
 def _check_pitch_mode(answer: Any) -> Outcome:
-    for period, zeta, T in _MODE_CASES:
+    per_case: list[set[str]] = []
+    first_bad = ""
+    for idx, (period, zeta, T) in enumerate(_MODE_CASES):
         z = _mode_z(period, zeta, T)
+        z = z.conjugate() if idx % 2 else z  # both eigenvalues of the conjugate pair
         value, bad = call(answer, "mode_from_eigenvalue", z, T)
         if bad:
             return bad
@@ -330,29 +438,27 @@ def _check_pitch_mode(answer: Any) -> Outcome:
         if bad:
             return bad
         assert got_p is not None and got_z is not None
-        shown = (f"mode_from_eigenvalue(z = {z:.5f}, T = {T}) = ({got_p:.4g} s, {got_z:.4g}); "
-                 f"z is a mode of period {period} s, damping {zeta}")
         ok_p = math.isclose(got_p, period, rel_tol=1e-3)
         ok_z = math.isclose(got_z, zeta, rel_tol=1e-3, abs_tol=1e-5)
-        if ok_p and ok_z:
-            continue
-        s = cmath.log(z) / T
-        if any(math.isclose(got_p, p, rel_tol=1e-3) for p in (period / T, period * T)):
-            return wrong(shown, "missing_T")
-        if math.isclose(got_z, -zeta, rel_tol=1e-3) and ok_p:
-            return wrong(shown, "zeta_sign")
-        if ok_z and math.isclose(got_p, 1.0 / s.imag, rel_tol=1e-3):
-            return wrong(shown, "angular_period")
-        if ok_z and math.isclose(got_p, 2.0 * math.pi / abs(s), rel_tol=1e-3):
-            return wrong(shown, "natural_period")
-        if abs(z.imag) > 0 and (math.isclose(got_p, 2.0 * math.pi / abs(z.imag), rel_tol=1e-3)
-                                or math.isclose(got_z, -z.real / abs(z), rel_tol=1e-3)):
-            return wrong(shown, "no_log")
-        if not ok_p and ok_z:
-            return wrong(shown, "angular_period")
-        return wrong(shown, "no_log")
-    return right("period 2 pi / Im s and damping -Re s / |s| with s = ln(z)/T agree with "
-                 f"the modes z = e^(sT) were built from, on {len(_MODE_CASES)} cases.")
+        p_keys = {k for k, v in _period_variants(z, T).items()
+                  if math.isclose(got_p, v, rel_tol=1e-3)}
+        z_keys = {_ALIAS.get(k, k) for k, v in _zeta_variants(z, T).items()
+                  if math.isclose(got_z, v, rel_tol=1e-3, abs_tol=1e-7)}
+        p_keys = {_ALIAS.get(k, k) for k in p_keys}
+        # a mistake in one part shows only if the other part is right or shows it too
+        keys = set()
+        for k in _MODE_ORDER:
+            in_p, in_z = k in p_keys, k in z_keys
+            if (in_p and (in_z or "right" in z_keys)) or (in_z and (in_p or "right" in p_keys)):
+                keys.add(k)
+        per_case.append(keys)
+        if not (ok_p and ok_z) and not first_bad:
+            first_bad = (f"mode_from_eigenvalue(z = {z:.5f}, T = {T}) = ({got_p:.4g} s, "
+                         f"{got_z:.4g}); z is a mode of period {period} s, damping {zeta}")
+    if not first_bad:
+        return right("period and damping ratio agree with the modes z = e^(sT) were built "
+                     f"from, on {len(_MODE_CASES)} cases (both signs of Im z).")
+    return wrong(first_bad, _first_common(per_case, _MODE_ORDER))
 
 
 # ------------------------------------------------------------------ the loop seen by eps sgn(s)
