@@ -101,11 +101,14 @@ for name, i in (("straight", 0), ("bent", 1)):
     print(f"{name:8s}: L = {scores.length[i]:6.1f} m, N1 = {scores.n1[i]:3d} samples in "
           f"the seabed, N2 = {scores.n2[i]} over-curved, feasible: {bool(scores.feasible[i])}")
 ratio = scores.fitness[0] / scores.fitness[1]
-print(f"F(straight) / F(bent) = {ratio:.0f}")
+print(f"the straight line is {scores.length[1] - scores.length[0]:.1f} m shorter, but "
+      f"{int(scores.n1[0])} of its samples are inside hills: F(straight) / F(bent) = "
+      f"{ratio:.0f}")
 
 # %% [markdown]
-# The straight line is 2.6 m shorter but 57 of its samples are inside hills, so its
-# fitness is dozens of times worse.
+# Being a little shorter does not help the straight line: every sample inside a hill
+# adds one more path length to its fitness, so it scores dozens of times worse than the
+# detour (the numbers are printed above).
 
 # %% [markdown]
 # ## 3. The swarm: PSO (9) and IPSO's roulette (10) — Exercise 2
@@ -122,17 +125,21 @@ print(f"F(straight) / F(bent) = {ratio:.0f}")
 # has not improved for $\bar G_L$ generations, and a *local* half moved with $w_{\min}$.
 # Every generation the better half of the global particles is copied into the local
 # half, and the rest of the local half is drawn from the $N/2$ global particles by a
-# roulette with the probabilities (10),
+# roulette with the probabilities (10). Eq. (10) is the simplest rule that favours a low
+# fitness: each global particle's probability $P_i^s$ is proportional to one minus its
+# share of the total fitness,
 #
-# $$P_i^s = \frac{1}{N/2 - 1}\left(1 - \frac{fit(x_i)}{\sum_{j=1}^{N/2} fit(x_j)}\right),
-#   \qquad i = 1, \dots, N/2,$$
+# $$P_i^s = c\left(1 - \frac{fit(x_i)}{S}\right),\qquad
+#   S = \sum_{j=1}^{N/2} fit(x_j),\qquad i = 1, \dots, N/2,$$
 #
-# after which adjacent local particles are mixed by the crossover (11),
+# with one constant $c$ for all particles, chosen so that the $N/2$ probabilities add up
+# to 1. After the draw, adjacent local particles are mixed by the crossover (11),
 # $x_i \leftarrow r_3 x_i + (1-r_3) x_{i+1}$, $x_{i+1} \leftarrow r_3 x_{i+1} + (1-r_3) x_i$.
 #
-# **Exercise 2.** Write `roulette_probabilities(fitness)`: for the fitness values of
-# the $n = N/2$ global particles (a 1-D array), return their selection probabilities
-# (10). The checker tries swarms of several sizes.
+# **Exercise 2.** Work out the constant $c$ (it depends only on the number of particles
+# $n = N/2$) and write `roulette_probabilities(fitness)`: for the fitness values of the
+# $n$ global particles (a 1-D array), return their selection probabilities (10). The
+# checker tries swarms of several sizes.
 
 # %%
 def roulette_probabilities(fitness):
@@ -158,6 +165,13 @@ for m, results in runs.items():
           f"all feasible: {all(r.feasible for r in results)}; "
           f"gained after generation 50: {np.round(late, 2)} m")
 print("paper (20 runs): PSO 151.2, IPSO 141.4")
+late_gain = {m: [r.history[49] - r.history[-1] for r in results]
+             for m, results in runs.items()}
+for m, gains in late_gain.items():
+    i = int(np.argmax(gains))
+    r = runs[m][i]
+    print(f"largest gain after generation 50, {m.upper():4s}: {gains[i]:.2f} m "
+          f"(seed {seeds[i]}: {r.history[49]:.1f} -> {r.history[-1]:.1f} m)")
 
 # %%
 COLORS = {"pso": "C1", "ipso": "C3"}
@@ -251,10 +265,11 @@ save(fig, "02_diversity")
 # premature convergence, and a run that fell into the wrong valley between two hills
 # stays there. IPSO's stalled global particles are re-initialised (Step 7), which shows
 # as bursts of diversity long after PSO has frozen. After generation 50 PSO only
-# polishes the path it has (at most 0.23 m gained, printed above), while one IPSO
-# run (seed 0) still jumped from about 138.5 m to 136.3 m — from one valley between the
-# hills into a better one. With only 4 seeds the means are close; the paper's 20 runs
-# (and `auvlab plan --runs 20`) show the gap better.
+# polishes the path it has (its largest gain after generation 50, printed in section 3,
+# is a fraction of a metre), while one IPSO run still improved by more than a metre
+# after generation 50 (printed there too) — from one valley between the hills, with
+# a fitness near 138 m, into the better one near 136 m. With only 4 seeds the means are
+# close; the paper's 20 runs (and `auvlab plan --runs 20`) show the gap better.
 
 # %% [markdown]
 # ## 5. What (14) counts: sampling and curvature limit (sliders)

@@ -52,3 +52,38 @@ def test_roulette_right_and_wrong():
     })
     assert keys == {"proportional": "rewards_worse", "unnormalised": "not_normalised",
                     "over n": "divide_by_n", "inverse": "inverse_fitness", "shape": "shape"}
+
+
+def _F_inner(p, depth, kappa, c_max):
+    """Counts over the inner samples only (the end points left out)."""
+    p = np.asarray(p)
+    length = np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))
+    return length * (1 + np.sum(p[1:-1, 2] > depth[1:-1]) + np.sum(kappa[1:-1] > c_max))
+
+
+def _F_ge(p, depth, kappa, c_max):
+    """Ties counted: >= instead of >."""
+    p = np.asarray(p)
+    length = np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))
+    return length * (1 + np.sum(p[:, 2] >= depth) + np.sum(kappa >= c_max))
+
+
+def test_fitness_end_samples_and_ties():
+    keys = _keys("path_fitness", {"inner only": _F_inner, ">=": _F_ge})
+    assert keys == {"inner only": "ends_excluded", ">=": "not_strict"}
+
+
+def test_library_answers_are_recognised():
+    from auvlab.planning import pso
+    from auvlab.planning.fitness import score_samples
+
+    r = check("roulette_probabilities", pso.roulette_probabilities)
+    assert r.mistake == "library" and "library" in r.hint
+    r = check("path_fitness", lambda p, d, k, c: score_samples(p, k, None, c))
+    assert r.mistake == "library"
+
+
+def test_roulette_hints_do_not_state_the_normaliser():
+    ex = get_exercise("roulette_probabilities")
+    text = " ".join(ex.hints + tuple(t for tiers in ex.mistakes.values() for t in tiers))
+    assert "n - 1" not in text and "N/2 - 1" not in text

@@ -17,10 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from auvlab.planning import fitness as _lib_fitness
+from auvlab.planning import pso as _lib_pso
 from auvlab.planning.seabed import Seabed
 from auvlab.planning.spline import NaturalCubicSpline
 from auvlab.teaching.answers import as_array, as_float, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
+from auvlab.teaching.lesson01 import library_hints, library_mistake
 
 FloatArray = NDArray[np.float64]
 FitnessParts = tuple[FloatArray, FloatArray, FloatArray, float]
@@ -53,13 +56,55 @@ def fitness_cases(seed: int = 7) -> list[tuple[str, FitnessParts]]:
         _, pos, kappa = NaturalCubicSpline(wp).sample(0.02)
         depth = seabed.depth(pos[:, 0], pos[:, 1])
         cases.append((label, (pos, np.asarray(depth, dtype=float), kappa, 0.1)))
+    cases.extend(_edge_cases())
     return cases
+
+
+def _edge_cases() -> list[tuple[str, FitnessParts]]:
+    """Short hand-made sample sets where the end samples and the ties matter.
+
+    A descent whose *first and last* samples are inside the seabed and over-curved (the
+    sums of (14) run over i = 0 .. N_s / d_omega, end points included), and a level run
+    with one sample exactly at the water depth and one exactly at c_max (n_i = 1 only for
+    a strict >).
+    """
+    n = 11
+    s = np.linspace(0.0, 10.0, n)
+    descent = np.column_stack([s, -s, np.linspace(6.0, 8.0, n)])
+    depth = np.full(n, 9.0)
+    depth[0], depth[-1] = 5.5, 7.0  # only the two end samples are deeper than the water
+    kappa = np.full(n, 0.05)
+    kappa[0], kappa[-1] = 0.2, 0.3  # only the end samples are over-curved
+    level = np.column_stack([s, 0.5 * s, np.full(n, 5.0)])
+    depth2 = np.full(n, 8.0)
+    depth2[4] = 5.0  # exactly at the seabed: not inside
+    depth2[7] = 4.0  # inside
+    kappa2 = np.full(n, 0.02)
+    kappa2[3] = 0.1  # exactly at the limit: not counted
+    kappa2[8] = 0.15  # counted
+    return [("a descent colliding and over-curved at its two end samples",
+             (descent, depth, kappa, 0.1)),
+            ("a level path with a sample exactly at the seabed and one exactly at c_max",
+             (level, depth2, kappa2, 0.1))]
 
 
 def _fitness(pos: FloatArray, depth: FloatArray, kappa: FloatArray, c_max: float, *,
              length: str = "polyline", inside: str = "deeper", count: str = "count",
-             one: bool = True) -> float:
+             one: bool = True, ends: bool = True, strict: bool = True) -> float:
     """Eq. (14) computed directly, with switches that reproduce common mistakes."""
+    if not ends:  # the counts N1, N2 over the inner samples only
+        inner = slice(1, -1)
+        step = np.diff(pos, axis=0)
+        L = float(np.sum(np.sqrt(np.sum(step**2, axis=1))))
+        n1 = float(np.count_nonzero(pos[inner, 2] > depth[inner]))
+        n2 = float(np.count_nonzero(kappa[inner] > c_max))
+        return L * (1.0 + n1 + n2)
+    if not strict:
+        step = np.diff(pos, axis=0)
+        L = float(np.sum(np.sqrt(np.sum(step**2, axis=1))))
+        n1 = float(np.count_nonzero(pos[:, 2] >= depth))
+        n2 = float(np.count_nonzero(kappa >= c_max))
+        return L * (1.0 + n1 + n2)
     step = np.diff(pos, axis=0)
     if length == "polyline":
         L = float(np.sum(np.sqrt(np.sum(step**2, axis=1))))
@@ -82,6 +127,8 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
     "curvature_summed": lambda *a: _fitness(*a, count="sum"),
     "length_chord": lambda *a: _fitness(*a, length="chord"),
     "length_squared": lambda *a: _fitness(*a, length="squared"),
+    "ends_excluded": lambda *a: _fitness(*a, ends=False),
+    "not_strict": lambda *a: _fitness(*a, strict=False),
 }
 
 
@@ -125,15 +172,33 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
             "sqrt(dxi^2 + deta^2 + dzeta^2).",
             "Take the square root per step, then sum over the steps.",
         ),
+        "ends_excluded": (
+            "Your counts leave out the first and the last sample. The sums of N1 and N2 in "
+            "(14) run over i = 0 .. N_s / d_omega: a path that starts or ends inside a hill "
+            "collides there too.",
+            "L has one term fewer than there are samples (it sums steps); N1 and N2 sum over "
+            "every sample, the two end points included.",
+        ),
+        "not_strict": (
+            "Your counts include the ties: a sample exactly at the water depth, or exactly "
+            "at the curvature limit, is counted. (14) counts only strict violations.",
+            "n_i^o = 1 only when zeta_i^s is strictly greater than zeta_i^e (a sample on the "
+            "seabed is not inside it); n_i^c likewise with c_max.",
+        ),
+        "library": library_hints("the fitness (14)"),
         "other": (
             "The fitness does not match eq. (14). Compute L, N1 and N2 separately for one "
             "path and print them.",
             "L uses all three coordinates; N1 and N2 are counts over all N_s / d_omega + 1 "
-            "samples, end points included.",
+            "samples, end points included, of strict violations (> not >=).",
         ),
     },
 )
 def _check_fitness(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "path_fitness", _lib_fitness.score_samples,
+                          _lib_fitness.evaluate_paths, _lib_fitness.swarm_fitness, _fitness)
+    if lib:
+        return lib
     cases = fitness_cases()
     suspects = set(_FITNESS_VARIANTS)
     first_bad: str | None = None
@@ -152,7 +217,8 @@ def _check_fitness(answer: Any) -> Outcome:
                      if np.isclose(F, f(pos, depth, kappa, c_max), rtol=1e-9, atol=1e-9)}
     if first_bad is None:
         return right(f"F = L (1 + N1 + N2) right on {len(cases)} paths: feasible ones, ones "
-                     f"through the seabed and ones over the curvature limit.")
+                     f"through the seabed, ones over the curvature limit, one colliding at "
+                     f"its end samples and one with samples exactly on both limits.")
     return wrong(first_bad, sorted(suspects)[0] if suspects else "other")
 
 
@@ -168,28 +234,34 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
     "roulette_probabilities", lesson=2,
     title="The IPSO selection probability (10) of every global particle",
     hints=(
-        "Eq. (10): each particle's share of the total fitness, subtracted from 1, then "
-        "normalised by the number of particles minus one.",
-        "With S = sum of all fitness values and n particles, the n numbers 1 - f_i / S add "
-        "up to n - 1: that is why (10) divides by n - 1.",
-        "Vectorise: f / f.sum() gives all the shares at once. Check that your "
-        "probabilities sum to 1 and that the best (lowest) fitness gets the largest one.",
+        "Two requirements fix (10): P_i is proportional to 1 - f_i / S (S the total "
+        "fitness of the n particles), and the n probabilities add up to 1.",
+        "Write P_i = c (1 - f_i / S) and sum over i: the shares f_i / S add up to 1, so "
+        "the sum of the brackets is a whole number that depends only on n. Solve for c.",
+        "Recipe: shares = f / f.sum(); brackets = 1 - shares; divide by the constant you "
+        "found (it is the same for every particle). Check that the result sums to 1 and "
+        "that the lowest fitness gets the largest probability.",
     ),
     mistakes={
+        "library": library_hints("the selection probabilities (10)"),
         "rewards_worse": (
             "Your probabilities grow with the fitness, but the fitness (14) is minimised: a "
             "*lower* value is better and must be picked more often.",
-            "Eq. (10) subtracts each particle's share of the total from 1.",
+            "The selection weight in (10) is 1 minus the particle's share of the total, so "
+            "it falls as the share grows.",
         ),
         "not_normalised": (
-            "Your probabilities do not sum to 1: the numbers 1 - f_i / S still need the "
-            "normalising factor of (10).",
-            "Add up 1 - f_i / S over all n particles by hand: the total is n - 1.",
+            "Your probabilities do not sum to 1: the numbers 1 - f_i / S still need a "
+            "normalising constant.",
+            "Add up 1 - f_i / S over all n particles by hand, using that the shares f_i / S "
+            "add up to 1: the total is the constant to divide by.",
         ),
         "divide_by_n": (
-            "Close, but the probabilities sum to (n - 1)/n, not 1: the normaliser in (10) is "
-            "one less than the number of particles.",
-            "sum_i (1 - f_i / S) = n - 1, so divide by that.",
+            "Close, but your probabilities add up to less than 1, short by the same factor "
+            "for every particle: dividing by the number of particles is not the right "
+            "normaliser here.",
+            "Sum the brackets 1 - f_i / S over i: n ones minus the sum of the shares. "
+            "Divide by that total instead of n.",
         ),
         "inverse_fitness": (
             "Yours is a valid roulette (proportional to 1/f), but not the paper's rule: "
@@ -204,6 +276,10 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
     },
 )
 def _check_roulette(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "roulette_probabilities", _lib_pso.roulette_probabilities,
+                          _lib_pso.roulette_pick)
+    if lib:
+        return lib
     variants = {
         "rewards_worse": lambda f: f / f.sum(),
         "not_normalised": lambda f: 1.0 - f / f.sum(),
