@@ -187,8 +187,10 @@ class FMUController:
     def __init__(self, fmu_path: str | Path, scenario: Scenario | None = None) -> None:
         from fmpy import read_model_description
 
-        names = {v.name for v in read_model_description(str(fmu_path)).modelVariables}
-        missing = [n for n in (*CONTROLLER_INPUTS, *ACTUATORS) if n not in names]
+        causality = {v.name: v.causality
+                     for v in read_model_description(str(fmu_path)).modelVariables}
+        missing = [n for n in CONTROLLER_INPUTS if causality.get(n) != "input"]
+        missing += [n for n in ACTUATORS if causality.get(n) != "output"]
         if missing:
             raise ParameterError("controller", str(fmu_path),
                                  "an FMU with the controller's inputs and outputs (missing "
