@@ -33,7 +33,6 @@ from auvlab.params import DEG, Remus100
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
-from auvlab.teaching.lesson03 import pitch_state_space
 from auvlab.teaching.style import save, use_lesson_style
 from auvlab.vehicle.remus100 import CoupledPlant, NominalModel, kinematics
 
@@ -109,8 +108,7 @@ print(check("trim_thrust", trim_thrust))
 
 # %% [markdown]
 # A small fixed-step RK4 integrator for either model at constant actuator settings
-# (pose from (15), velocities from the model), and the library's trim thrust at
-# $u_{rd} = 1$ m/s for the runs below:
+# (pose from (15), velocities from the model):
 
 # %%
 def simulate_open_loop(plant, X_tau, delta_s, delta_r, duration=40.0, dt=0.02,
@@ -133,7 +131,6 @@ def simulate_open_loop(plant, X_tau, delta_s, delta_r, duration=40.0, dt=0.02,
     return np.arange(len(out)) * dt, np.array(out)
 
 
-X_trim = nominal.trim_thrust(1.0)
 print(f"maximum thrust of the propeller model: {vehicle.max_thrust:.1f} N")
 
 # %% [markdown]
@@ -141,9 +138,11 @@ print(f"maximum thrust of the propeller model: {vehicle.max_thrust:.1f} N")
 #
 # From trim at 1 m/s: surge with the trim thrust doubled (with quadratic drag only, the
 # new speed is $\sqrt{2}$ m/s), pitch with a 5° stern-plane step, yaw with a 5° rudder
-# step.
+# step. From here on the lesson takes the trim thrust from the library
+# (`NominalModel.trim_thrust`), so it runs whatever your answer to Exercise 1.
 
 # %%
+X_trim = nominal.trim_thrust(1.0)  # the library's trim thrust at u_rd = 1 m/s
 t, surge_nom = simulate_open_loop(nominal, 2 * X_trim, 0.0, 0.0)
 _, surge_cpl = simulate_open_loop(coupled, 2 * X_trim, 0.0, 0.0)
 _, pitch_nom = simulate_open_loop(nominal, X_trim, 5 * DEG, 0.0)
@@ -229,9 +228,13 @@ print(check("pitch_mode", pitch_mode))
 # Linearised by finite differences (`pitch_state_space`, states $(w_r, q, \theta)$ for the
 # coupled plant, $(\theta, q)$ for (18); input $\delta_s$, output $\theta$), the poles of
 # both models on one pole-zero map, for design speeds from 0.5 to 2 m/s (in a live
-# notebook, the slider picks the speed that is highlighted):
+# notebook, the slider picks the speed that is highlighted). From here on the lesson
+# uses that finite-difference linearisation of the library's models, so it runs whatever
+# your answer to Exercise 2:
 
 # %%
+from auvlab.teaching.lesson03 import pitch_state_space  # noqa: E402
+
 speeds = np.round(np.arange(0.5, 2.01, 0.25), 2)
 poles = {m: {u: np.linalg.eigvals(pitch_state_space(vehicle, u, m).A) for u in speeds}
          for m in ("nominal", "coupled")}
@@ -354,13 +357,13 @@ for i, name in enumerate(("d_u", "d_v", "d_w", "d_q", "d_r")):
 #
 # * (18) is a set of decoupled first-order channels, convenient for control design; the
 #   coupled plant is what the closed loop actually flies.
-# * Trim (Exercise 1): $X_\tau = -X_{u|u|}\,u_r|u_r|$ cancels the quadratic drag; the
-#   mass drops out of the balance.
+# * Trim (Exercise 1): the thrust cancels the quadratic drag at that speed, with the sign
+#   of the speed; the mass drops out of the balance.
 # * The fin coefficients are negative and scale with $u_r^2$; the pitch channel has a
 #   restoring moment, the yaw channel none. Linearised, the pitch channel of (18) is a
-#   lightly damped stable second-order system (Exercise 2: $\omega_n$ from the restoring
-#   stiffness over the pitch inertia with added mass, $\zeta$ from $F_q$), and its step
-#   response settles.
+#   lightly damped stable second-order system (Exercise 2: its frequency is set by the
+#   restoring moment and the pitch inertia with added mass, its damping by $F_q$), and
+#   its step response settles.
 # * The coupled plant's pitch-heave dynamics has an unstable oscillatory pole pair at
 #   cruise speed (Munk moment): its open-loop pitch oscillates for the whole run with the
 #   period the poles predict. The closed loop must stabilise it.

@@ -55,3 +55,30 @@ def test_pitch_mode_right_and_wrong():
                     "squared": "omega_squared", "factor 2": "damping_factor",
                     "sign": "damping_sign", "design speed": "design_speed",
                     "one value": "pair"}
+
+
+def test_library_answers_are_recognised():
+    """The library's trim thrust and the lesson's own linearisation are not answers."""
+    import numpy as np
+
+    from auvlab.teaching.lesson03 import pitch_state_space
+    from auvlab.vehicle.remus100 import NominalModel
+
+    r = check("trim_thrust", lambda v, u: NominalModel.from_vehicle(v, 1.0).trim_thrust(u))
+    assert r.mistake == "library" and "library" in r.hint
+
+    def by_eigenvalues(v, u):
+        lam = np.linalg.eigvals(pitch_state_space(v, u).A)[0]
+        return abs(lam), -lam.real / abs(lam)
+
+    r = check("pitch_mode", by_eigenvalues)
+    assert r.mistake == "library"
+
+
+def test_hints_do_not_state_the_answers():
+    trim = get_exercise("trim_thrust")
+    text = " ".join(trim.hints + tuple(t for ts in trim.mistakes.values() for t in ts))
+    assert "-X_uu u|u|" not in text and "-F_u u_r / F_X" not in text
+    pitch = get_exercise("pitch_mode")
+    text = " ".join(pitch.hints + tuple(t for ts in pitch.mistakes.values() for t in ts))
+    assert "sqrt(F_M z_g G)" not in text and "-F_q(0) / (2 omega_n)" not in text

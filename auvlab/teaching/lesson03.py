@@ -28,6 +28,7 @@ from scipy.optimize import brentq
 from auvlab.params import Remus100
 from auvlab.teaching.answers import as_float, as_pair, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
+from auvlab.teaching.lesson01 import library_hints, library_mistake
 from auvlab.vehicle.remus100 import CoupledPlant, NominalModel
 
 FloatArray = NDArray[np.float64]
@@ -60,14 +61,18 @@ _TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
         "(18) (with d_u = 0) and solve for X_tau.",
         "F_u and F_X share the denominator m - X_udot, so the mass drops out: the thrust "
         "balances the drag force. The nominal model has X_u = 0.",
-        "Drag always opposes the motion, so it is written with |u_r| (X_u|u| u_r |u_r|); the "
-        "thrust must be its negative. Read the coefficient as vehicle.X_uu.",
+        "Recipe: write 0 = F_u(u) u + F_X X_tau with F_u from the lesson (X_u = 0); multiply "
+        "by m - X_udot; move the drag term to the other side; read the coefficient as "
+        "vehicle.X_uu. Check the sign of your result at u > 0 and at u < 0.",
     ),
     mistakes={
+        "library": library_hints("the trim thrust"),
         "sign": (
             "Your thrust has the wrong sign: it pushes backwards at forward speed. X_uu is "
-            "negative (drag), so the thrust that cancels the drag is -X_uu u|u|.",
-            "In trim, F_u u_r + F_X X_tau = 0, so X_tau = -F_u u_r / F_X.",
+            "negative -- it is a drag coefficient -- so which way must the thrust push to "
+            "cancel the drag?",
+            "In trim the drag and the thrust add up to zero: move the drag term to the other "
+            "side of the surge equation before you solve for X_tau.",
         ),
         "per_mass": (
             "Your value is an acceleration, not a force: you kept the factor "
@@ -75,14 +80,14 @@ _TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
             "Divide -F_u u_r by F_X: the mass cancels.",
         ),
         "linear_drag": (
-            "Your thrust grows linearly with speed, but the REMUS drag is quadratic: "
-            "X_u|u| u_r |u_r|, i.e. F_u u_r with F_u = X_u|u| |u_r| / (m - X_udot).",
+            "Your thrust grows linearly with speed, but the REMUS drag is quadratic: F_u "
+            "itself contains |u_r| (look at its numerator in the lesson).",
             "Doubling the speed must quadruple the trim thrust.",
         ),
         "abs_missing": (
             "Right at forward speed, wrong astern: with u_r < 0 the drag pushes forward, so "
-            "the trim thrust is negative. u_r^2 loses the sign, u_r |u_r| keeps it.",
-            "Use abs(u) once, not u**2.",
+            "the trim thrust is negative. u_r^2 loses the sign of the speed.",
+            "Write the drag with one factor |u_r| and one factor u_r, as F_u u_r does.",
         ),
         "other": (
             "The thrust does not hold the speed. Evaluate u_r' of (18) with your thrust: it "
@@ -91,6 +96,10 @@ _TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
     },
 )
 def _check_trim(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "trim_thrust", NominalModel.trim_thrust, _trim_by_root,
+                          _surge_acceleration)
+    if lib:
+        return lib
     for vehicle, u in _TRIM_CASES:
         out, bad = call(answer, "trim_thrust", vehicle, u)
         if bad:
@@ -184,10 +193,14 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
         "theta'' + 2 zeta omega_n theta' + omega_n^2 theta = (input).",
         "sin(theta) ~ theta in M_HS = -z_g G sin(theta); F_q at q = 0 keeps only the linear "
         "damping M_q = M_uq u_rd; F_M = 1 / (I_y - M_qdot) (the added inertia counts).",
-        "omega_n^2 is F_M times the restoring stiffness z_g G; 2 zeta omega_n is -F_q(0). "
-        "G is vehicle.weight. Return the pair (omega_n in rad/s, zeta).",
+        "Recipe: write the linearised pitch line as theta'' = a theta' + b theta + c "
+        "delta_s; match a and b term by term with the standard form (mind the signs); "
+        "solve the match of b for omega_n first, then the match of a for zeta. G is "
+        "vehicle.weight. Return the pair (omega_n in rad/s, zeta).",
     ),
     mistakes={
+        "library": library_hints("the linearisation of the pitch line and its standard "
+                                 "form"),
         "added_inertia": (
             "Your frequency uses the rigid-body inertia I_yy alone. Water moves with the "
             "vehicle when it pitches: (18) divides by I_y - M_qdot (the paper prints "
@@ -198,7 +211,8 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
         "missing_inertia": (
             "Your omega_n^2 is a moment per radian, not an angular acceleration per radian: "
             "the restoring stiffness must be divided by the pitch inertia, as F_M does.",
-            "omega_n = sqrt(F_M z_g G).",
+            "Every term of the pitch line of (18) is multiplied by F_M: keep that factor in "
+            "the coefficient of theta before you compare it with omega_n^2.",
         ),
         "omega_squared": (
             "You returned omega_n^2 where omega_n is asked for (rad/s).",
@@ -207,13 +221,16 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
         "damping_factor": (
             "Your damping ratio is twice too large: the damping term of the standard form "
             "is 2 zeta omega_n theta'.",
-            "zeta = -F_q(0) / (2 omega_n).",
+            "Match the coefficient of theta' with all of 2 zeta omega_n, then divide by "
+            "both factors that multiply zeta.",
         ),
         "damping_sign": (
             "Your damping ratio is negative, which would mean an unstable, growing "
-            "oscillation. F_q(0) = M_uq u_rd / (I_y - M_qdot) is negative (damping): "
-            "zeta = -F_q(0) / (2 omega_n) > 0.",
-            "Check the sign convention: theta'' - F_q theta' + ... = 0.",
+            "oscillation. F_q(0) = M_uq u_rd / (I_y - M_qdot) is negative (damping), so the "
+            "damping ratio of a stable pitch mode must come out positive.",
+            "Bring every term to the left-hand side, theta'' (...) theta' (...) theta = "
+            "(input), before you compare with the standard form: which sign does F_q carry "
+            "there?",
         ),
         "design_speed": (
             "Right at 1 m/s only: the linear pitch damping of the nominal model is the lift "
@@ -231,6 +248,10 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
     },
 )
 def _check_pitch(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "pitch_mode", pitch_state_space, _mode_from_eigenvalues,
+                          _jacobian)
+    if lib:
+        return lib
     for vehicle, u in _PITCH_CASES:
         out, bad = call(answer, "pitch_mode", vehicle, u)
         if bad:
