@@ -83,17 +83,21 @@ print(f"wave: {wave.kind}, height {wave.height} m, period {wave.period} s, "
 # ## 3. Exercise 1 — how hard does the wave push at 5 m?
 #
 # In linear (Airy) deep-water theory a regular wave of height $H$ (crest to trough) and
-# period $T_w$ has the frequency $\omega = 2\pi/T_w$ and a wave number $k$ fixed by the
-# dispersion relation
+# period $T_w$ has the angular frequency $\omega$ (rad/s) and a wave number $k$ (1/m)
+# tied by the dispersion relation
 #
 # $$\omega^2 = g\,k .$$
 #
-# Each water particle moves on a circle; the amplitude of its velocity at depth $d$ is
+# Each water particle goes once round a circle per wave period. At the surface the
+# circle's radius is the wave's amplitude (half its height); below the surface every
+# radius, and with it the particle's speed, shrinks with depth $d$ as
 #
-# $$|v_w|(d) = \omega\,\frac{H}{2}\,e^{-k d}.$$
+# $$\frac{r(d)}{r(0)} = e^{-k d}.$$
 #
-# Write `airy_orbital_speed(H, T_w, d, g=9.81)` returning that amplitude in m/s.
-# The checker tries other waves and depths.
+# Write `airy_orbital_speed(H, T_w, d, g=9.81)` returning the amplitude (m/s) of a
+# particle's velocity at depth $d$: put the pieces together yourself (frequency from the
+# period, $k$, the speed on the surface circle, the depth factor). The checker tries other
+# waves and depths.
 
 # %%
 def airy_orbital_speed(H, T_w, d, g=9.81):
@@ -229,13 +233,10 @@ _ = save(fig, "08_rudders")
 # ## 8. Exercise 2 — the rudder statistic
 #
 # Sec. 5.3 reports that the MPC lowers the **mean square** of the rudder angles against
-# LOS by 49 % ($\delta_r$) and 46 % ($\delta_s$). Over a window $t_0 \le t_k \le t_1$
-# holding $N$ samples,
-#
-# $$\mathrm{MS}(\delta) = \frac{1}{N}\sum_{t_0 \le t_k \le t_1} \delta_k^2 \quad
-# (\mathrm{rad}^2), \qquad
-# r = 100\left(1 - \frac{\mathrm{MS}_{\mathrm{MPC}}}{\mathrm{MS}_{\mathrm{LOS}}}\right)
-# \ \%.$$
+# LOS by 49 % ($\delta_r$) and 46 % ($\delta_s$). The mean square $\mathrm{MS}(\delta)$
+# (rad²) is the average, over the samples $t_0 \le t_k \le t_1$ of a window, of the
+# squared angle; the reduction $r$ is how much smaller the MPC's mean square is than the
+# LOS's, in per cent of the LOS's (LOS is the reference).
 #
 # The paper does not say over which window; we use $t_0 = 60$ s (after the initial
 # approach) to the end of the shorter run. Write
@@ -373,12 +374,11 @@ print(f"{n_frames} frames, saved to {page.name}")
 # %% [markdown]
 # ## Summary
 #
-# * The wave reaches the vehicle with the Airy orbital velocity
-#   $\omega\frac{H}{2}e^{-kd}$, $\omega^2 = gk$: a sizeable fraction of the 1 m/s speed at
+# * The wave reaches the vehicle with the Airy orbital velocity (particles on circles
+#   that shrink as $e^{-kd}$, $\omega^2 = gk$): a sizeable fraction of the 1 m/s speed at
 #   5 m depth, felt by the kinematics only.
-# * The rudder statistic is a mean square over a window,
-#   $\frac{1}{N}\sum\delta_k^2$ in rad², and the reduction is measured against LOS:
-#   $100(1 - \mathrm{MS}_{\mathrm{MPC}}/\mathrm{MS}_{\mathrm{LOS}})$.
+# * The rudder statistic is a mean square over a window, in rad², and the reduction is
+#   measured against LOS, in per cent.
 # * Whether and by how much the MPC beats LOS depends on the lookahead and on the
 #   window — neither is given by the paper; the table prints the combinations.
 # * Inside the boundary layer $\Delta_L$ the MPC lets the wave move the vehicle and spares

@@ -33,11 +33,17 @@ def _airy_variant(kind):
             return w * H / 2 * math.exp(k * d)
         if kind == "wave_number":
             return w * H / 2 * math.exp(-(w / g) * d)
+        if kind == "cycle_frequency":  # omega = 1/T_w everywhere
+            f = 1 / T_w
+            return f * H / 2 * math.exp(-f * f / g * d)
+        if kind == "other":
+            return H / T_w
         raise AssertionError(kind)
     return f
 
 
-AIRY_MISTAKES = ("full_height", "no_decay", "growth", "wave_number")
+AIRY_MISTAKES = ("full_height", "no_decay", "growth", "wave_number", "cycle_frequency",
+                 "other")
 
 
 @pytest.mark.parametrize("kind", AIRY_MISTAKES)
@@ -54,18 +60,20 @@ def _rudder_variant(kind):
             t, d = np.asarray(t), np.asarray(d)
             m = np.ones_like(t, bool) if kind == "whole_run" else (t >= t0) & (t <= t1)
             x = d[m] * (180 / np.pi if kind == "degrees" else 1.0)
-            v = float(np.mean(x**2))
+            v = float(np.mean(np.abs(x) if kind == "mean_abs" else x**2))
+            v = v * 1.5 if kind == "ms_other" else v
             return math.sqrt(v) if kind == "rms" else v
 
         a, b = ms(t_m, d_m), ms(t_l, d_l)
         red = {"denominator": 100 * (b - a) / a, "reduction_sign": -100 * (1 - a / b),
-               "reduction_scale": 1 - a / b}.get(kind, 100 * (1 - a / b))
+               "reduction_scale": 1 - a / b,
+               "reduction_other": 100 * a / b}.get(kind, 100 * (1 - a / b))
         return a, b, red
     return f
 
 
-RUDDER_MISTAKES = ("whole_run", "rms", "degrees", "denominator", "reduction_sign",
-                   "reduction_scale")
+RUDDER_MISTAKES = ("whole_run", "rms", "degrees", "mean_abs", "denominator",
+                   "reduction_sign", "reduction_scale", "ms_other", "reduction_other")
 
 
 @pytest.mark.parametrize("kind", RUDDER_MISTAKES)
