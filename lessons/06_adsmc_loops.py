@@ -6,7 +6,8 @@
 # * the *dynamic* sliding mode of Sec. 4.3: each law gives the **derivative** of its
 #   actuator ($\dot X_\tau$, $\dot\delta_s$, $\dot\delta_r$), which is then integrated;
 # * the three laws (44)–(55) written out with the dots the printed paper loses;
-# * the switching gain $\varepsilon = k_2(1 - e^{-k_3|s|})$ and why a steep one chatters;
+# * the switching gain $\varepsilon = k_2(1 - e^{-k_3|s|})$, the small-signal gain of the
+#   switching term, and why a steep one chatters;
 # * the poles of the surge loop linearised near its sliding surface;
 # * the Lyapunov function $V_4$ of the pitch loop: you write $\dot V_4$ from the logged
 #   signals and check its sign along a run in which the fins saturate.
@@ -17,7 +18,8 @@
 #
 # **Estimated time**: 60–75 minutes (three exercises).
 #
-# Exercises: `switching_gain`, `surge_loop_poles`, `pitch_vdot`. Each cell runs
+# Exercises: `switching_gain` (the slope of the switching term), `surge_loop_poles`,
+# `pitch_vdot`. Each cell runs
 # `check(...)`; `hint(name, level)` gives tiered hints for the mistake it found.
 
 # %%
@@ -124,10 +126,14 @@ diagram  # noqa: B018  (a notebook shows the figure)
 # guidance samples, and $\dot q_F, \dot r_F$ are neglected. The surfaces contain the
 # accelerations $\dot{\tilde u}_r, \dot{\tilde q}, \dot{\tilde r}$, taken as measured.
 #
-# ### Exercise 1 — the switching gain
+# ### Exercise 1 — the small-signal gain of the switching term
 #
-# Write $\varepsilon = k_2(1 - e^{-k_3|s|})$ as a function of one number $s$ and the
-# two gains. The checker tries it on both sides of the surface and for other gains.
+# Every law ends with the switching term $\varepsilon(s)\,\mathrm{sgn}(s)$. A
+# linearisation (Exercise 2 here, lessons 07 and 10) replaces it near a value $s$ by its
+# slope $\frac{d}{ds}\big[\varepsilon(s)\,\mathrm{sgn}(s)\big]$: the gain the term
+# presents to a small change of $s$. Write `switching_gain(s, k2, k3)` returning that
+# slope at $s$ (at $s = 0$, its limit from either side). The checker tries it on both sides
+# of the surface, on it, and for other gains, against a finite difference of the term.
 
 # %%
 def switching_gain(s, k2, k3):
@@ -328,7 +334,8 @@ def draw_pitch(k8=0.1):
     ax[1, 1].plot(t_, r["V_dot_closed"], "--", label="closed form under (51)")
     ax[1, 1].axhline(0.0, color="k", lw=0.8)
     lo = float(np.min(r["V_dot_closed"][~sat])) if (~sat).any() else -0.1
-    ax[1, 1].set(xlabel="time (s)", ylabel=r"$\dot V_4$ (1/s)", ylim=(1.3 * lo, 0.06),
+    ax[1, 1].set(xlabel="time (s)", ylabel=r"$\dot V_4$ (mixed units per s)",
+                 ylim=(1.3 * lo, 0.06),
                  title=r"$\dot V_4$: $\leq 0$ wherever the fin is free")
     for a in ax.ravel():
         for a0, a1 in spans(sat, t_):
@@ -345,9 +352,10 @@ fig = explore(draw_pitch, Slider("k8", 0.1, 0.05, 5.0, 0.05, label="reaching gai
 save(fig, "06_pitch_lyapunov")
 free = run["saturated"] < 0.5
 gap = np.abs(run["V_dot_num"] - run["V_dot_closed"])[free]
-print(f"fin free: largest numerical V4-dot {run['V_dot_num'][free].max():+.2e} 1/s, "
+print(f"fin free: largest numerical V4-dot {run['V_dot_num'][free].max():+.2e} (V4 units/s), "
       f"largest |numerical - closed form| {gap.max():.1e}")
-print(f"fin saturated: largest numerical V4-dot {run['V_dot_num'][~free].max():+.2e} 1/s, "
+print(f"fin saturated: largest numerical V4-dot {run['V_dot_num'][~free].max():+.2e} "
+      f"(V4 units/s), "
       f"{int(np.sum(run['V_dot_num'][~free] > 0))} samples with V4-dot > 0")
 
 # %% [markdown]

@@ -31,11 +31,15 @@ def test_solution_is_right(name):
 
 
 def test_switching_gain_mistakes():
+    e = math.exp
     wrongs = {
-        "odd_in_s": lambda s, k2, k3: k2 * (1 - math.exp(-k3 * s)),
-        "sign_flipped": lambda s, k2, k3: k2 * (math.exp(-k3 * abs(s)) - 1),
-        "k3_misplaced": lambda s, k2, k3: k2 * (1 - math.exp(-abs(s) / k3)),
-        "missing_k2": lambda s, k2, k3: 1 - math.exp(-k3 * abs(s)),
+        "term_not_slope": lambda s, k2, k3: k2 * (1 - e(-k3 * abs(s))) * np.sign(s),
+        "sign_flipped": lambda s, k2, k3: -k2 * k3 * e(-k3 * abs(s)),
+        "odd_in_s": lambda s, k2, k3: k2 * k3 * e(-k3 * s),
+        "zero_on_surface": lambda s, k2, k3: k2 * k3 * e(-k3 * abs(s)) * np.sign(s) ** 2,
+        "missing_k3": lambda s, k2, k3: k2 * e(-k3 * abs(s)),
+        "missing_k2": lambda s, k2, k3: k3 * e(-k3 * abs(s)),
+        "wrong_value": lambda s, k2, k3: k2 * k3,
         "raised": lambda s, k2, k3: 1 / 0,
         "not_callable": None,
         "nan": lambda s, k2, k3: float("nan"),
@@ -43,6 +47,9 @@ def test_switching_gain_mistakes():
     results = [check("switching_gain", f) for f in wrongs.values()]
     assert [r.mistake for r in results] == list(wrongs)
     _distinct("switching_gain", results)
+    # eps itself (the old exercise) is not the slope either
+    assert check("switching_gain",
+                 lambda s, k2, k3: k2 * (1 - e(-k3 * abs(s)))).mistake == "term_not_slope"
 
 
 def _surge(rows):

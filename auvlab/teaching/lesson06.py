@@ -2,7 +2,8 @@
 
 Three exercises:
 
-* ``switching_gain`` -- the gain eps = k2 (1 - exp(-k3 |s|)) of (46), (51), (55);
+* ``switching_gain`` -- the small-signal gain (slope) of the switching term
+  eps(s) sgn(s), eps = k2 (1 - exp(-k3 |s|)), of (46), (51), (55);
 * ``surge_loop_poles`` -- the poles of the surge loop (44)-(46) linearised at trim,
   checked against the eigenvalues of a numerical Jacobian of the library's
   [`surge_law()`][auvlab.controllers.adsmc.surge_law] on the exact model (18);
@@ -135,41 +136,77 @@ def pitch_run(gains: ControllerGains | None = None, theta_ed: float = 0.35,
 # --------------------------------------------------------------------------------------
 # Exercise: the switching gain
 # --------------------------------------------------------------------------------------
+_SLOPE_CASES: tuple[tuple[float, float, float], ...] = (
+    (0.01, 0.2, 30.0), (-0.01, 0.2, 30.0), (0.0, 0.2, 30.0), (1.0, 0.2, 30.0),
+    (-0.3, 1.5, 2.0), (5.0, 0.7, 0.1), (-2.0, 0.5, 0.7), (0.1, 0.2, 30.0))
+
+
+def _slope_variants(s: float, k2: float, k3: float) -> dict[str, float]:
+    """d/ds [eps(s) sgn(s)] and typical slips, keyed by mistake ("right" is right)."""
+    e = math.exp(-k3 * abs(s))
+    sgn = float(np.sign(s))
+    return {
+        "right": k2 * k3 * e,
+        "odd_in_s": k2 * k3 * e * (sgn if s != 0 else 1.0),
+        "odd_in_s_exp": k2 * k3 * math.exp(-k3 * s),
+        "sign_flipped": -k2 * k3 * e,
+        "zero_on_surface": k2 * k3 * e * sgn * sgn,
+        "missing_k3": k2 * e,
+        "missing_k2": k3 * e,
+        "term_not_slope": k2 * (1.0 - e) * sgn,
+        "term_not_slope_gain": k2 * (1.0 - e),
+    }
+
+
+_SLOPE_ORDER = ("term_not_slope", "sign_flipped", "odd_in_s", "zero_on_surface", "missing_k3",
+                "missing_k2")
+
+
 @exercise(
     "switching_gain", lesson=6,
-    title="the switching gain eps = k2 (1 - exp(-k3 |s|)) of (46), (51), (55)",
-    hints=("The gain must vanish on the sliding surface and approach k2 far from it, on "
-           "both sides of the surface.",
-           "Evaluate your function at s = 0, s = 0.01, s = -0.01 and s = 100 and compare "
-           "with what the gain should be there.",
-           "It is one line: k2 times (one minus an exponential); the exponent is negative "
-           "for every s != 0."),
+    title="the small-signal gain d/ds [eps(s) sgn(s)] of the switching term of (46), (51), (55)",
+    hints=("A linearisation replaces the switching term eps(s) sgn(s) near a value s by "
+           "its slope there: how much the term changes per unit change of s.",
+           "Split the term by the sign of s: for s > 0 it is a smooth function of s, for "
+           "s < 0 another one; differentiate each (the chain rule through |s|), then look "
+           "at the limit s -> 0 from both sides.",
+           "Steps: write the term for s > 0 without |s| or sgn; differentiate it; do the "
+           "same for s < 0; compare the two results and write them as one expression in "
+           "|s|; check that it is even in s and positive."),
     mistakes={
-        "odd_in_s": ("A gain is a size: it must be the same for s and -s. The sign of s "
-                     "is supplied separately, by sgn(s1) in the law.",
-                     "Your value for negative s is what the formula gives when the sign of "
-                     "s is kept inside the exponent. Which operation makes s non-negative?"),
-        "sign_flipped": ("The gain multiplies sgn(s) with a minus sign in front in the law, "
-                         "so it must itself be non-negative: it pushes s back to zero.",
-                         "Yours is negative away from s = 0: look at which of the two terms "
-                         "inside the bracket is the larger one."),
-        "k3_misplaced": ("k3 sets how fast the gain rises from 0 to k2 as |s| grows: it "
-                         "multiplies |s| in the exponent.",
-                         "Compare your values at k3 = 2 and k3 = 30 for the same s: a "
-                         "larger k3 should give a gain closer to k2."),
-        "missing_k2": ("Far from the surface the gain should equal k2 (0.2 in the paper), "
-                       "not 1.",
-                       "Check your value at s = 100: it should be k2."),
-        "wrong_value": ("Compare your function with the formula at a few points; the "
-                        "message shows the first point where they differ.",
-                        "eps(0) must be 0, eps(large |s|) must be k2, and eps must rise "
-                        "monotonically with |s|."),
+        "term_not_slope": ("You returned the switching term (or the gain eps) itself, not "
+                           "its slope: the exercise asks how fast the term changes with s.",
+                           "Differentiate eps(s) sgn(s) with respect to s on each side of "
+                           "s = 0."),
+        "odd_in_s": ("The switching term is odd in s (eps is even, sgn is odd), so its "
+                     "slope is even: the same for s and -s.",
+                     "Your slope changes sign (or grows) for negative s: on the side s < 0 "
+                     "the term is -k2 (1 - e^{k3 s}); differentiate that one."),
+        "sign_flipped": ("The switching term rises with s (it pushes s back to zero with "
+                         "the minus sign in front of it in the law): its slope is positive.",
+                         "Your slope is negative: differentiate 1 - e^{-k3 s} for s > 0 and "
+                         "check the sign of each factor."),
+        "zero_on_surface": ("Your slope is 0 at s = 0, but eps(s) sgn(s) is continuous and "
+                            "rises steeply through s = 0: the derivatives from the left and "
+                            "from the right agree there and are not zero.",
+                            "Take the limit of your slope for s -> 0+ and s -> 0-: that is "
+                            "the value at s = 0 (a product sgn(s)^2 is 0 there, not 1)."),
+        "missing_k3": ("The chain rule: the exponent -k3 |s| brings its own factor when "
+                       "you differentiate the exponential.",
+                       "d/ds e^{-k3 s} = -k3 e^{-k3 s}: one factor k3 is missing."),
+        "missing_k2": ("The whole term is scaled by k2; so is its slope.",
+                       "Your slope does not scale with k2: compare k2 = 0.2 and k2 = 1.5."),
+        "wrong_value": ("Your slope differs from that of eps(s) sgn(s), and not by one of the "
+                        "usual slips (sign, a factor k2 or k3, odd in s, zero on the "
+                        "surface).",
+                        "Check it by a finite difference: (term(s + h) - term(s - h)) / 2h "
+                        "with h = 1e-6, for s = 0.1, k2 = 0.2, k3 = 30."),
     },
 )
 def _check_switching_gain(answer: Any, **_: Any) -> Outcome:
-    cases = ((0.0, 0.2, 30.0), (0.01, 0.2, 30.0), (-0.01, 0.2, 30.0), (1.0, 0.2, 30.0),
-             (-0.3, 1.5, 2.0), (5.0, 0.7, 0.1), (-2.0, 0.5, 0.7), (100.0, 0.2, 30.0))
-    for s, k2, k3 in cases:
+    suspects = set(_slope_variants(*_SLOPE_CASES[0]))
+    first_bad = ""
+    for s, k2, k3 in _SLOPE_CASES:
         out, bad = call(answer, "switching_gain", s, k2, k3)
         if bad:
             return bad
@@ -177,25 +214,24 @@ def _check_switching_gain(answer: Any, **_: Any) -> Outcome:
         if bad:
             return bad
         assert val is not None
-        want = k2 * (1.0 - math.exp(-k3 * abs(s)))
-        if math.isclose(val, want, rel_tol=1e-9, abs_tol=1e-12):
-            continue
-        msg = f"switching_gain({s}, {k2}, {k3}) = {val:.6g}, expected {want:.6g}."
+        # independent reference: a central difference of the term itself
+        h = 1e-7 * max(1.0, abs(s))
 
-        def near(x: float, v: float = val) -> bool:
-            return math.isclose(v, x, rel_tol=1e-6, abs_tol=1e-12)
+        def term(x: float, k2: float = k2, k3: float = k3) -> float:
+            return k2 * (1.0 - math.exp(-k3 * abs(x))) * math.copysign(1.0, x) if x else 0.0
 
-        if s < 0 and near(k2 * (1.0 - math.exp(-k3 * s))) or near(-want):
-            key = "odd_in_s" if s < 0 and not near(-want) else "sign_flipped"
-        elif near(k2 * (1.0 - math.exp(-abs(s) / k3))) or near(k2 * (1.0 - math.exp(-abs(s)))):
-            key = "k3_misplaced"
-        elif near(1.0 - math.exp(-k3 * abs(s))):
-            key = "missing_k2"
-        else:
-            key = "wrong_value"
-        return wrong(msg, key)
-    return right("eps = k2 (1 - exp(-k3 |s|)) at eight points: both signs of s, on and far "
-                 "from the surface, three gain sets.")
+        want = (term(s + h) - term(s - h)) / (2.0 * h)
+        suspects &= {k for k, v in _slope_variants(s, k2, k3).items()
+                     if math.isclose(val, v, rel_tol=1e-6, abs_tol=1e-12)}
+        if not math.isclose(val, want, rel_tol=1e-5, abs_tol=1e-9) and not first_bad:
+            first_bad = (f"switching_gain({s}, {k2}, {k3}) = {val:.6g}; the slope of "
+                         f"eps(s) sgn(s) there is {want:.6g}.")
+    if not first_bad:
+        return right("the slope of eps(s) sgn(s) matches a central difference of the term at "
+                     "eight points: both signs of s, on and far from the surface, four gain "
+                     "sets.")
+    keys = {k.removesuffix("_exp").removesuffix("_gain") for k in suspects}
+    return wrong(first_bad, next((k for k in _SLOPE_ORDER if k in keys), "wrong_value"))
 
 
 # --------------------------------------------------------------------------------------
@@ -350,8 +386,10 @@ def _reference_run() -> tuple[tuple[str, FloatArray], ...]:
            "derivative of (1/2) x^2 along a run is x times x'.",
            "Build theta~, q~ and d~_q from the log first (q_d is defined under (48)), then "
            "their derivatives: theta_ed is held, q_F' is neglected, d_q is constant.",
-           "V4' = th~ th~' + q~ q~' + (1/k7) d~ d~' + s2 s2', with th~' = q - q_F, "
-           "q~' = q' - q_d', d~' = -(the adaptive rate)."),
+           "Steps: (1) the four errors from the log; (2) the derivative of each error, from "
+           "the logged rates (q_d' follows from q_d by the same rules); (3) each part of V4 "
+           "gives error times its derivative, with the part's own weight; (4) add the four "
+           "arrays."),
     mistakes={
         "adaptation_sign": (
             "The estimate error is d~ = d - d_hat. With d constant, how does d~ change when "
@@ -387,8 +425,8 @@ def _reference_run() -> tuple[tuple[str, FloatArray], ...]:
         "wrong_value": (
             "Your V-dot differs from the derivative of V4 (50). Build it one part at a "
             "time and compare each part with a finite difference of that part.",
-            "th~ = theta_e - theta_ed, th~' = q - q_F; q~ = q - q_d; d~ = d_q - d_hat_q; "
-            "each part of V4 contributes (part) x (its derivative)."),
+            "Test each part alone: set all log entries to zero except the ones that part "
+            "uses, and compare your V-dot with a finite difference of that part of V4."),
         "bad_log_use": (
             "Use only the log entries listed in the lesson; arrays go in, one array of "
             "the same length comes out.",),
