@@ -50,6 +50,8 @@ SOURCES: tuple[str, ...] = ("engine_run.c", "closed_loop.c", "boxqp.c", "boxqp.h
 UNITS: tuple[str, ...] = ("engine_run.c", "boxqp.c")
 FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-O3", "-std=c99", "-ffp-contract=off",
                           "-fno-math-errno", "-fvisibility=hidden", "-Wall", "-Wextra")
+#: The variant that irregular seas run on (engine_run.c: one sincos() per angle).
+SINCOS_MEMO_FLAGS: tuple[str, ...] = ("-DENGINE_SINCOS_MEMO",)
 #: Added on Linux when the processor can be identified (see the module docstring).
 NATIVE_FLAGS: tuple[str, ...] = ("-march=native",)
 NATIVE_ENV = "AUVLAB_ENGINE_NATIVE"
@@ -157,8 +159,10 @@ def _header(capacities: tuple[int, int]) -> str:
     return vars_header(spec, "{auvlab-engine}")
 
 
-def plan_build(capacities: tuple[int, int]) -> BuildPlan:
-    """The sources, compiler and cache path of the library with ``capacities``.
+def plan_build(capacities: tuple[int, int], *, sincos_memo: bool = False) -> BuildPlan:
+    """The sources, compiler and cache path of the library with ``capacities``
+    (``sincos_memo``: the variant with engine_run.c's sincos memo, for many-component
+    seas; same numbers).
 
     Raises:
         EngineUnavailableError: no compiler, or a source file is missing.
@@ -175,6 +179,8 @@ def plan_build(capacities: tuple[int, int]) -> BuildPlan:
     texts["model_vars.h"] = _header(capacities)
     compiler = find_c_compiler()
     flags, machine = build_flags()
+    if sincos_memo:
+        flags = flags + SINCOS_MEMO_FLAGS
     st = os.stat(compiler[0])
     h = hashlib.sha256()
     h.update(f"abi {ABI}\n{sys.platform} {platform.machine()}\n".encode())

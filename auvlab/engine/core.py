@@ -58,7 +58,11 @@ class Library:
     first: dict[str, tuple[str, int]]  # parameter name -> (type, index of element 0)
 
 
-_LOADED: dict[tuple[int, int], Library] = {}
+_LOADED: dict[tuple[tuple[int, int], bool], Library] = {}
+#: Seas with at least this many components run on the sincos-memo variant of the
+#: library (engine_run.c; the same numbers, ~20 % faster there, slower for 0 or 1); if
+#: that variant cannot be built or loaded, the plain library runs them.
+MEMO_MIN_WAVES = 2
 
 
 def _table(scenario: Scenario, capacities: tuple[int, int]):  # -> list[Scalar]
@@ -70,17 +74,18 @@ def _table(scenario: Scenario, capacities: tuple[int, int]):  # -> list[Scalar]
     return expand(ModelSpec(MODEL_IDENTIFIER, "", (), variables))
 
 
-def load_library(capacities: tuple[int, int] = capacities_for(0, 0)) -> Library:
-    """The engine library with these array capacities, built on first use and loaded
-    once per process.
+def load_library(capacities: tuple[int, int] = capacities_for(0, 0), *,
+                 sincos_memo: bool = False) -> Library:
+    """The engine library with these array capacities (and, with ``sincos_memo``, its
+    variant for many-component seas), built on first use and loaded once per process.
 
     Raises:
         EngineUnavailableError: it cannot be built (no compiler, compile error) or loaded.
     """
-    lib = _LOADED.get(capacities)
+    lib = _LOADED.get((capacities, sincos_memo))
     if lib is not None:
         return lib
-    plan = plan_build(capacities)
+    plan = plan_build(capacities, sincos_memo=sincos_memo)
     path = build_library(plan)
     try:
         cdll = ctypes.CDLL(str(path))
@@ -100,7 +105,7 @@ def load_library(capacities: tuple[int, int] = capacities_for(0, 0)) -> Library:
         if s.causality == "parameter":
             first.setdefault(s.name.partition("[")[0], (s.type, s.index))
     lib = Library(path, capacities, entry, counts, out_index, first)  # type: ignore[arg-type]
-    _LOADED[capacities] = lib
+    _LOADED[(capacities, sincos_memo)] = lib
     return lib
 
 
@@ -163,7 +168,15 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
 
     run = scenario.run
     n_waves = len(wave_components(scenario.waves)) if scenario.waves.kind != "none" else 0
-    lib = load_library(capacities_for(len(scenario.path.waypoints), n_waves))
+    caps = capacities_for(len(scenario.path.waypoints), n_waves)
+    lib = None
+    if n_waves >= MEMO_MIN_WAVES:
+        try:
+            lib = load_library(caps, sincos_memo=True)
+        except EngineUnavailableError:  # e.g. no static TLS left for its memo: plain
+            lib = None
+    if lib is None:
+        lib = load_library(caps)
     real, integer, boolean = _values(scenario, lib)
     T = run.guidance_period
     n_steps = int(math.floor(run.duration / T + 1e-9))

@@ -226,11 +226,13 @@ class NaturalCubicSpline:
         k = int(math.floor(sigma))
         k = 0 if k < 0 else (n - 1 if k > n - 1 else k)
         w = sigma - k
-        a, b, c, d = self._coef_list[k]
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2), (e0, e1, e2) = self._coef_list[k]
         w2 = w * w
-        p = [a[i] + b[i] * w + c[i] * w2 + d[i] * w2 * w for i in range(3)]
-        d1 = [b[i] + 2.0 * c[i] * w + 3.0 * d[i] * w2 for i in range(3)]
-        d2 = [2.0 * c[i] + 6.0 * d[i] * w for i in range(3)]
+        p = [a0 + b0 * w + c0 * w2 + e0 * w2 * w, a1 + b1 * w + c1 * w2 + e1 * w2 * w,
+             a2 + b2 * w + c2 * w2 + e2 * w2 * w]
+        d1 = [b0 + 2.0 * c0 * w + 3.0 * e0 * w2, b1 + 2.0 * c1 * w + 3.0 * e1 * w2,
+              b2 + 2.0 * c2 * w + 3.0 * e2 * w2]
+        d2 = [2.0 * c0 + 6.0 * e0 * w, 2.0 * c1 + 6.0 * e1 * w, 2.0 * c2 + 6.0 * e2 * w]
         return _geometry(p, d1, d2)
 
 
