@@ -8,9 +8,9 @@
 #   switch at $\pi/12$;
 # * how to build the model as a python-control system and read its poles, in
 #   continuous time and sampled, and how $z = e^{sT}$ links the two;
-# * how the unconstrained MPC is a state feedback $u_k = -Kx_k$, how to derive $K$ from
-#   (35) and (41), and what the closed-loop poles say: the time constants with which
-#   the position errors die out.
+# * why the unconstrained MPC is a state feedback $u_k = -Kx_k$, how to derive $K$
+#   yourself from (35) and (41), and what the closed-loop poles say: the time constants
+#   with which the position errors die out.
 #
 # **Prerequisites:** lesson 03 (the vehicle model); linear algebra (eigenvalues,
 # Kronecker product); discrete-time systems ($x_{k+1} = Ax_k + Bu_k$, poles in the
@@ -30,7 +30,7 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.guidance.mpc import coupling_gains, model_matrices, unconstrained_feedback_gain
+from auvlab.guidance.mpc import coupling_gains
 from auvlab.params import MPCSettings
 from auvlab.teaching import check, hint, progress  # noqa: F401  (hint: use it when stuck)
 from auvlab.teaching.diagrams import cascade_diagram
@@ -197,17 +197,21 @@ print(check("guidance_poles", guidance_poles))
 #
 # $$E = \Theta^T\bar Q\,\Theta + \bar R,\qquad F = \Theta^T\bar Q\,\Psi x_k .$$
 #
-# Without the constraints (36)–(40) the minimiser is linear in $x_k$, and the receding
-# horizon applies only its first move. So the unconstrained MPC is a linear state
-# feedback
+# Without the constraints (36)–(40), $J_k$ is a strictly convex quadratic in $U_k$ (as
+# long as $\bar R \succ 0$), so its minimiser $U_k^*$ is where the gradient vanishes —
+# and since $F$ is linear in $x_k$, so is $U_k^*$. The receding horizon applies only
+# the first move of $U_k^*$. So the unconstrained MPC is a linear state feedback,
 #
-# $$u_k = -Kx_k,\qquad K = \begin{bmatrix} I & 0 & \cdots & 0\end{bmatrix}
-#   E^{-1}\,\Theta^T\bar Q\,\Psi .$$
+# $$u_k = -Kx_k,$$
+#
+# with a constant matrix $K$ that depends on $A$, $B$, $Q$, $R$, $N_p$ and $N_c$.
 #
 # ### Exercise 3 — derive $K$
 #
-# Write `mpc_feedback_gain(A, B, Q, R, Np, Nc)` returning $K$ (shape `(nu, nx)`) for a
-# general model $(A, B)$ and weights $Q$, $R$. You may use
+# Derive $K$: set the gradient of $J_k$ with respect to $U_k$ to zero, solve for $U_k^*$,
+# and pick out the rows that make $u_k$. Then write `mpc_feedback_gain(A, B, Q, R, Np,
+# Nc)` returning $K$ (shape `(nu, nx)`) for a general model $(A, B)$ and weights $Q$,
+# $R$. You may use
 # `auvlab.guidance.mpc.prediction_matrices(A, B, Np, Nc)` for $(\Psi, \Theta)$. The checker
 # compares your $K$ with the minimiser of (41) computed by stepping the model, without
 # $\Psi$ or $\Theta$, on the guidance model and on a 2-state system.
@@ -223,8 +227,9 @@ print(check("mpc_feedback_gain", mpc_feedback_gain))
 # %% [markdown]
 # ## 6. Closed-loop poles and a pole-zero map
 #
-# The rest of the lesson uses the library's gain
-# (`auvlab.guidance.mpc.unconstrained_feedback_gain`), so it runs whatever your answer.
+# From here on the lesson uses the library's model and gain
+# (`auvlab.guidance.mpc.model_matrices` and `unconstrained_feedback_gain`), so it runs
+# whatever your answers.
 # With $u_k = -Kx_k$ and a disturbance $d = [d_y, d_z]$ entering the position rows of
 # (32) (Euler: $T d$), the loop is
 #
@@ -237,6 +242,8 @@ print(check("mpc_feedback_gain", mpc_feedback_gain))
 # with the unit circle (the stability boundary in the $z$-plane).
 
 # %%
+from auvlab.guidance.mpc import model_matrices, unconstrained_feedback_gain  # noqa: E402
+
 A0, B0 = model_matrices(0.0, 0.0, u_rd, T, mpc.T1, mpc.T2)
 K0 = unconstrained_feedback_gain(mpc, u_rd, T)
 Acl = A0 - B0 @ K0
@@ -274,8 +281,9 @@ _ = save(fig, "04_pzmap")
 # lies just left of that channel's fast pole and nearly cancels it, so from the
 # disturbance the position error sees mainly the slow mode.
 #
-# A real pole $z$ is a mode $z^k = e^{k\ln z}$; at time $t = kT$ that is $e^{-t/\tau}$ —
-# the pole's **time constant** $\tau$.
+# A real pole $z$ gives a mode $z^k$ in the state. Written as a function of time
+# $t = kT$, a decaying mode is $e^{-t/\tau}$, which defines the pole's **time
+# constant** $\tau$ (in seconds) — work out how $\tau$ follows from $z$ and $T$.
 #
 # ### Exercise 4 — time constants of the closed loop
 #
@@ -345,8 +353,8 @@ _ = save(fig, "04_closed_loop")
 #   errors every step.
 # * The linearised model's poles follow from its Jacobian; exact sampling maps each pole
 #   to $z = e^{sT}$, Euler to $1 + sT$. Open loop, the position errors do not decay.
-# * The unconstrained MPC is the state feedback $u_k = -Kx_k$ with
-#   $K = [I\ 0 \cdots 0]\,E^{-1}\Theta^T\bar Q\Psi$; its closed-loop poles lie inside the
-#   unit circle, two of them close to $z = 1$.
-# * A pole $z$ is a time constant $\tau = -T/\ln|z|$: the slow ones are those of the
+# * The unconstrained MPC is a state feedback $u_k = -Kx_k$, the first move of the
+#   minimiser of (41) (Exercise 3); its closed-loop poles lie inside the unit circle, two
+#   of them close to $z = 1$.
+# * Each pole $z$ has a time constant (Exercise 4): the slow ones are those of the
 #   position errors, and they grow where $k_y$ is small.

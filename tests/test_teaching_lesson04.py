@@ -145,3 +145,58 @@ def test_time_constants_solution_and_mistakes():
                                   "mpc_feedback_gain", "closed_loop_time_constants"])
 def test_lesson04_exercises_registered(name):
     assert exercises()[name].lesson == 4
+
+
+def _no_switch(th, ps, u, T, T1, T2):
+    """The most common slip: sin(a)/a everywhere, no pi/12 switch (limit 1 at a = 0)."""
+    k_y = math.cos(th) * (math.sin(ps) / ps if ps else 1.0)
+    k_z = math.sin(th) / th if th else 1.0
+    A = np.eye(4)
+    A[0, 3], A[1, 2] = T * u * k_y, -T * u * k_z
+    A[2, 2], A[3, 3] = 1 - T / T1, 1 - T / T2
+    B = np.zeros((4, 2))
+    B[2, 0], B[3, 1] = T / T1, T / T2
+    return A, B
+
+
+def test_model_matrices_without_switch_is_switch_ignored():
+    r = check("guidance_model_matrices", _no_switch)
+    assert r.mistake == "switch_ignored", str(r)
+
+
+def test_library_answers_are_recognised():
+    from auvlab.guidance import mpc as lib
+    from auvlab.teaching.lesson04 import cost_41_by_simulation, jacobian_32
+
+    assert check("guidance_model_matrices", lib.model_matrices).mistake == "library"
+
+    def via_gains(th, ps, u, T, T1, T2):
+        k_y, k_z = lib.coupling_gains(th, ps)
+        return _no_switch(0.0, 0.0, u, T, T1, T2)  # (not right anyway)
+    assert check("guidance_model_matrices", via_gains).mistake == "library"
+
+    def poles(th, ps, u, T, T1, T2):
+        Ac, _ = jacobian_32(th, ps, u, T1, T2)
+        s = np.linalg.eigvals(Ac)
+        return s, np.exp(s * T)
+    assert check("guidance_poles", poles).mistake == "library"
+    assert check("mpc_feedback_gain", cost_41_by_simulation).mistake == "library"
+    assert check("mpc_feedback_gain",
+                 lambda A, B, Q, R, Np, Nc: lib.unconstrained_solution(A, B)).mistake \
+        == "library"
+
+
+def test_hints_do_not_state_the_answers():
+    gain = exercises()["mpc_feedback_gain"]
+    taus = exercises()["closed_loop_time_constants"]
+    for ex, bad in ((gain, "E^{-1} Theta^T Qbar Psi"), (taus, "-T / ln")):
+        text = " ".join(ex.hints + tuple(t for ts in ex.mistakes.values() for t in ts))
+        assert bad not in text, ex.name
+
+
+def test_lesson_text_does_not_print_the_answers():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "lessons" / "04_guidance_model.py").read_text()
+    assert "E^{-1}\\,\\Theta^T" not in text and "E^{-1}\\Theta^T" not in text
+    assert "-T/\\ln" not in text

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from auvlab.teaching.answers import as_array, as_pair, call, match_sets
 from auvlab.teaching.core import Outcome, exercise, right, wrong
+from auvlab.teaching.lesson01 import library_hints, library_mistake
 
 __all__ = [
     "euler_step_32",
@@ -39,7 +40,7 @@ _NAMES = ("y_e", "z_e", "theta_e", "psi_e")
 # Independent references (written out here, not taken from auvlab.guidance)
 # --------------------------------------------------------------------------------------
 def _sinc(a: float) -> float:
-    return math.sin(a) / a
+    return math.sin(a) / a if a else 1.0  # its limit at 0 (only mis-readings ask for it)
 
 
 def _k_gains(theta_e: float, psi_e: float, *, inverted: bool = False,
@@ -204,6 +205,7 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
         "when |a| <= pi/12), then fill the identity plus T times the couplings and lags.",
     ),
     mistakes={
+        "library": library_hints("A_k and B_k of (34)"),
         "z_row_sign": (
             "Look at the z_e row of (32): pitching nose-up (theta_e > 0) makes the vehicle "
             "climb, and z_e is positive *down*.",
@@ -257,7 +259,15 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
     },
 )
 def _check_model_matrices(answer: Any) -> Outcome:
+    from auvlab.guidance import mpc as _lib
+
+    lib = library_mistake(answer, "guidance_model_matrices", _lib.model_matrices,
+                          _lib.coupling_gains, euler_step_32, _ab_variant, _k_gains)
+    if lib:
+        return lib
     rng = np.random.default_rng(34)
+    suspects = set(_AB_MISTAKES)  # a mistake is named only if it explains *every* case
+    first_bad: str | None = None
     for case in (*_AB_CASES, _AB_ZERO_CASE):
         th, ps, u_rd, T, T1, T2 = case
         out, bad = call(answer, "guidance_model_matrices", *case)
@@ -272,25 +282,29 @@ def _check_model_matrices(answer: Any) -> Outcome:
         B, bad = as_array(pair[1], "B", (4, 2))
         if bad:
             return bad
-        A_ok, B_ok = _ab_variant(th, ps, u_rd, T, T1, T2, "right")
-        if np.allclose(A, A_ok, rtol=1e-9, atol=1e-12) and np.allclose(B, B_ok, rtol=1e-9,
-                                                                      atol=1e-12):
+
+        def same(kind: str, A: Any = A, B: Any = B, case: tuple[float, ...] = case) -> bool:
+            Av, Bv = _ab_variant(*case, kind)
+            return bool(np.allclose(A, Av, rtol=1e-9, atol=1e-12)
+                        and np.allclose(B, Bv, rtol=1e-9, atol=1e-12))
+
+        suspects = {kind for kind in suspects if same(kind)}
+        if same("right") or first_bad is not None:
             continue
-        for kind in _AB_MISTAKES:
-            Av, Bv = _ab_variant(th, ps, u_rd, T, T1, T2, kind)
-            if np.allclose(A, Av, rtol=1e-9, atol=1e-12) and np.allclose(B, Bv, rtol=1e-9,
-                                                                        atol=1e-12):
-                return wrong(f"at theta_e = {th}, psi_e = {ps} (u_rd = {u_rd}, T = {T}, "
-                             f"T1 = {T1}, T2 = {T2}) your (A, B) do not give one Euler step "
-                             "of (32).", kind)
+        where = (f"at theta_e = {th}, psi_e = {ps} (u_rd = {u_rd}, T = {T}, T1 = {T1}, "
+                 f"T2 = {T2})")
+        A_ok, B_ok = _ab_variant(*case, "right")
         x, u = rng.normal(size=4), rng.normal(size=2)
         err = np.abs((A @ x + B @ u) - (A_ok @ x + B_ok @ u))
         row = int(np.argmax(err))
-        return wrong(f"at theta_e = {th}, psi_e = {ps} (u_rd = {u_rd}, T = {T}, T1 = {T1}, "
-                     f"T2 = {T2}) the next {_NAMES[row]} predicted by your (A, B) is off by "
-                     f"{err[row]:.3g} for a random state and input.", "off")
-    return right(f"A_k and B_k reproduce one Euler step of (32) at {len(_AB_CASES) + 1} "
-                 "operating points, inside and beyond the pi/12 switch.")
+        first_bad = (f"{where} the next {_NAMES[row]} predicted by your (A, B) is off by "
+                     f"{err[row]:.3g} for a random state and input: they do not give one "
+                     "Euler step of (32).")
+    if first_bad is None:
+        return right(f"A_k and B_k reproduce one Euler step of (32) at {len(_AB_CASES) + 1} "
+                     "operating points, inside and beyond the pi/12 switch.")
+    key = next((k for k in _AB_MISTAKES if k in suspects), "off")
+    return wrong(first_bad, key)
 
 
 # --------------------------------------------------------------------------------------
@@ -315,6 +329,7 @@ _POLE_CASES: tuple[tuple[float, ...], ...] = (
         "Return a pair: (poles of the continuous system, poles of its zoh sampling).",
     ),
     mistakes={
+        "library": library_hints("the linearisation of (32)"),
         "euler_poles": (
             "Your discrete poles are those of the forward-Euler model (34), which maps a "
             "continuous pole s to 1 + sT. The exact sampling of a mode e^{st} is e^{sT}.",
@@ -355,6 +370,9 @@ _POLE_CASES: tuple[tuple[float, ...], ...] = (
     },
 )
 def _check_poles(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "guidance_poles", jacobian_32)
+    if lib:
+        return lib
     for case in _POLE_CASES:
         th, ps, u_r, T, T1, T2 = case
         out, bad = call(answer, "guidance_poles", *case)
@@ -426,12 +444,15 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
     hints=(
         "Without constraints the minimiser of U^T E U + 2 U^T F is U* = -E^{-1} F, and "
         "F = Theta^T Qbar Psi x is linear in x. Only the first move is applied.",
-        "u_k = -K x_k, so K is the first nu rows of E^{-1} Theta^T Qbar Psi, with "
-        "E = Theta^T Qbar Theta + Rbar, Qbar = I_Np kron Q, Rbar = I_Nc kron R.",
-        "prediction_matrices(A, B, Np, Nc) of auvlab.guidance.mpc gives (Psi, Theta); "
-        "np.kron builds Qbar and Rbar; np.linalg.solve(E, G) avoids an explicit inverse.",
+        "Write U* as a matrix times x_k. u_k is the first block of U* (nu entries), so "
+        "-K is the first nu rows of that matrix.",
+        "Recipe: (Psi, Theta) from prediction_matrices(A, B, Np, Nc); Qbar and Rbar with "
+        "np.kron; E as in the lesson; the matrix that multiplies x_k in F; "
+        "np.linalg.solve(E, that matrix) instead of an explicit inverse; keep the first "
+        "nu rows, with the sign that makes u_k = -K x_k.",
     ),
     mistakes={
+        "library": library_hints("the gain K"),
         "feedback_sign": (
             "The lesson writes the law as u_k = -K x_k. Your matrix is the gain of "
             "u_k = +K x_k.",
@@ -440,7 +461,7 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
         "all_moves": (
             "The receding-horizon law applies only the first move u_k of U* and solves again "
             "at the next sample.",
-            "Keep the first nu rows of E^{-1} Theta^T Qbar Psi.",
+            "Keep only the first nu rows of your matrix: they map x_k to u_k.",
         ),
         "transpose": (
             "K maps a state (nx values) to an input (nu values): it has nu rows and nx "
@@ -455,7 +476,7 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
         "no_R": (
             "The cost (41) also penalises the moves, U^T Rbar U: without it the controller "
             "is far too aggressive.",
-            "E = Theta^T Qbar Theta + Rbar.",
+            "Collect every term of (41) that is quadratic in U: both belong in E.",
         ),
         "held_moves": (
             "In the paper's prediction (35) the moves after the control horizon are zero, "
@@ -465,7 +486,8 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
         "no_inverse": (
             "Theta^T Qbar Psi x is the linear term F; the minimiser is E^{-1} times it, "
             "not F itself.",
-            "Solve E K_all = Theta^T Qbar Psi for K_all, then keep its first rows.",
+            "Set the gradient in U to zero and solve that linear system for U, instead of "
+            "stopping at F.",
         ),
         "last_move": (
             "U is ordered [u_k, u_{k+1}, ..., u_{k+Nc-1}]: the move applied now is the "
@@ -476,11 +498,17 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
             "Write the cost (41) with the prediction (35) inserted and differentiate it in U; "
             "compare your E and F with the paper's text under (42).",
             "Check Psi (A, A^2, ..., A^Np), Theta (zero blocks after Nc), Qbar = I_Np kron Q, "
-            "Rbar = I_Nc kron R, then K = first rows of E^{-1} Theta^T Qbar Psi.",
+            "Rbar = I_Nc kron R, then the minimiser U* and which of its rows is u_k.",
         ),
     },
 )
 def _check_gain(answer: Any) -> Outcome:
+    from auvlab.guidance import mpc as _lib
+
+    lib = library_mistake(answer, "mpc_feedback_gain", _lib.unconstrained_feedback_gain,
+                          _lib.unconstrained_solution, cost_41_by_simulation, _gain_variant)
+    if lib:
+        return lib
     for A, B, Q, R, Np, Nc in _gain_cases():
         nx, nu = B.shape
         out, bad = call(answer, "mpc_feedback_gain", A, B, Q, R, Np, Nc)
@@ -563,12 +591,15 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
         "e^{k ln z}; written as e^{-t/tau} with t = k T, that defines tau.",
         "Build control.ss(A - B @ K, B, C, D, dt=T) and take its poles; a complex pair "
         "decays with its modulus |z|.",
-        "tau_i = -T / ln|z_i|, one per pole, in seconds.",
+        "Recipe: poles z_i of the closed loop; set |z_i|^k equal to e^{-k T / tau_i} for "
+        "every k; take the natural logarithm of both sides and solve for tau_i (in "
+        "seconds), one per pole.",
     ),
     mistakes={
+        "library": library_hints("the time constants"),
         "samples_not_seconds": (
-            "A time constant is a time: the mode z^k decays by e after k = -1/ln|z| "
-            "*samples*, and each sample lasts T seconds.",
+            "A time constant is a time: your numbers count *samples* (the mode z^k decays "
+            "by e after that many steps), and each sample lasts T seconds.",
             "Multiply by the sample time.",
         ),
         "euler_approx": (
@@ -597,11 +628,15 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
         "off": (
             "Check the closed-loop matrix first (its poles), then the formula turning each "
             "pole into a time constant.",
-            "Poles: eigenvalues of A - B K. Time constants: -T / ln|z| in seconds.",
+            "Poles: eigenvalues of A - B K. Time constant: solve |z| = e^{-T/tau} for tau "
+            "(natural log, seconds), one per pole.",
         ),
     },
 )
 def _check_taus(answer: Any) -> Outcome:
+    lib = library_mistake(answer, "closed_loop_time_constants", _taus)
+    if lib:
+        return lib
     for A, B, K, T in _tau_cases():
         out, bad = call(answer, "closed_loop_time_constants", A, B, K, T)
         if bad:
@@ -647,8 +682,8 @@ def _check_taus(answer: Any) -> Outcome:
         if arr.size != nx:
             return wrong(f"{where} you gave {arr.size} time constants; the loop has {nx} "
                          "poles.", "shape")
-        return wrong(f"{where} your time constants differ from -T/ln|z| of the poles of "
-                     "A - B K.", "off")
-    return right("time constants match -T/ln|z| of the eigenvalues of A - B K on two "
+        return wrong(f"{where} your time constants do not match those of the poles of "
+                     "the closed loop.", "off")
+    return right("time constants match the decay of the eigenvalues of A - B K on two "
                  "guidance loops and on an oscillatory loop with complex poles.")
 
