@@ -5,8 +5,10 @@
 #
 # * the paper's cascade argument (56)–(57) and what "uniformly ultimately bounded" (UUB)
 #   means, in numbers;
-# * the unconstrained MPC as a state feedback $u_k = -Kx_k$: its poles and pole-zero map;
-# * Lyapunov matrices from `control.lyap` (continuous) and `control.dlyap` (discrete);
+# * the unconstrained MPC as a state feedback $u_k = -Kx_k$: its poles when each move
+#   arrives one period late, and a pole-zero map;
+# * Lyapunov matrices of continuous and discrete loops with python-control, minding each
+#   solver's own convention;
 # * a root locus of the linearised pitch loop in the ADSMC gain $k_8$;
 # * Bode and Nyquist plots of the cascade broken at $\theta_{ed}$, with gain and phase
 #   margins;
@@ -103,10 +105,14 @@ A, B, K = mpc_feedback(u_rd, T, mpc)
 print("A =\n", A, "\nB =\n", B, "\nK =\n", np.round(K, 4))
 
 # %% [markdown]
-# ### Exercise 1 — closed-loop poles
+# ### Exercise 1 — closed-loop poles with a one-period computation delay
 #
-# Write `closed_loop_poles(A, B, K)`: the poles of $x_{k+1} = Ax_k + Bu_k$ under
-# $u_k = -Kx_k$. The checker tries it on this loop and on random systems of other sizes.
+# Lesson 04 closed this loop with the move applied at once. A real-time MPC needs part of
+# the period to solve its QP, so it often applies the move computed from $x_k$ only at the
+# next sample: $x_{k+1} = Ax_k + Bu_k$ with $u_{k+1} = -Kx_k$. Write
+# `closed_loop_poles(A, B, K)` returning the poles of that delayed loop (the loop now
+# remembers one move: choose its state). The checker tries it on the MPC loop at another
+# operating point (1.5 m/s, $T_1 = T_2 = 1.5$ s) and on random systems of other sizes.
 
 # %%
 def closed_loop_poles(A, B, K):
@@ -160,10 +166,12 @@ print("A_los =\n", np.round(A_los, 3))
 print("open-loop eigenvalues (no guidance):", np.round(np.linalg.eigvals(A_open), 4))
 
 # %% [markdown]
-# ### Exercise 2 — `control.lyap`
+# ### Exercise 2 — the continuous Lyapunov equation
 #
-# Write `lyapunov_matrix(A, Q)`: the $P > 0$ of the continuous equation, or `None` when
-# $A$ is not stable (then no such $P$ exists). Use `control.lyap`.
+# Write `lyapunov_matrix(A, Q)`: the $P > 0$ of the continuous equation
+# $A^TP + PA + Q = 0$, or `None` when $A$ is not stable (then no such $P$ exists). Work
+# out first how to tell from $A$ that it is stable; python-control is the toolbox, and its
+# solvers have their own sign and transpose conventions — read them.
 
 # %%
 def lyapunov_matrix(A, Q):
@@ -173,7 +181,7 @@ def lyapunov_matrix(A, Q):
 print(check("lyapunov_matrix", lyapunov_matrix))
 
 # %% [markdown]
-# ### Exercise 3 — `control.dlyap`
+# ### Exercise 3 — the discrete Lyapunov equation
 #
 # The same for the discrete loop: `discrete_lyapunov_matrix(A, Q)` returns the $P > 0$
 # of $A^TPA - P + Q = 0$, or `None` when $A$ is not stable in discrete time. The checker
@@ -273,17 +281,32 @@ print("K_v =", np.round(K_v, 4))
 w = np.logspace(-2, math.log10(math.pi / T * 0.999), 800)
 Lw = loop_response(G, K_v, w)
 fig, ax = plt.subplots(1, 3, figsize=(14, 4.3))
-ax[0].semilogx(w, 20 * np.log10(np.abs(Lw)))
-ax[0].axhline(0, color="k", lw=0.8)
+mag_db, phase_deg = 20 * np.log10(np.abs(Lw)), np.degrees(np.unwrap(np.angle(Lw)))
+gain_x = w[np.flatnonzero(np.diff(np.sign(mag_db)) != 0)]  # |L| = 0 dB
+turns = np.floor((phase_deg + 180.0) / 360.0)
+phase_x = w[np.flatnonzero(np.diff(turns) != 0)]  # phase = -180 deg (mod 360)
+ax[0].semilogx(w, mag_db, label="|L|")
+ax[0].axhline(0, color="k", lw=0.8, label="0 dB")
+ax[1].semilogx(w, phase_deg, label="phase of L")
+levels = [v for v in range(-180 - 360 * 3, 181, 360)
+          if phase_deg.min() - 30 < v < phase_deg.max() + 30]
+for i, level in enumerate(levels):
+    ax[1].axhline(level, color="k", lw=0.8, label="-180° (mod 360°)" if i == 0 else None)
+for a_ in ax[:2]:
+    for i, wx in enumerate(gain_x):
+        a_.axvline(wx, color="C3", ls=":", lw=1.1, label="|L| = 0 dB crossings" if i == 0 else None)
+    for i, wx in enumerate(phase_x):
+        a_.axvline(wx, color="C2", ls="--", lw=1.1,
+                   label="phase = -180° crossings" if i == 0 else None)
 ax[0].set(xlabel="frequency (rad/s)", ylabel="|L| (dB)", title="Bode: magnitude")
-ax[1].semilogx(w, np.degrees(np.unwrap(np.angle(Lw))))
-ax[1].axhline(-180, color="k", lw=0.8, label="-180 deg")
 ax[1].set(xlabel="frequency (rad/s)", ylabel="phase of L (deg)", title="Bode: phase")
-ax[1].legend()
+ax[0].legend(fontsize=8, loc="lower left")
+ax[1].legend(fontsize=8, loc="lower left")
 ax[2].plot(Lw.real, Lw.imag, label=r"$L(e^{j\omega T})$, $\omega > 0$")
 ax[2].plot(Lw.real, -Lw.imag, "--", color="C0", alpha=0.5, label=r"$\omega < 0$")
 ax[2].plot([-1], [0], "r+", ms=12, mew=2, label="critical point -1")
-ax[2].plot(np.cos(th), np.sin(th), "k:", lw=0.8, label="unit circle")
+ax[2].plot(np.cos(th), np.sin(th), "k:", lw=0.8, label="unit circle (|L| = 0 dB)")
+ax[2].axhline(0, color="0.5", lw=0.6)
 ax[2].set(xlabel="real part", ylabel="imaginary part", title="Nyquist", xlim=(-2, 2),
           ylim=(-2, 2))
 ax[2].set_aspect("equal")
@@ -296,10 +319,13 @@ save(fig, "07_bode_nyquist")
 #
 # Read the gain margin (how far $|L|$ is below 0 dB where the phase crosses $-180^\circ$)
 # and the phase margin (how far the phase is above $-180^\circ$ where $|L|$ crosses 0 dB)
-# off the figure. Then write `cascade_margins(G, K_v)` returning
-# `(gain margin as a factor, phase margin in degrees)` from
-# `control.stability_margins`. The checker compares with its own frequency sweep, for
-# this loop and two others.
+# off the figure, at the marked crossings. $|L|$ crosses 0 dB more than once: the phase
+# margin of the loop is the **smallest** one over those crossings, and the gain margin
+# the one closest to 0 dB over the phase crossings — that is also what python-control's
+# margin routine reports. Then write `cascade_margins(G, K_v)` returning
+# `(gain margin as a factor, phase margin in degrees)` of the loop broken at
+# $\theta_{ed}$ (build its loop transfer first; python-control is the toolbox). The
+# checker compares with its own frequency sweep, for this loop and two others.
 
 # %%
 def cascade_margins(G, K_v):

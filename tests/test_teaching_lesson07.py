@@ -42,12 +42,26 @@ def test_solution_is_right(name):
 
 def test_closed_loop_poles_mistakes():
     _expect("closed_loop_poles", {
-        "sign": lambda A, B, K: np.linalg.eigvals(A + B @ K),
-        "open_loop": lambda A, B, K: np.linalg.eigvals(A),
-        "magnitudes": lambda A, B, K: np.abs(np.linalg.eigvals(A - B @ K)),
+        "no_delay": lambda A, B, K: np.linalg.eigvals(A - B @ K),  # lesson 04's loop
+        "sign": lambda A, B, K: np.linalg.eigvals(_delayed(A, B, K, +1)),
+        "open_loop": lambda A, B, K: np.linalg.eigvals(_delayed(A, B, 0 * K)),
+        "magnitudes": lambda A, B, K: np.abs(np.linalg.eigvals(_delayed(A, B, K))),
         "count": lambda A, B, K: np.linalg.eigvals(K @ B),
+        "wrong_poles": lambda A, B, K: np.linalg.eigvals(_delayed(A, 0.5 * B, K)),
         "raised": lambda A, B, K: np.linalg.eigvals(B @ A),
     })
+
+
+def _delayed(A, B, K, sign=-1):
+    m = B.shape[1]
+    return np.block([[A, B], [sign * K, np.zeros((m, m))]])
+
+
+def test_closed_loop_poles_accepts_the_state_with_the_previous_x():
+    def f(A, B, K):  # state (x_k, x_{k-1}): 2n poles, n - m of them zero
+        n = A.shape[0]
+        return np.linalg.eigvals(np.block([[A, -B @ K], [np.eye(n), np.zeros((n, n))]]))
+    assert check("closed_loop_poles", f).passed
 
 
 def _lyap(solver, transpose=True, negq=False, check_stable=None):

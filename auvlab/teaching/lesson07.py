@@ -176,32 +176,58 @@ def _spd(n: int, seed: int) -> FloatArray:
 # --------------------------------------------------------------------------------------
 # Exercise: closed-loop poles of the state feedback
 # --------------------------------------------------------------------------------------
+def _delayed_loop(A: FloatArray, B: FloatArray, K: FloatArray, sign: float = -1.0) -> FloatArray:
+    """The loop x_{k+1} = A x_k + B u_k, u_{k+1} = sign K x_k in the state (x_k, u_k)."""
+    n, m = B.shape
+    return np.block([[A, B], [sign * K, np.zeros((m, m))]])
+
+
+def _with_zeros(p: NDArray[Any], size: int) -> NDArray[Any]:
+    return np.concatenate([p, np.zeros(size - p.size)]) if p.size < size else p
+
+
 @exercise(
     "closed_loop_poles", lesson=7,
-    title="poles of x_{k+1} = A x_k + B u_k under u_k = -K x_k",
-    hints=("Substitute the feedback into the model: x_{k+1} is then a matrix times x_k. "
-           "Its eigenvalues are the poles.",
-           "Mind the minus sign of u = -K x, and the order of the matrix product "
-           "(B is n x m, K is m x n).",
-           "np.linalg.eigvals of one n x n matrix built from A, B and K."),
+    title="poles of the MPC loop when each move is applied one period late",
+    hints=("The move u_k computed from x_k reaches the fins only at the next sample: the "
+           "loop then remembers one move, so its state is larger than x.",
+           "Choose a state that makes the loop a map: (x_k, u_k), where u_k is the move "
+           "being applied now and u_{k+1} = -K x_k the one just computed. Write x_{k+1} and "
+           "u_{k+1} in terms of it.",
+           "Steps: write the two update equations as one block matrix acting on (x_k, "
+           "u_k) (sizes n x n, n x m, m x n, m x m); its eigenvalues are the poles; there "
+           "are n + m of them."),
     mistakes={
-        "sign": ("With u = -K x the loop matrix is A plus B times (-K). Your poles are "
-                 "those of the positive-feedback loop.",
-                 "Check the sign in front of B K."),
-        "open_loop": ("These are the poles of A alone: the feedback has not been closed.",
-                      "Replace u_k in the model by -K x_k before taking eigenvalues."),
+        "no_delay": ("These are the poles of the loop that applies each move at once, "
+                     "x_{k+1} = (A - B K) x_k (lesson 04). Here the move computed at k acts "
+                     "from k + 1 on.",
+                     "The loop has to remember the move being applied: add it to the "
+                     "state, (x_k, u_k), and write u_{k+1} from x_k."),
+        "sign": ("Your poles are those of the positive-feedback loop u_{k+1} = +K x_k: the "
+                 "MPC's move is minus K times the state.",
+                 "The block that computes the next move from x_k must carry the minus "
+                 "sign of u = -K x; check which block you put it in and its sign."),
+        "open_loop": ("These are the poles of A alone (and zeros): the feedback has not "
+                      "been closed.",
+                      "The next move depends on the state: the block that maps x_k to "
+                      "u_{k+1} is not zero."),
         "magnitudes": ("You returned the distances of the poles from the origin (|z|). A "
                        "pole is a complex number; its angle sets the oscillation.",
-                       "Return the eigenvalues themselves, not np.abs of them."),
-        "count": ("An n-state loop has n poles: take the eigenvalues of an n x n matrix.",
-                  "K B is m x m; B K is n x n."),
-        "wrong_poles": ("The poles differ from those of the closed loop. Write x_{k+1} as a "
-                        "matrix times x_k and take its eigenvalues.",),
+                       "Return the eigenvalues themselves, not their absolute values."),
+        "count": ("With one remembered move the loop has n + m states (n of the plant, m "
+                  "moves): n + m poles. (A state (x_k, x_{k-1}) gives 2n, of which n - m "
+                  "are zero; that is accepted too.)",
+                  "Count the rows of your block matrix: n for x_{k+1}, m for u_{k+1}."),
+        "wrong_poles": ("The poles differ from those of the delayed loop. Write x_{k+1} and "
+                        "u_{k+1} as one block matrix times (x_k, u_k) and test it: for "
+                        "K = 0 its eigenvalues must be those of A plus m zeros.",
+                        "Then check a scalar case by hand: A = a, B = b, K = k gives the "
+                        "roots of z^2 - a z + b k = 0."),
     },
 )
 def _check_closed_loop_poles(answer: Any, **_: Any) -> Outcome:
     rng = np.random.default_rng(7)
-    A, B, K = mpc_feedback()
+    A, B, K = mpc_feedback(1.5, 0.1, MPCSettings(T1=1.5, T2=1.5))  # not lesson 04's loop
     cases = [(A, B, K)]
     for n, m in ((3, 1), (5, 2)):
         cases.append((rng.normal(scale=0.7, size=(n, n)), rng.normal(size=(n, m)),
@@ -215,21 +241,33 @@ def _check_closed_loop_poles(answer: Any, **_: Any) -> Outcome:
             return bad
         assert p is not None
         p = p.ravel()
-        n = A_.shape[0]
-        if p.size != n:
-            return wrong(f"{p.size} poles for a {n}-state loop.", "count")
-        want = np.linalg.eigvals(A_ - B_ @ K_)
-        if match_sets(p, want) <= 1e-8:
+        n, m = B_.shape
+        msg = (f"the poles of the {n}-state, {m}-input case are not those of the loop with "
+               f"the move applied one period late.")
+        if p.size == n:
+            if match_sets(p, np.linalg.eigvals(A_ - B_ @ K_)) <= 1e-8:
+                return wrong(msg, "no_delay")
+            return wrong(f"{p.size} poles for a loop that also remembers {m} move(s).",
+                         "count")
+        if p.size not in (n + m, 2 * n):
+            return wrong(f"{p.size} poles; the delayed loop has {n + m}.", "count")
+        size = p.size
+
+        def eig(M: FloatArray, size: int = size) -> NDArray[Any]:
+            return _with_zeros(np.linalg.eigvals(M), size)
+
+        want = eig(_delayed_loop(A_, B_, K_))
+        if match_sets(p, want) <= 1e-7:
             continue
-        msg = f"the poles of the {n}-state case are not those of the closed loop."
-        if match_sets(p, np.linalg.eigvals(A_ + B_ @ K_)) <= 1e-8:
+        if match_sets(p, eig(_delayed_loop(A_, B_, K_, +1.0))) <= 1e-7:
             return wrong(msg, "sign")
-        if match_sets(p, np.linalg.eigvals(A_)) <= 1e-8:
+        if match_sets(p, _with_zeros(np.linalg.eigvals(A_), size)) <= 1e-7:
             return wrong(msg, "open_loop")
-        if match_sets(p, np.abs(want)) <= 1e-8:
+        if match_sets(p, np.abs(want)) <= 1e-7:
             return wrong(msg, "magnitudes")
         return wrong(msg, "wrong_poles")
-    return right("the poles match eig(A - B K) for the MPC loop and two random systems "
+    return right("the poles match the eigenvalues of the delayed loop in the state "
+                 "(x_k, u_k) for the MPC loop at 1.5 m/s and two random systems "
                  "(3 states / 1 input, 5 states / 2 inputs).")
 
 
@@ -401,8 +439,10 @@ def _closed_poles(L: Any, k: float) -> NDArray[Any]:
            "pitch loop.",
            "The law (51) is affine in k8: the Jacobian at gain k is A0 + k dA. Compute dA "
            "from two Jacobians and look at its rank.",
-           "A rank-one dA can be written -B C with a column B and a row C; then "
-           "L(s) = C (sI - A0)^{-1} B, built with control.ss(A0, B, C, 0)."),
+           "Steps: factor the rank-one dA into a column times a row (its only non-zero "
+           "row, or an SVD), with the minus sign of negative feedback; use A0 as the "
+           "system matrix and the column and row as input and output matrices; check "
+           "control.poles of your L against the eigenvalues of A0."),
     mistakes={
         "not_lti": ("Return a python-control system (control.ss or control.tf), so that "
                     "control.feedback and control.root_locus can use it.",),
@@ -481,8 +521,10 @@ def _margin_cases() -> tuple[tuple[Any, FloatArray], ...]:
            "transfer L.",
            "The MPC closes theta_ed = -K_v [z_e, theta_e]; stability_margins assumes "
            "negative feedback of L. G has two outputs, K_v two columns.",
-           "Build L as a SISO system (same A, B, D as G, output matrix K_v C), call "
-           "control.stability_margins(L) and return its first two values."),
+           "Steps: one SISO system from G and K_v (the MPC row weighs both outputs of G "
+           "into one signal); its margins from python-control's margin routine or your own "
+           "frequency sweep; return the gain margin as a factor and the phase margin in "
+           "degrees."),
     mistakes={
         "sign": ("Your margins are those of -L: the minus of the MPC law theta_ed = -K_v y "
                  "is the negative feedback that stability_margins already assumes.",
@@ -563,9 +605,9 @@ _HURWITZ_SCHUR = np.array([[-0.3, 0.4, 0.1], [0.0, -0.5, 0.3], [0.0, 0.0, -0.7]]
            "are linear matrix inequalities, which cvxpy writes with >> and <<.",
            "A solver only knows non-strict inequalities. P >> 0 and A^T P A - P << 0 are "
            "both met by P = 0: put a margin into each (for example P >> I).",
-           "P = cp.Variable((n, n), symmetric=True); constraints [P >> I, A.T @ P @ A - P "
-           "<< -eps I]; solve any objective (0 is fine); return P.value (None if "
-           "infeasible)."),
+           "Steps: a symmetric matrix variable; the two inequalities, each with a margin; "
+           "any objective (a feasibility problem); solve; return the value only if the "
+           "solver reports success, else None."),
     mistakes={
         "not_symmetric": ("A quadratic form x^T P x only sees the symmetric part of P, and "
                           "the eigenvalue tests need a symmetric matrix.",
