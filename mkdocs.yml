@@ -77,3 +77,4 @@ nav:
       - 08 LOS vs MPC in waves: lessons/08_los_vs_mpc_waves.py
       - 09 The FMU: lessons/09_fmu.py
       - 10 The pitch oscillation: lessons/10_pitch_oscillation.py
+      - 11 Co-simulation: lessons/11_cosimulation.py
