@@ -21,17 +21,10 @@
 # %matplotlib inline
 import time
 
-import cvxpy as cp
+import cvxpy as cp  # noqa: F401  (for Exercise 3)
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.guidance.mpc import (
-    MPCGuidance,
-    build_qp,
-    model_matrices,
-    prediction_matrices,
-)
-from auvlab.guidance.qp import CvxpyBoxQP, kkt_residual, solve_box_qp
 from auvlab.params import MPCSettings
 from auvlab.teaching import check, hint, progress  # noqa: F401  (hint: use it when stuck)
 from auvlab.teaching.diagrams import cascade_diagram
@@ -141,9 +134,11 @@ print(check("mpc_prediction_matrices", mpc_prediction_matrices))
 #   Q_{22} = \begin{cases}Q_{\max}, & |z_e| \ge \Delta_L\\ Q_{\min}, & |z_e| < \Delta_L
 #   \end{cases}.\tag{42}$$
 #
-# In waves ($\Delta_L = 0.5$ m, Sec. 5.3) a small position error is weighted 50 times
-# less, so the vehicle cares more about its attitude and stops chasing every
-# wave-induced metre.
+# In still water the paper sets $\Delta_L = 0$ (Sec. 5.2; that is the default printed
+# at the top of this lesson): every error is then outside the layer and the weights
+# never switch. In waves it sets $\Delta_L = 0.5$ m (Sec. 5.3, `MPCSettings(Delta_L=0.5)`):
+# a position error smaller than that is weighted $Q_{\max}/Q_{\min} = 50$ times less, so
+# the vehicle cares more about its attitude and stops chasing every wave-induced metre.
 #
 # ### Exercise 2 — the weights (42)
 #
@@ -207,8 +202,8 @@ def mpc_first_move(x, settings, u_rd, T):
 print(check("mpc_first_move", mpc_first_move))
 
 # %% [markdown]
-# From here on the lesson uses the library (`build_qp`, `solve_box_qp`), so it runs
-# whatever your answers.
+# From here on the lesson uses the library (`build_qp`, `solve_box_qp`, the back end
+# `CvxpyBoxQP`), so it runs whatever your answers.
 #
 # ## 5. What the MPC predicts
 #
@@ -216,6 +211,14 @@ print(check("mpc_first_move", mpc_first_move))
 # turning back towards the path at $\psi_e = -0.6$ rad:
 
 # %%
+from auvlab.guidance.mpc import (  # noqa: E402
+    MPCGuidance,
+    build_qp,
+    model_matrices,
+    prediction_matrices,
+)
+from auvlab.guidance.qp import CvxpyBoxQP, kkt_residual, solve_box_qp  # noqa: E402
+
 x0 = np.array([1.0, -1.0, 0.2, -0.6])  # y_e (m), z_e (m), theta_e (rad), psi_e (rad)
 qp = build_qp(s, u_rd, T, *x0)
 U_star = np.array(solve_box_qp(qp.E, qp.F, qp.lo, qp.hi).x)
@@ -319,16 +322,14 @@ for st in states:
     raw_diff = max(raw_diff, float(np.abs(raw - exact).max()))
     polished_diff = max(polished_diff, float(np.abs(polished - exact).max()))
     t0 = time.perf_counter()
-    Uk = cp.Variable(2 * s.Nc)  # a fresh problem every step
-    cp.Problem(cp.Minimize(cp.quad_form(Uk, d.E) + 2 * d.F @ Uk),
-               [Uk >= d.lo, Uk <= d.hi]).solve(solver=cp.CLARABEL)
+    CvxpyBoxQP(2 * s.Nc).solve(d.E, d.F, d.lo, d.hi)  # a fresh cvxpy problem every step
     t_rebuild += time.perf_counter() - t0
 n = len(states)
 print(f"raw CLARABEL vs exact      : {raw_diff:.1e} rad (largest over {n} states)")
 print(f"polished cvxpy vs exact    : {polished_diff:.1e} rad")
 print(f"KKT residual of raw answer : {kkt_residual(d.E, d.F, d.lo, d.hi, raw):.1e} "
       "(last state)")
-print(f"time per step: cvxpy rebuilt {1e3 * t_rebuild / n:.2f} ms, cvxpy with Parameters "
+print(f"time per step: cvxpy problem built anew {1e3 * t_rebuild / n:.2f} ms, built once "
       f"{1e3 * t_cvx / n:.2f} ms, exact active set {1e3 * t_fast / n:.3f} ms")
 
 g_fast = MPCGuidance(MPCSettings(), u_rd, T)

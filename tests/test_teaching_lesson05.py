@@ -27,10 +27,26 @@ def _distinct(name, answers):
 
 
 # -- mpc_prediction_matrices ----------------------------------------------------------
+def _own_prediction(A, B, Np, Nc, hold=False):
+    """(Psi, Theta) written out here (the library's prediction_matrices is the answer
+    the checker refuses as 'library')."""
+    nx, nu = B.shape
+    P = [np.linalg.matrix_power(A, m) for m in range(Np + 1)]
+    Psi = np.vstack(P[1:])
+    Theta = np.zeros((Np * nx, Nc * nu))
+    for i in range(1, Np + 1):
+        for j in range(min(i, Nc)):
+            Theta[(i - 1) * nx:i * nx, j * nu:(j + 1) * nu] = P[i - 1 - j] @ B
+        if hold and i > Nc:
+            Theta[(i - 1) * nx:i * nx, (Nc - 1) * nu:] = sum(P[i - 1 - m] @ B
+                                                            for m in range(Nc - 1, i))
+    return Psi, Theta
+
+
 def _pred(kind):
     def f(A, B, Np, Nc):
         nx, nu = B.shape
-        Psi, Theta = prediction_matrices(A, B, Np, Nc, hold_last_move=kind == "held_moves")
+        Psi, Theta = _own_prediction(A, B, Np, Nc, hold=kind == "held_moves")
         if kind == "psi_from_identity":
             Psi = np.vstack([np.eye(nx), Psi[:-nx]])
         if kind == "power_off_by_one":
@@ -102,12 +118,14 @@ def _move(kind):
         if kind != "no_stability":
             for j in idx:
                 cons += [-sz * U[2 * j] <= 0, sy * U[2 * j + 1] <= 0]
-        lin = F if kind == "factor_two" else 2 * F
+        lin = {"factor_two": F, "linear_sign": -2 * F}.get(kind, 2 * F)
         cp.Problem(cp.Minimize(cp.quad_form(U, E) + lin @ U), cons).solve(solver=cp.CLARABEL)
         if kind == "whole_U":
             return U.value
         if kind == "move_order":
             return U.value[[1, 0]]
+        if kind == "last_move":
+            return U.value[-2:]
         return U.value[:2]
     return f
 
@@ -120,7 +138,8 @@ def test_first_move_solution_right():
 def test_first_move_mistakes_are_distinct():
     _distinct("mpc_first_move", {k: _move(k) for k in (
         "factor_two", "stability_sign", "box_swapped", "clipped", "weights_unswitched",
-        "whole_U", "no_stability", "sign_all_moves", "move_order")})
+        "whole_U", "no_stability", "sign_all_moves", "move_order", "linear_sign",
+        "last_move")})
 
 
 def test_first_move_skeleton_and_infeasible():
@@ -135,3 +154,42 @@ def test_first_move_skeleton_and_infeasible():
 @pytest.mark.parametrize("name", ["mpc_prediction_matrices", "mpc_weights", "mpc_first_move"])
 def test_lesson05_exercises_registered(name):
     assert exercises()[name].lesson == 5
+
+
+def test_library_answers_are_recognised():
+    from auvlab.guidance.mpc import build_qp, weight_matrices
+    from auvlab.guidance.qp import CvxpyBoxQP, solve_box_qp
+    from auvlab.teaching.lesson05 import exact_box_qp, reference_qp
+
+    assert check("mpc_prediction_matrices", prediction_matrices).mistake == "library"
+    assert check("mpc_weights",
+                 lambda y, z, s: weight_matrices(s, y, z)[0]).mistake == "library"
+
+    def via_library(x, s, u_rd, T):
+        d = build_qp(s, u_rd, T, *x)
+        return np.array(solve_box_qp(d.E, d.F, d.lo, d.hi).x)[:2]
+
+    def via_backend(x, s, u_rd, T):
+        d = build_qp(s, u_rd, T, *x)
+        return np.array(CvxpyBoxQP(2 * s.Nc).solve(d.E, d.F, d.lo, d.hi).x)[:2]
+
+    def via_checker(x, s, u_rd, T):
+        return exact_box_qp(*reference_qp(x, s, u_rd, T))[:2]
+
+    for answer in (via_library, via_backend, via_checker):
+        r = check("mpc_first_move", answer)
+        assert r.mistake == "library" and "library" in r.hint, str(r)
+
+
+def test_first_move_message_is_readable():
+    r = check("mpc_first_move", lambda x, s, u, T: np.array([1e-7, -2e-7]))
+    assert "[0.0, -0.0]" not in r.message and "[1e-07, -2e-07]" in r.message
+
+
+def test_lesson_does_not_write_out_the_cvxpy_problem():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "lessons" / "05_ltv_mpc_cvxpy.py").read_text()
+    after = text.split('print(check("mpc_first_move", mpc_first_move))')[1]
+    assert "cp.Problem(" not in text
+    assert "cp.quad_form(" not in after and "cp.Variable(" not in after

@@ -24,6 +24,7 @@ from scipy.optimize import minimize
 from auvlab.params import MPCSettings
 from auvlab.teaching.answers import as_array, as_pair, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
+from auvlab.teaching.lesson01 import library_hints, library_mistake
 
 __all__ = ["exact_box_qp", "reference_qp"]
 
@@ -198,6 +199,7 @@ def _pred_variant(A: Array, B: Array, Np: int, Nc: int, kind: str) -> tuple[Arra
         "columns j nu .. (j+1) nu; leave every other block zero.",
     ),
     mistakes={
+        "library": library_hints("Psi and Theta"),
         "psi_from_identity": (
             "Y starts at x_{k+1}, one step ahead: the first block of Psi already carries "
             "one power of A.",
@@ -225,6 +227,12 @@ def _pred_variant(A: Array, B: Array, Np: int, Nc: int, kind: str) -> tuple[Arra
     },
 )
 def _check_prediction(answer: Any) -> Outcome:
+    from auvlab.guidance import mpc as _lib
+
+    lib = library_mistake(answer, "mpc_prediction_matrices", _lib.prediction_matrices,
+                          _prediction_by_simulation, _pred_variant, _simulate)
+    if lib:
+        return lib
     rng = np.random.default_rng(35)
     for nx, nu, Np, Nc in _PRED_CASES:
         A = rng.normal(scale=0.6, size=(nx, nx))
@@ -291,6 +299,7 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
         "Read Delta_L, Q_max, Q_min, Q33, Q44 from the settings; np.diag builds Q.",
     ),
     mistakes={
+        "library": library_hints("the weights (42)"),
         "layer_inverted": (
             "Inside the boundary layer the paper *relaxes* the position weights so that the "
             "vehicle rides the waves rather than chasing every metre.",
@@ -318,6 +327,11 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
     },
 )
 def _check_weights(answer: Any) -> Outcome:
+    from auvlab.guidance import mpc as _lib
+
+    lib = library_mistake(answer, "mpc_weights", _lib.weight_matrices, _weights)
+    if lib:
+        return lib
     got = []
     for s, y_e, z_e in _W_CASES:
         out, bad = call(answer, "mpc_weights", y_e, z_e, s)
@@ -368,7 +382,7 @@ _MOVE_CASES: tuple[tuple[MPCSettings, tuple[float, ...], float, float, str], ...
 )
 _MOVE_VARIANTS = ("factor_two", "sign_flipped", "theta_sign_flipped", "psi_sign_flipped",
                   "box_swapped", "clipped", "clipped_box", "unswitched", "layer_inverted",
-                  "no_stability", "sign_all_moves", "move_order")
+                  "no_stability", "sign_all_moves", "move_order", "linear_sign", "last_move")
 _MOVE_KEYS = {"theta_sign_flipped": "stability_sign", "psi_sign_flipped": "stability_sign",
               "sign_flipped": "stability_sign", "unswitched": "weights_unswitched",
               "layer_inverted": "weights_unswitched", "clipped_box": "clipped"}
@@ -384,8 +398,12 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
     E, F, lo, hi = reference_qp(x, s, u_rd, T, weights=weights, bounds=bounds)
     if kind == "factor_two":
         F = 0.5 * F
+    elif kind == "linear_sign":
+        F = -F
     clip = kind in ("clipped", "clipped_box")
     U = np.clip(-np.linalg.solve(E, F), lo, hi) if clip else exact_box_qp(E, F, lo, hi)
+    if kind == "last_move":
+        return U[-2:]
     return U[[1, 0]] if kind == "move_order" else U[:2]
 
 
@@ -395,8 +413,9 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
     hints=(
         "Build E and F of (43) at the state, a cvxpy Variable U of size 2 Nc, the cost "
         "U^T E U + 2 F^T U and the constraints; solve and return the first move only.",
-        "The box (36)-(37) bounds every theta_ed by pi/4 and every psi_ed by pi/2; (40) "
-        "bounds only the first move's sign: -sgn(z_e) theta_ed <= 0 and sgn(y_e) psi_ed <= 0.",
+        "The box (36)-(37) bounds every move; (40) bounds only the sign of the first "
+        "move, through sgn(y_e) and sgn(z_e) as in the lesson -- one inequality per "
+        "component of U[0:2].",
         "U is ordered [theta_ed_0, psi_ed_0, theta_ed_1, ...]: U[0::2] are the pitch moves. "
         "cp.quad_form(U, E) works for a fixed E; with a Parameter use cp.sum_squares(Lt @ U) "
         "where E = L L^T. Solve with solver=cp.CLARABEL.",
@@ -415,8 +434,10 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
         "stability_sign": (
             "(40) must make dV2/dt <= 0 in (39): a vehicle to starboard (y_e > 0) must be "
             "steered back, and z_e > 0 means *deeper* than the path.",
-            "k_theta = -sgn(z_e) theta_ed <= 0 and k_psi = sgn(y_e) psi_ed <= 0: with "
-            "z_e > 0 the first theta_ed is >= 0; with y_e > 0 the first psi_ed is <= 0.",
+            "Take one case at a time: with y_e > 0, which sign of psi_ed makes the term "
+            "y_e u_rd sin(psi_ed) cos(theta_ed) of (39) negative? With z_e > 0, which sign "
+            "of theta_ed makes -z_e u_rd sin(theta_ed) negative? Compare with your "
+            "constraints.",
         ),
         "box_swapped": (
             "The vertical approach angle is the more tightly bounded one in (36): a steep "
@@ -448,6 +469,20 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
             "u = [theta_ed, psi_ed]: the pitch command comes first.",
             "Return (U[0], U[1]) in that order.",
         ),
+        "linear_sign": (
+            "Your moves push the errors the wrong way where no constraint holds them: the "
+            "linear term of your cost has the opposite sign. (43) minimises "
+            "U^T E U + 2 U^T F with F = Theta^T Qbar Psi x_k, from expanding (41).",
+            "Expand (Psi x + Theta U)^T Qbar (Psi x + Theta U) once more and compare the "
+            "sign of the cross term with the sign in your cvxpy objective.",
+        ),
+        "last_move": (
+            "You returned the last pair of U, not the first: U is ordered "
+            "[theta_ed_0, psi_ed_0, theta_ed_1, ...] and the receding horizon applies the "
+            "move for *now*.",
+            "The first two entries of U are the move applied at this sample.",
+        ),
+        "library": library_hints("the QP (43) in cvxpy"),
         "infeasible": (
             "Your move breaks a constraint: check the box (36) and the signs (40) at the "
             "state named in the message.",
@@ -462,6 +497,15 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
     },
 )
 def _check_first_move(answer: Any) -> Outcome:
+    from auvlab.guidance import mpc as _lib
+    from auvlab.guidance import qp as _qp
+
+    lib = library_mistake(answer, "mpc_first_move", _lib.build_qp, _lib.decoupled_qp,
+                          _lib.FastQPBuilder, _lib.MPCGuidance, _lib.qp_matrices,
+                          _lib.move_bounds, _lib.unconstrained_solution, _qp.solve_box_qp,
+                          _qp.CvxpyBoxQP, reference_qp, exact_box_qp, _variant_move)
+    if lib:
+        return lib
     moves: list[Array] = []
     for s, x_case, u_rd, T, what in _MOVE_CASES:
         x = np.array(x_case)
@@ -496,7 +540,7 @@ def _check_first_move(answer: Any) -> Outcome:
     k = bad_cases[0]
     s, x_case, u_rd, T, what = _MOVE_CASES[k]
     where = f"at x = {list(x_case)} ({what})"
-    got = np.round(moves[k], 5).tolist()
+    got = "[" + ", ".join(f"{v:.4g}" for v in moves[k]) + "] rad"
     for kind in _MOVE_VARIANTS:
         if all(same(kind, j) for j in range(len(_MOVE_CASES))):
             return wrong(f"{where} your first move is {got}.", _MOVE_KEYS.get(kind, kind))
