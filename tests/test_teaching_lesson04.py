@@ -129,8 +129,8 @@ def _taus(kind):
         z = np.abs(control.poles(control.ss(M, B, np.eye(len(A)), 0 * B, dt=T)))
         with np.errstate(divide="ignore"):
             tau = -T / np.log(z)
-        return {"samples_not_seconds": tau / T, "euler_approx": T / (1 - z),
-                "log_base": -T / np.log10(z), "rate": 1 / tau}.get(kind, tau)
+            return {"samples_not_seconds": tau / T, "euler_approx": T / (1 - z),
+                    "log_base": -T / np.log10(z), "rate": 1 / tau}.get(kind, tau)
     return f
 
 

@@ -621,9 +621,10 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
             "Use A - B K: u_k = -K x_k substituted into x_{k+1} = A x_k + B u_k.",
         ),
         "feedback_sign": (
-            "u_k = -K x_k: substituted into x_{k+1} = A x_k + B u_k it gives A - B K. "
-            "With A + B K the loop is unstable.",
-            "Check the sign in front of B K.",
+            "Your loop is the wrong one: its poles leave the unit circle. The law is "
+            "u_k = -K x_k, with a minus sign; look at how it enters x_{k+1} = A x_k + B u_k.",
+            "Substitute u_k = -K x_k into x_{k+1} = A x_k + B u_k: the closed-loop matrix "
+            "is A - B K, not A + B K.",
         ),
         "off": (
             "Check the closed-loop matrix first (its poles), then the formula turning each "
