@@ -520,9 +520,9 @@ print(f"a* = {a_star:.3f}: windows above it: {', '.join(above) or 'none'}")
 # section 2: its threshold $a^*$ is an unstable cycle, and the measured $s_2$ amplitude
 # falls below it within the first 10 s and then decays with the linear mode. From 10 s
 # to 40 s the fin still reaches its limits (section 2) while $s_2$ is already below
-# $a^*$: that phase is held by the fin saturation, which this describing function leaves out. What the
-# describing function does explain is why the switching term matters: most of the pitch
-# mode's damping comes from its slope $k_2k_3$ at $s_2 = 0$.
+# $a^*$: that phase is held by the fin saturation, which this describing function leaves
+# out. What the describing function does explain is why the switching term matters: most
+# of the pitch mode's damping comes from its slope $k_2k_3$ at $s_2 = 0$.
 #
 # ## 6. What the fixes do
 #
