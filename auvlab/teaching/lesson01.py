@@ -10,9 +10,6 @@
 
 from __future__ import annotations
 
-import dis
-import functools
-import types
 from typing import Any
 
 import numpy as np
@@ -20,7 +17,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from auvlab.planning.spline import solve_tangents, spline_coefficients
-from auvlab.teaching.answers import as_array, call
+from auvlab.teaching.answers import as_array, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 FloatArray = NDArray[np.float64]
@@ -53,113 +50,6 @@ def _tangent_system(xi: FloatArray, end_diag: float = 2.0, rhs: str = "paper",
 def _scipy_slopes(xi: FloatArray) -> FloatArray:
     """D_k from scipy's natural spline on the knots 0, 1, ..., N_s (independent reference)."""
     return CubicSpline(np.arange(xi.size), xi, bc_type="natural")(np.arange(xi.size), 1)
-
-
-def _unwrap(func: Any) -> Any:
-    """The function behind partials, bound methods and ``functools.wraps`` wrappers."""
-    seen: set[int] = set()
-    while id(func) not in seen:
-        seen.add(id(func))
-        if isinstance(func, functools.partial):
-            func = func.func
-        elif isinstance(func, types.MethodType):
-            func = func.__func__
-        elif getattr(func, "__wrapped__", None) is not None:
-            func = func.__wrapped__
-        else:
-            break
-    return func
-
-
-def _label(obj: Any) -> str:
-    return getattr(obj, "__qualname__", None) or getattr(obj, "__name__", None) or repr(obj)
-
-
-def uses_library(answer: Any, *library: Any, depth: int = 3) -> str | None:
-    """The name of the library object ``answer`` is, or calls, if it is one of ``library``.
-
-    An exercise asks the learner to *write* a step the package already implements; this
-    recognises an answer that hands the work back to the package: the library function
-    itself (also behind ``functools.partial``, a bound method or ``__wrapped__``), a
-    function with the same ``__code__``, or a function (or lambda, or helper it calls, up
-    to ``depth`` levels) whose code loads one of ``library`` as a global, a closure
-    variable or an attribute of that name (``spline.solve_tangents``). Returns None for an
-    answer written by hand.
-    """
-    targets = [_unwrap(obj) for obj in library]
-    by_name = {getattr(t, "__name__", None): t for t in targets}
-    by_name.pop(None, None)
-
-    def hit(value: Any) -> str | None:
-        value = _unwrap(value)
-        for t in targets:
-            if value is t:
-                return _label(t)
-            code = getattr(t, "__code__", None)
-            if code is not None and getattr(value, "__code__", None) is code:
-                return _label(t)
-        return None
-
-    first = hit(answer)
-    if first:
-        return first
-    seen: set[int] = set()
-
-    def scan(func: Any, level: int) -> str | None:
-        func = _unwrap(func)
-        code = getattr(func, "__code__", None)
-        if code is None or id(func) in seen or level > depth:
-            return None
-        seen.add(id(func))
-        glob = getattr(func, "__globals__", {}) or {}
-        for cell in getattr(func, "__closure__", None) or ():
-            try:
-                content = cell.cell_contents
-            except ValueError:
-                continue
-            found = hit(content) or (scan(content, level + 1)
-                                     if isinstance(content, types.FunctionType) else None)
-            if found:
-                return found
-        stack = [code]
-        while stack:
-            c = stack.pop()
-            for ins in dis.get_instructions(c):
-                if ins.opname in ("LOAD_GLOBAL", "LOAD_NAME"):
-                    value = glob.get(ins.argval)
-                    found = hit(value)
-                    if found:
-                        return found
-                    if isinstance(value, types.FunctionType) and value is not func:
-                        found = scan(value, level + 1)
-                        if found:
-                            return found
-                elif ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and ins.argval in by_name:
-                    return _label(by_name[ins.argval])
-            stack.extend(k for k in c.co_consts if isinstance(k, types.CodeType))
-        return None
-
-    return scan(answer, 0)
-
-
-def library_mistake(answer: Any, exercise_name: str, *library: Any) -> Outcome | None:
-    """``wrong(..., "library")`` when ``answer`` is, or calls, one of ``library``."""
-    used = uses_library(answer, *library)
-    if used is None:
-        return None
-    return wrong(f"your {exercise_name} uses {used}, the package's own implementation of "
-                 "this step: it would pass without you writing it.", "library")
-
-
-def library_hints(what: str) -> tuple[str, ...]:
-    """Tiered hints for the ``library`` mistake of an exercise that asks for ``what``."""
-    return (
-        "That is the library's implementation (or a call to it) -- the exercise is to "
-        f"write {what} yourself, from the equations of the lesson.",
-        "Start again from the skeleton; numpy (and python-control or cvxpy where the "
-        "exercise names them) are fine, the package function that already computes the "
-        "answer is not. hint(name, 1) after your next attempt guides you from there.",
-    )
 
 
 def _close(a: FloatArray, b: FloatArray) -> bool:

@@ -21,9 +21,8 @@ from auvlab.planning import fitness as _lib_fitness
 from auvlab.planning import pso as _lib_pso
 from auvlab.planning.seabed import Seabed
 from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.teaching.answers import as_array, as_float, call
+from auvlab.teaching.answers import as_array, as_float, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.teaching.lesson01 import library_hints, library_mistake
 
 FloatArray = NDArray[np.float64]
 FitnessParts = tuple[FloatArray, FloatArray, FloatArray, float]

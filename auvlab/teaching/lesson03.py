@@ -26,9 +26,8 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from auvlab.params import Remus100
-from auvlab.teaching.answers import as_float, as_pair, call
+from auvlab.teaching.answers import as_float, as_pair, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.teaching.lesson01 import library_hints, library_mistake
 from auvlab.vehicle.remus100 import CoupledPlant, NominalModel
 
 FloatArray = NDArray[np.float64]

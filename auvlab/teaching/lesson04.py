@@ -22,9 +22,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from auvlab.teaching.answers import as_array, as_pair, call, match_sets
+from auvlab.teaching.answers import (
+    as_array,
+    as_pair,
+    call,
+    library_hints,
+    library_mistake,
+    match_sets,
+)
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.teaching.lesson01 import library_hints, library_mistake
 
 __all__ = [
     "euler_step_32",

@@ -22,9 +22,8 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from auvlab.params import MPCSettings
-from auvlab.teaching.answers import as_array, as_pair, call
+from auvlab.teaching.answers import as_array, as_pair, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.teaching.lesson01 import library_hints, library_mistake
 
 __all__ = ["exact_box_qp", "reference_qp"]
 
