@@ -28,6 +28,10 @@ so the compiler may merge repeated ``sin``/``cos`` of one angle. ``-O3`` and
 only runs on this kind of processor, the cache key then also holds the processor's
 identity (its model name and feature flags from ``/proc/cpuinfo``), so a cache folder
 shared between machines never hands one machine another's library.
+
+Variant. ``plan_build(..., sincos_memo=True)`` adds ``-DENGINE_SINCOS_MEMO``: the same
+sources with engine_run.c's one-angle ``sincos`` memo (see there; bit-identical), which
+[`simulate_c()`][auvlab.engine.core.simulate_c] uses for seas of several components.
 """
 
 from __future__ import annotations
