@@ -140,11 +140,13 @@ def _against(rev: str, sweep_samples: int) -> None:
     root = Path(__file__).resolve().parents[1]
     sides: dict[str, list[dict[str, float]]] = {rev: [], "working tree": []}
     with tempfile.TemporaryDirectory(prefix="auvlab-bench-") as tmp:
+        tree = Path(tmp, "tree")  # not the working directory of the runs below: a
+        tree.mkdir()  # "python -m auvlab" there would import this tree on both sides
         archive = subprocess.run(["git", "-C", str(root), "archive", rev, "auvlab"],
                                  check=True, capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
         for _ in range(2):
-            for side, path in ((rev, tmp), ("working tree", str(root))):
+            for side, path in ((rev, str(tree)), ("working tree", str(root))):
                 env = {**os.environ, "PYTHONPATH": path, "MPLBACKEND": "Agg"}
                 out = subprocess.run([sys.executable, __file__, "--measure-json",
                                       "--sweep-samples", str(sweep_samples)], env=env,
