@@ -523,10 +523,10 @@ def write_outputs(r: Reproduction, out: str | Path, *, figures: bool = True) -> 
     """Figures (PNG, unless ``figures=False``), trajectories (CSV), results.json and
     results.md in ``out``.
 
-    Where processes can be forked (Linux), the Fig. 4 and rudder figures are drawn in a
-    forked child while this process draws Fig. 3 and writes the tables, so on two cores
-    the figures cost about half their serial time; if the child fails, its figures are
-    drawn here. The files are the same either way."""
+    Where processes can be forked (Linux, no other Python threads), the Fig. 4 and
+    rudder figures are drawn in a forked child while this process draws Fig. 3 and writes
+    the tables, so on two cores the figures cost about half their serial time; if the
+    child fails, its figures are drawn here. The files are the same either way."""
     out = Path(out)
     written: list[Path] = []
     child = None
@@ -587,8 +587,13 @@ def _figure_child(r: Reproduction, out: Path, names: Sequence[str]) -> None:
 
 
 def _start_figure_child(r: Reproduction, out: Path, names: Sequence[str]) -> Any:
-    """A forked process drawing ``names`` (started), or None where fork is unavailable."""
-    if platform.system() != "Linux" or (os.cpu_count() or 1) < 2:
+    """A forked process drawing ``names`` (started), or None where fork is unavailable
+    or unwise: not Linux, one core, or other Python threads running (a notebook kernel,
+    say), whose locks a forked child could inherit held."""
+    import threading
+
+    if (platform.system() != "Linux" or (os.cpu_count() or 1) < 2
+            or threading.active_count() > 1):
         return None
     import multiprocessing
 

@@ -142,3 +142,27 @@ def test_cli_reproduce_on_the_c_engine_without_figures(tmp_path):
     assert cmp_["engines"] == ["c", "python"] and cmp_["span_s"] == [0.0, 12.0]
     assert cmp_["max_abs_position_difference_m"] <= 1e-6
     assert "python engine over 0-12 s" in (out / "results.md").read_text()
+
+
+def test_figures_drawn_by_a_forked_child_or_here_are_the_same(short_reproduction, tmp_path,
+                                                              monkeypatch):
+    """write_outputs draws Fig. 4 and the rudder figure in a forked child where it can;
+    the PNGs equal a serial draw, and a failed child's figures are drawn by the parent."""
+    import auvlab.reproduce as rep
+
+    serial = rep.write_figures(short_reproduction, tmp_path / "serial")
+    rep.write_outputs(short_reproduction, tmp_path / "forked")
+    for p in serial:
+        assert (tmp_path / "forked" / p.name).read_bytes() == p.read_bytes(), p.name
+
+    class FailedChild:
+        exitcode = 1
+
+        def join(self) -> None:
+            pass
+
+    monkeypatch.setattr(rep, "_start_figure_child", lambda *a: FailedChild())
+    files = rep.write_outputs(short_reproduction, tmp_path / "failed")
+    for p in serial:
+        assert (tmp_path / "failed" / p.name).read_bytes() == p.read_bytes(), p.name
+        assert tmp_path / "failed" / p.name in files
