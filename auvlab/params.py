@@ -31,6 +31,7 @@ from auvlab.errors import (
     check_range,
     check_waypoints,
 )
+from auvlab.limits import MIN_FIN_MOMENT, MIN_WATER_DEPTH, check_in_range, enforce
 
 DEG = math.pi / 180.0
 GRAVITY = 9.81  # m/s^2
@@ -122,6 +123,11 @@ class Remus100:
         if self.M_uuds == 0 or self.N_uudr == 0:
             raise ParameterError("vehicle.M_uuds/N_uudr", (self.M_uuds, self.N_uudr),
                                  "non-zero fin moment coefficients (the laws divide by them)")
+        enforce(self, "vehicle")  # the shared range table (auvlab.limits)
+        for name in ("M_uuds", "N_uudr"):
+            if abs(getattr(self, name)) < MIN_FIN_MOMENT:
+                raise ParameterError(f"vehicle.{name}", getattr(self, name),
+                                     f"a fin moment coefficient with |x| >= {MIN_FIN_MOMENT}")
 
     @property
     def max_thrust(self) -> float:
@@ -177,6 +183,7 @@ class InitialState:
                 check_finite(f"initial.{f.name}", v)
         check_range("initial.theta", self.theta, -math.pi / 2, math.pi / 2, low_open=True,
                     high_open=True)
+        enforce(self, "initial")
 
     def pose(self) -> tuple[float, float, float, float, float]:
         return (self.xi, self.eta, self.zeta, self.theta, self.psi)
@@ -211,6 +218,7 @@ class ControllerGains:
     def __post_init__(self) -> None:
         for f in fields(self):
             check_range(f"gains.{f.name}", getattr(self, f.name), 0.0, 1000.0, low_open=True)
+        enforce(self, "gains")
 
 
 @dataclass(frozen=True)
@@ -260,6 +268,7 @@ class MPCSettings:
                     high_open=True)
         check_range("guidance.mpc.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
         check_choice("guidance.mpc.backend", self.backend, ("fast", "cvxpy"))
+        enforce(self, "mpc", "guidance.mpc")
 
 
 @dataclass(frozen=True)
@@ -276,6 +285,7 @@ class LOSSettings:
         check_range("guidance.los.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
                     high_open=True)
         check_range("guidance.los.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
+        enforce(self, "los", "guidance.los")
 
 
 @dataclass(frozen=True)
@@ -326,8 +336,9 @@ class WaveSettings:
         check_int("waves.components", self.components, 1, 2000)
         check_range("waves.peak_enhancement", self.peak_enhancement, 1.0, 10.0)
         check_int("waves.seed", self.seed, 0)
-        if not (self.water_depth == math.inf or self.water_depth > 0):
-            raise ParameterError("waves.water_depth", self.water_depth, "a number > 0 or inf")
+        if not (self.water_depth == math.inf or MIN_WATER_DEPTH <= self.water_depth <= 1e5):
+            raise ParameterError("waves.water_depth", self.water_depth,
+                                 f"a number in [{MIN_WATER_DEPTH}, 1e5] or inf")
 
 
 # --------------------------------------------------------------------------------------
@@ -354,6 +365,9 @@ class PathSettings:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", check_waypoints("path.waypoints", self.waypoints))
+        for i, point in enumerate(self.waypoints):
+            for axis, value in zip(("xi", "eta", "zeta"), point, strict=True):
+                check_in_range(f"path.waypoints[{i}]", value, f"path.{axis}")
 
 
 @dataclass(frozen=True)
@@ -373,6 +387,7 @@ class RunSettings:
         check_range("run.duration", self.duration, 0.0, 1e5, low_open=True)
         check_range("run.guidance_period", self.guidance_period, 1e-3, 10.0)
         check_int("run.substeps", self.substeps, 1, 1000)
+        check_in_range("run.u_rd", self.u_rd, "run.u_rd")
 
     @property
     def dt(self) -> float:

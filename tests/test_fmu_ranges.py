@@ -1,9 +1,8 @@
 """The parameter ranges of the closed-loop FMU (issue 10, item 2): one table
 (auvlab.fmu.closed_loop.RANGES) gives the min/max of modelDescription.xml and the C range
-checks of closed_loop.c; it is checked here against the Python validation of
-auvlab.params (every value Python refuses the FMU refuses too), and the values the FMU
-refuses although Python accepts them (subnormal gains, coordinates far outside the
-seabed, ...) are listed: they are the changes params.py needs to enforce the same table.
+checks of closed_loop.c and the Python validation of auvlab.params (auvlab.limits.enforce);
+checked here parameter by parameter: every value one side refuses the other refuses too,
+subnormal gains and coordinates far outside the seabed included.
 """
 
 from __future__ import annotations
@@ -28,55 +27,6 @@ from auvlab.params import Scenario  # noqa: E402
 _SECTIONS = {"gains": ("gains",), "mpc": ("guidance", "mpc"), "los": ("guidance", "los"),
              "vehicle": ("vehicle",), "plant": ("plant",), "initial": ("initial",)}
 _RUN = {"run.u_rd": "u_rd", "run.T": "guidance_period", "run.substeps": "substeps"}
-
-#: Python-side changes needed (params.py is not this module's): the FMU parameters with
-#: values Python accepts and the FMU refuses, i.e. where Python must adopt the table.
-PYTHON_CHANGES_NEEDED = {
-    "run.u_rd": "(0, 2.5] -> [0.01, 2.5]",
-    "mpc.T1": "> 0 -> [1e-3, 1e4]", "mpc.T2": "> 0 -> [1e-3, 1e4]",
-    "mpc.Q_max": "> 0 -> [1e-6, 1e9]",
-    "mpc.Q33": ">= 0 -> [0, 1e9]", "mpc.Q44": ">= 0 -> [0, 1e9]",
-    "mpc.R11": "> 0 -> [1e-6, 1e9]", "mpc.R22": "> 0 -> [1e-6, 1e9]",
-    "mpc.Delta_L": ">= 0 -> [0, 1e4]",
-    "mpc.theta_ed_max": "(0, pi/2) -> [1e-6, pi/2 - 1e-6]",
-    "mpc.psi_ed_max": "(0, pi] -> [1e-6, pi]",
-    "los.lookahead": "(0, 1e4] -> [1e-3, 1e4]",
-    "los.theta_ed_max": "(0, pi/2) -> [1e-6, pi/2 - 1e-6]",
-    "los.psi_ed_max": "(0, pi] -> [1e-6, pi]",
-    "gains.*": "(0, 1000] -> [1e-6, 1000]",
-    "vehicle.* (positive)": "> 0 -> [1e-6, 1e6]",
-    "vehicle.* (signed)": "finite -> [-1e6, 1e6]",
-    "vehicle.fin_limit": "(0, pi/2] -> [1e-6, pi/2]",
-    "vehicle.M_uuds/N_uudr": "non-zero -> |x| >= 1e-6",
-    "initial.xi/eta": "finite -> [-1e4, 1e4] m", "initial.zeta": "finite -> [-1e3, 1e4] m",
-    "initial.theta": "(-pi/2, pi/2) -> [-(pi/2 - 1e-6), pi/2 - 1e-6]",
-    "initial.psi": "finite -> [-1e3, 1e3]",
-    "initial.surge/sway/heave/pitch_rate/yaw_rate": "finite -> [-10, 10]",
-    "path.waypoints": "finite -> xi, eta in [-1e4, 1e4] m, zeta in [-1e3, 1e4] m",
-}
-
-
-def _group(name: str) -> str:
-    """The PYTHON_CHANGES_NEEDED key covering FMU parameter ``name``."""
-    sec, _, field = name.partition(".")
-    if sec == "gains":
-        return "gains.*"
-    if sec == "vehicle":
-        if field in ("M_uuds", "N_uudr"):
-            return "vehicle.M_uuds/N_uudr"
-        if field == "fin_limit":
-            return "vehicle.fin_limit"
-        lo = range_of(name)[0]  # type: ignore[index]
-        return "vehicle.* (positive)" if lo > 0 else "vehicle.* (signed)"
-    if name in ("initial.xi", "initial.eta"):
-        return "initial.xi/eta"
-    if name in ("initial.surge", "initial.sway", "initial.heave", "initial.pitch_rate",
-                "initial.yaw_rate"):
-        return "initial.surge/sway/heave/pitch_rate/yaw_rate"
-    if sec == "path":
-        return "path.waypoints"
-    return name
-
 
 def python_accepts(name: str, value: float) -> bool | None:
     """Does auvlab.params accept ``value`` for FMU parameter ``name``? None: not a field."""
@@ -164,7 +114,7 @@ def test_declared_min_max_are_the_table(fmu: Path, tmp_path: Path) -> None:
         assert ranged >= 100
 
 
-def test_fmu_refuses_all_python_refuses_and_the_differences_are_listed(
+def test_python_and_the_fmu_refuse_the_same_values(
         slave: LoggedSlave) -> None:
     md = slave.model_description
     stricter: dict[str, list[float]] = {}
@@ -190,7 +140,8 @@ def test_fmu_refuses_all_python_refuses_and_the_differences_are_listed(
             if lo <= value <= hi and py and not _relation_refuses(v.name, value):
                 assert c, (v.name, value)  # inside the declared range the FMU accepts
     assert checked > 500
-    assert {_group(n) for n in stricter} == set(PYTHON_CHANGES_NEEDED), sorted(stricter)
+    # one table (auvlab.limits): Python refuses exactly what the FMU refuses
+    assert not stricter, sorted(stricter)
 
 
 @pytest.mark.parametrize("name, value", [("gains.k4", 5e-324), ("initial.xi", 1e300),

@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auvlab.controllers.adsmc import LoopOutput, pitch_law
+from auvlab.limits import TINY
 from auvlab.params import Scenario
 from auvlab.teaching.answers import as_float, as_pair, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
@@ -69,8 +70,9 @@ def harmonic_balance(f: Callable[[NDArray[np.float64]], Any], a: float,
 class PitchSwitchScale:
     """Within the ``with`` block the simulator's pitch law (51) uses k2 * factor.
 
-    Only the pitch loop changes (surge, yaw and the virtual target keep k2). A factor
-    of 0 is applied as 1e-12 because the gains must stay > 0.
+    Only the pitch loop changes (surge, yaw and the virtual target keep k2). k2 * factor
+    is floored at the smallest gain the settings accept (auvlab.limits.TINY = 1e-6, five
+    orders of magnitude below the paper's 0.2), so a factor of 0 removes the term.
     """
 
     def __init__(self, factor: float) -> None:
@@ -78,14 +80,14 @@ class PitchSwitchScale:
         self._saved: Callable[..., LoopOutput] | None = None
 
     def __enter__(self) -> PitchSwitchScale:
-        factor = max(self.factor, 1e-12)
+        factor = self.factor
         cache: dict[int, Any] = {}
 
         def scaled(*args: Any) -> LoopOutput:
             gains = args[-1]
             key = id(gains)
             if key not in cache:
-                cache[key] = (gains, dataclasses.replace(gains, k2=gains.k2 * factor))
+                cache[key] = (gains, dataclasses.replace(gains, k2=max(gains.k2 * factor, TINY)))
             return pitch_law(*args[:-1], cache[key][1])
 
         import auvlab.simulation as sim
@@ -479,7 +481,7 @@ class _SwitchInput:
             gains, model, u_r = args[-1], args[-2], args[8]
             key = id(gains)
             if key not in cache:
-                cache[key] = (gains, dataclasses.replace(gains, k2=1e-12))
+                cache[key] = (gains, dataclasses.replace(gains, k2=TINY))
             out = pitch_law(*args[:-1], cache[key][1])
             extra = -self.w / (model.F_M * model.fin_gain_pitch(u_r))
             return out._replace(actuator_rate=out.actuator_rate + extra)
