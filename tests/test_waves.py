@@ -135,8 +135,12 @@ def test_finite_depth_velocity_closed_form() -> None:
 
 
 def test_huge_depth_does_not_overflow() -> None:
-    f = regular(period=1.0, water_depth=1e6)
+    # the largest finite depth the settings accept (auvlab.limits): k h = 4e5 would
+    # overflow a naive cosh(k (h - z)) / sinh(k h)
+    f = regular(period=1.0, water_depth=1e5)
     assert all(math.isfinite(c) for c in f.velocity(0.0, 0.0, 0.0, 2.0))
+    with pytest.raises(ParameterError, match=r"waves\.water_depth.*1e5\] or inf"):
+        regular(period=1.0, water_depth=1e6)
 
 
 def test_encounter_frequency_from_vehicle_motion() -> None:
