@@ -78,6 +78,24 @@ def as_pair(value: Any, what: str, n: int = 2) -> tuple[tuple[Any, ...] | None,
     return tuple(value), None
 
 
+def as_floats(value: Any, names: tuple[str, ...]) -> tuple[tuple[float, ...] | None,
+                                                           Outcome | None]:
+    """The answer as ``len(names)`` finite real numbers, e.g. ``(omega_n, zeta)``; each
+    item is read by [`as_float()`][auvlab.teaching.answers.as_float] under its name."""
+    items, bad = as_pair(value, "(" + ", ".join(names) + ")", len(names))
+    if bad:
+        return None, bad
+    assert items is not None
+    out: list[float] = []
+    for item, name in zip(items, names, strict=True):
+        number, bad = as_float(item, name)
+        if bad:
+            return None, bad
+        assert number is not None
+        out.append(number)
+    return tuple(out), None
+
+
 def match_sets(got: NDArray[Any], want: NDArray[Any]) -> float:
     """Largest relative distance after the best one-to-one pairing of two sets of numbers
     (poles in any order)."""

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from auvlab.params import Remus100
-from auvlab.teaching.answers import as_float, as_pair, call, library_hints, library_mistake
+from auvlab.teaching.answers import as_float, as_floats, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 from auvlab.vehicle.remus100 import CoupledPlant, NominalModel
 
@@ -255,17 +255,11 @@ def _check_pitch(answer: Any) -> Outcome:
         out, bad = call(answer, "pitch_mode", vehicle, u)
         if bad:
             return bad
-        pair, bad = as_pair(out, "(omega_n, zeta)")
+        numbers, bad = as_floats(out, ("omega_n", "zeta"))
         if bad:
             return bad
-        assert pair is not None
-        wn, bad = as_float(pair[0], "omega_n")
-        if bad:
-            return bad
-        zeta, bad = as_float(pair[1], "zeta")
-        if bad:
-            return bad
-        assert wn is not None and zeta is not None
+        assert numbers is not None
+        wn, zeta = numbers
         want_wn, want_zeta = _mode_from_eigenvalues(vehicle, u)
         where = f"at u_rd = {u} m/s"
         inertia = vehicle.I_yy - vehicle.M_qdot

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from auvlab.controllers.adsmc import LoopOutput, pitch_law
 from auvlab.limits import TINY
 from auvlab.params import Scenario
-from auvlab.teaching.answers import as_float, as_pair, call
+from auvlab.teaching.answers import as_float, as_floats, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 # ------------------------------------------------------------------ the nonlinearity
@@ -429,17 +429,11 @@ def _check_pitch_mode(answer: Any) -> Outcome:
         value, bad = call(answer, "mode_from_eigenvalue", z, T)
         if bad:
             return bad
-        pair, bad = as_pair(value, "(period, zeta)")
+        numbers, bad = as_floats(value, ("period", "zeta"))
         if bad:
             return bad
-        assert pair is not None
-        got_p, bad = as_float(pair[0], "period")
-        if bad:
-            return bad
-        got_z, bad = as_float(pair[1], "zeta")
-        if bad:
-            return bad
-        assert got_p is not None and got_z is not None
+        assert numbers is not None
+        got_p, got_z = numbers
         ok_p = math.isclose(got_p, period, rel_tol=1e-3)
         ok_z = math.isclose(got_z, zeta, rel_tol=1e-3, abs_tol=1e-5)
         p_keys = {k for k, v in _period_variants(z, T).items()
