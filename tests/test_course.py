@@ -5,24 +5,19 @@ import re
 from pathlib import Path
 
 import pytest
+from exercise_helpers import solution_namespace
 
 from auvlab.teaching import check, exercises
-from auvlab.teaching.core import COMMON_MISTAKES, solution_code
+from auvlab.teaching.core import COMMON_MISTAKES
 
 LESSONS = sorted((Path(__file__).resolve().parent.parent / "lessons").glob("[0-9][0-9]_*.py"))
 EXERCISES = exercises()
 
 
-def _run_solution(name):
-    namespace = {"__name__": f"solution_{name}"}
-    exec(compile(solution_code(name), f"<solution {name}>", "exec"), namespace)
-    assert name in namespace, f"the solution of {name} must define {name}"
-    return namespace[name], namespace.get("check_kwargs", {})
-
-
 @pytest.mark.parametrize("name", list(EXERCISES))
 def test_the_worked_solution_is_right(name):
-    answer, kwargs = _run_solution(name)
+    namespace = solution_namespace(name)
+    answer, kwargs = namespace[name], namespace.get("check_kwargs", {})
     result = check(name, answer, **kwargs)
     assert result.passed, str(result)
 

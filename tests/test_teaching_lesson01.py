@@ -2,6 +2,7 @@
 own diagnosis and hint."""
 
 import numpy as np
+from exercise_helpers import mistake_keys
 from scipy.interpolate import CubicSpline
 
 from auvlab.teaching import check
@@ -22,20 +23,9 @@ def _system(xi, end=2.0, inner="paper", factor=3.0, sign=1.0):
     return sign * np.linalg.solve(M, b)
 
 
-def _keys(name, answers):
-    results = {label: check(name, a) for label, a in answers.items()}
-    for label, r in results.items():
-        assert not r.passed, label
-    keys = [r.mistake for r in results.values()]
-    assert len(set(keys)) == len(keys), keys
-    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
-    assert len(set(hints)) == len(hints)
-    return {label: r.mistake for label, r in results.items()}
-
-
 def test_tangents_right_and_wrong():
     assert check("spline_tangents", _system)
-    keys = _keys("spline_tangents", {
+    keys = mistake_keys("spline_tangents", {
         "ends 4/1": lambda xi: _system(xi, end=4.0),
         "rhs neighbours": lambda xi: _system(xi, inner="neighbours"),
         "no factor 3": lambda xi: _system(xi, factor=1.0),
@@ -65,7 +55,7 @@ def test_coefficients_right_and_wrong():
     D = CubicSpline(np.arange(4), xi, bc_type="natural")(np.arange(4), 1)
     assert check("segment_coefficients", _coef)
     assert np.allclose(_coef(xi, D)[:, 0] + _coef(xi, D)[:, 1:].sum(1), xi[1:])
-    keys = _keys("segment_coefficients", {
+    keys = mistake_keys("segment_coefficients", {
         "reversed": lambda xi, D: _coef(xi, D, order=(3, 2, 1, 0)),
         "b = D_k+1": lambda xi, D: _coef(xi, D, b_next=True),
         "d sign": lambda xi, D: _coef(xi, D, d_sign=2.0),

@@ -1,20 +1,10 @@
 """Lesson 02 checkers: fitness (14) and roulette (10), right and diagnosed wrong answers."""
 
 import numpy as np
+from exercise_helpers import mistake_keys
 
 from auvlab.teaching import check
 from auvlab.teaching.core import get_exercise
-
-
-def _keys(name, answers):
-    results = {label: check(name, a) for label, a in answers.items()}
-    for label, r in results.items():
-        assert not r.passed, label
-    keys = [r.mistake for r in results.values()]
-    assert len(set(keys)) == len(keys), keys
-    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
-    assert len(set(hints)) == len(hints)
-    return {label: r.mistake for label, r in results.items()}
 
 
 def _F(p, depth, kappa, c_max, rule="deeper", one=1.0, n2="count", L="poly"):
@@ -29,7 +19,7 @@ def _F(p, depth, kappa, c_max, rule="deeper", one=1.0, n2="count", L="poly"):
 
 def test_fitness_right_and_wrong():
     assert check("path_fitness", _F)
-    keys = _keys("path_fitness", {
+    keys = mistake_keys("path_fitness", {
         "inequality": lambda *a: _F(*a, rule="shallower"),
         "no 1": lambda *a: _F(*a, one=0.0),
         "summed curvature": lambda *a: _F(*a, n2="sum"),
@@ -43,7 +33,7 @@ def test_fitness_right_and_wrong():
 
 def test_roulette_right_and_wrong():
     assert check("roulette_probabilities", lambda f: (1 - f / f.sum()) / (f.size - 1))
-    keys = _keys("roulette_probabilities", {
+    keys = mistake_keys("roulette_probabilities", {
         "proportional": lambda f: f / f.sum(),
         "unnormalised": lambda f: 1 - f / f.sum(),
         "over n": lambda f: (1 - f / f.sum()) / f.size,
@@ -69,7 +59,7 @@ def _F_ge(p, depth, kappa, c_max):
 
 
 def test_fitness_end_samples_and_ties():
-    keys = _keys("path_fitness", {"inner only": _F_inner, ">=": _F_ge})
+    keys = mistake_keys("path_fitness", {"inner only": _F_inner, ">=": _F_ge})
     assert keys == {"inner only": "ends_excluded", ">=": "not_strict"}
 
 

@@ -2,24 +2,15 @@
 
 import math
 
+from exercise_helpers import mistake_keys
+
 from auvlab.teaching import check
 from auvlab.teaching.core import get_exercise
 
 
-def _keys(name, answers):
-    results = {label: check(name, a) for label, a in answers.items()}
-    for label, r in results.items():
-        assert not r.passed, label
-    keys = [r.mistake for r in results.values()]
-    assert len(set(keys)) == len(keys), keys
-    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
-    assert len(set(hints)) == len(hints)
-    return {label: r.mistake for label, r in results.items()}
-
-
 def test_trim_thrust_right_and_wrong():
     assert check("trim_thrust", lambda v, u: -v.X_uu * abs(u) * u)
-    keys = _keys("trim_thrust", {
+    keys = mistake_keys("trim_thrust", {
         "sign": lambda v, u: v.X_uu * abs(u) * u,
         "per mass": lambda v, u: -v.X_uu * abs(u) * u / (v.mass - v.X_udot),
         "linear": lambda v, u: -v.X_uu * u,
@@ -42,7 +33,7 @@ def _mode(v, u, inertia=None, wn_form="ok", zeta_form="ok"):
 
 def test_pitch_mode_right_and_wrong():
     assert check("pitch_mode", _mode)
-    keys = _keys("pitch_mode", {
+    keys = mistake_keys("pitch_mode", {
         "rigid inertia": lambda v, u: _mode(v, u, inertia=v.I_yy),
         "no inertia": lambda v, u: _mode(v, u, wn_form="bare"),
         "squared": lambda v, u: _mode(v, u, wn_form="squared"),

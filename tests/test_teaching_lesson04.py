@@ -6,33 +6,15 @@ import math
 import control
 import numpy as np
 import pytest
+from exercise_helpers import expected_mistakes, solution
 
 from auvlab.guidance.mpc import prediction_matrices
 from auvlab.teaching import check, exercises
-from auvlab.teaching.core import solution_code
-
-
-def _solution(name):
-    ns = {}
-    exec(compile(solution_code(name), name, "exec"), ns)
-    return ns[name]
-
-
-def _distinct(name, answers):
-    """Each wrong answer is diagnosed with its expected key; keys and hints differ."""
-    hints = {}
-    for key, answer in answers.items():
-        result = check(name, answer)
-        assert not result.passed, key
-        assert result.mistake == key, (key, str(result))
-        hints[key] = result.hint
-    assert len(set(hints.values())) == len(hints)
-    return hints
 
 
 # -- guidance_model_matrices ----------------------------------------------------------
 def _ab(kind):
-    good = _solution("guidance_model_matrices")
+    good = solution("guidance_model_matrices")
 
     def f(th, ps, u, T, T1, T2):
         A, B = good(th, ps, u, T, T1, T2)
@@ -57,10 +39,10 @@ def _ab(kind):
 
 
 def test_model_matrices_solution_and_mistakes():
-    assert check("guidance_model_matrices", _solution("guidance_model_matrices"))
+    assert check("guidance_model_matrices", solution("guidance_model_matrices"))
     kinds = ("z_row_sign", "missing_T", "switch_inverted", "lag_sign", "transpose",
              "k_y_without_cos")
-    _distinct("guidance_model_matrices", {k: _ab(k) for k in kinds})
+    expected_mistakes("guidance_model_matrices", {k: _ab(k) for k in kinds})
 
 
 def test_model_matrices_common_mistakes():
@@ -74,7 +56,7 @@ def test_model_matrices_common_mistakes():
 
 # -- guidance_poles -------------------------------------------------------------------
 def _poles(kind):
-    good = _solution("guidance_poles")
+    good = solution("guidance_poles")
 
     def f(th, ps, u, T, T1, T2):
         pc, pd = good(th, ps, u, T, T1, T2)
@@ -94,10 +76,10 @@ def _poles(kind):
 
 
 def test_poles_solution_and_mistakes():
-    assert check("guidance_poles", _solution("guidance_poles"))
+    assert check("guidance_poles", solution("guidance_poles"))
     kinds = ("euler_poles", "swapped", "missing_T", "time_constant", "pole_count",
              "pole_sign")
-    _distinct("guidance_poles", {k: _poles(k) for k in kinds})
+    expected_mistakes("guidance_poles", {k: _poles(k) for k in kinds})
 
 
 # -- mpc_feedback_gain ----------------------------------------------------------------
@@ -116,10 +98,10 @@ def _gain(kind):
 
 
 def test_gain_solution_and_mistakes():
-    assert check("mpc_feedback_gain", _solution("mpc_feedback_gain"))
+    assert check("mpc_feedback_gain", solution("mpc_feedback_gain"))
     kinds = ("feedback_sign", "all_moves", "transpose", "factor_two", "no_R", "held_moves",
              "last_move", "no_inverse")
-    _distinct("mpc_feedback_gain", {k: _gain(k) for k in kinds})
+    expected_mistakes("mpc_feedback_gain", {k: _gain(k) for k in kinds})
 
 
 # -- closed_loop_time_constants -------------------------------------------------------
@@ -135,10 +117,10 @@ def _taus(kind):
 
 
 def test_time_constants_solution_and_mistakes():
-    assert check("closed_loop_time_constants", _solution("closed_loop_time_constants"))
+    assert check("closed_loop_time_constants", solution("closed_loop_time_constants"))
     kinds = ("samples_not_seconds", "euler_approx", "log_base", "rate", "open_loop",
              "feedback_sign")
-    _distinct("closed_loop_time_constants", {k: _taus(k) for k in kinds})
+    expected_mistakes("closed_loop_time_constants", {k: _taus(k) for k in kinds})
 
 
 @pytest.mark.parametrize("name", ["guidance_model_matrices", "guidance_poles",

@@ -4,26 +4,10 @@ their own diagnosis and hint."""
 import cvxpy as cp
 import numpy as np
 import pytest
+from exercise_helpers import expected_mistakes, solution
 
 from auvlab.guidance.mpc import model_matrices, prediction_matrices
 from auvlab.teaching import check, exercises
-from auvlab.teaching.core import solution_code
-
-
-def _solution(name):
-    ns = {}
-    exec(compile(solution_code(name), name, "exec"), ns)
-    return ns[name]
-
-
-def _distinct(name, answers):
-    hints = {}
-    for key, answer in answers.items():
-        result = check(name, answer)
-        assert not result.passed, key
-        assert result.mistake == key, (key, str(result))
-        hints[key] = result.hint
-    assert len(set(hints.values())) == len(hints)
 
 
 # -- mpc_prediction_matrices ----------------------------------------------------------
@@ -58,8 +42,8 @@ def _pred(kind):
 
 
 def test_prediction_solution_and_mistakes():
-    assert check("mpc_prediction_matrices", _solution("mpc_prediction_matrices"))
-    _distinct("mpc_prediction_matrices", {k: _pred(k) for k in (
+    assert check("mpc_prediction_matrices", solution("mpc_prediction_matrices"))
+    expected_mistakes("mpc_prediction_matrices", {k: _pred(k) for k in (
         "psi_from_identity", "held_moves", "power_off_by_one", "swapped_pair")})
 
 
@@ -87,8 +71,8 @@ def _weights(kind):
 
 
 def test_weights_solution_and_mistakes():
-    assert check("mpc_weights", _solution("mpc_weights"))
-    _distinct("mpc_weights", {k: _weights(k) for k in (
+    assert check("mpc_weights", solution("mpc_weights"))
+    expected_mistakes("mpc_weights", {k: _weights(k) for k in (
         "layer_inverted", "axes_swapped", "boundary_strict", "signed_error")})
 
 
@@ -131,12 +115,12 @@ def _move(kind):
 
 
 def test_first_move_solution_right():
-    assert check("mpc_first_move", _solution("mpc_first_move"))
+    assert check("mpc_first_move", solution("mpc_first_move"))
     assert check("mpc_first_move", _move("right"))
 
 
 def test_first_move_mistakes_are_distinct():
-    _distinct("mpc_first_move", {k: _move(k) for k in (
+    expected_mistakes("mpc_first_move", {k: _move(k) for k in (
         "factor_two", "stability_sign", "box_swapped", "clipped", "weights_unswitched",
         "whole_U", "no_stability", "sign_all_moves", "move_order", "linear_sign",
         "last_move")})

@@ -5,29 +5,15 @@ import math
 
 import numpy as np
 import pytest
+from exercise_helpers import distinct_results, solution
 
 from auvlab.teaching import check
-from auvlab.teaching.core import get_exercise, solution_code
 from auvlab.teaching.lesson06 import pitch_run
-
-
-def _solution(name):
-    ns = {}
-    exec(solution_code(name), ns)
-    return ns[name]
-
-
-def _distinct(name, results):
-    keys = [r.mistake for r in results]
-    assert all(not r.passed for r in results)
-    assert len(set(keys)) == len(keys), keys
-    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
-    assert len(set(hints)) == len(hints)
 
 
 @pytest.mark.parametrize("name", ["switching_gain", "surge_loop_poles", "pitch_vdot"])
 def test_solution_is_right(name):
-    assert check(name, _solution(name)).passed
+    assert check(name, solution(name)).passed
 
 
 def test_switching_gain_mistakes():
@@ -46,7 +32,7 @@ def test_switching_gain_mistakes():
     }
     results = [check("switching_gain", f) for f in wrongs.values()]
     assert [r.mistake for r in results] == list(wrongs)
-    _distinct("switching_gain", results)
+    distinct_results("switching_gain", results)
     # eps itself (the old exercise) is not the slope either
     assert check("switching_gain",
                  lambda s, k2, k3: k2 * (1 - e(-k3 * abs(s)))).mistake == "term_not_slope"
@@ -77,7 +63,7 @@ def test_surge_loop_poles_mistakes():
     }
     results = [check("surge_loop_poles", f) for f in wrongs.values()]
     assert [r.mistake for r in results] == list(wrongs)
-    _distinct("surge_loop_poles", results)
+    distinct_results("surge_loop_poles", results)
 
 
 def _vdot(adapt_sign=1.0, use_hat=False, k7=True, qd_sign=1.0, drop=None, factor=1.0):
@@ -118,7 +104,7 @@ def test_pitch_vdot_mistakes():
     }
     results = [check("pitch_vdot", f) for f in wrongs.values()]
     assert [r.mistake for r in results] == list(wrongs)
-    _distinct("pitch_vdot", results)
+    distinct_results("pitch_vdot", results)
     assert "s2 part" in check("pitch_vdot", _vdot(drop="s")).message
 
 

@@ -7,9 +7,10 @@ import control
 import cvxpy as cp
 import numpy as np
 import pytest
+from exercise_helpers import solution
 
 from auvlab.teaching import check
-from auvlab.teaching.core import get_exercise, solution_code
+from auvlab.teaching.core import get_exercise
 from auvlab.teaching.lesson07 import (
     cascade_closed_loop,
     mpc_feedback,
@@ -22,12 +23,6 @@ NAMES = ["closed_loop_poles", "lyapunov_matrix", "discrete_lyapunov_matrix",
          "pitch_loop_transfer", "cascade_margins", "lyapunov_sdp"]
 
 
-def _solution(name):
-    ns = {}
-    exec(solution_code(name), ns)
-    return ns[name]
-
-
 def _expect(name, wrongs):
     results = [check(name, f) for f in wrongs.values()]
     assert [r.mistake for r in results] == list(wrongs), [str(r) for r in results]
@@ -37,7 +32,7 @@ def _expect(name, wrongs):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_solution_is_right(name):
-    assert check(name, _solution(name)).passed
+    assert check(name, solution(name)).passed
 
 
 def test_closed_loop_poles_mistakes():

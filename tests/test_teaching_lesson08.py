@@ -5,20 +5,15 @@ import math
 
 import numpy as np
 import pytest
+from exercise_helpers import solution
 
 from auvlab.teaching import check
-from auvlab.teaching.core import get_exercise, solution_code
-
-
-def _solution(name):
-    ns = {}
-    exec(compile(solution_code(name), name, "exec"), ns)
-    return ns[name]
+from auvlab.teaching.core import get_exercise
 
 
 def test_solutions_are_right():
     for name in ("airy_orbital_speed", "rudder_ms_reduction"):
-        assert check(name, _solution(name)).passed
+        assert check(name, solution(name)).passed
 
 
 def _airy_variant(kind):

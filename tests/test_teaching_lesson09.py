@@ -6,10 +6,10 @@ import shutil
 import fmpy
 import numpy as np
 import pytest
+from exercise_helpers import mistake_keys
 from fmpy.fmi2 import FMU2Slave
 
 from auvlab.teaching import check
-from auvlab.teaching.core import get_exercise
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 
@@ -22,17 +22,6 @@ def fmu_path(tmp_path_factory):
     return str(build_fmu(closed_loop_spec(), tmp_path_factory.mktemp("fmu")))
 
 
-def _keys(name, answers, **kw):
-    results = {label: check(name, a, **kw) for label, a in answers.items()}
-    for label, r in results.items():
-        assert not r.passed, label
-    keys = [r.mistake for r in results.values()]
-    assert len(set(keys)) == len(keys), keys
-    hints = [get_exercise(name).hints_for(k)[0] for k in keys]
-    assert len(set(hints)) == len(hints)
-    return {label: r.mistake for label, r in results.items()}
-
-
 def _defaults(path, boolean=lambda s: s == "true", integer=int, types=("Real", "Integer",
               "Boolean"), causality=("parameter",), raw=False):
     conv = {"Real": float, "Integer": integer, "Boolean": boolean}
@@ -43,7 +32,7 @@ def _defaults(path, boolean=lambda s: s == "true", integer=int, types=("Real", "
 
 def test_parameter_defaults_right_and_wrong(fmu_path):
     assert check("parameter_defaults", _defaults, fmu_path=fmu_path)
-    keys = _keys("parameter_defaults", {
+    keys = mistake_keys("parameter_defaults", {
         "strings": lambda p: _defaults(p, raw=True),
         "bool(text)": lambda p: _defaults(p, boolean=bool),
         "ints as floats": lambda p: _defaults(p, integer=float),
@@ -84,7 +73,7 @@ def _run(path, start, names, t_end, extra_steps=0, skip_types=(), set_start=True
 
 def test_fmu_outputs_right_and_wrong(fmu_path):
     assert check("fmu_outputs", _run, fmu_path=fmu_path)
-    keys = _keys("fmu_outputs", {
+    keys = mistake_keys("fmu_outputs", {
         "no start values": lambda *a: _run(*a, set_start=False),
         "reals only": lambda *a: _run(*a, skip_types=("Integer", "Boolean")),
         "one short": lambda *a: _run(*a, extra_steps=-1),

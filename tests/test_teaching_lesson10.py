@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from exercise_helpers import solution
 
 import auvlab.guidance.mpc as mpc
 import auvlab.simulation as sim
 from auvlab.teaching import check
-from auvlab.teaching.core import get_exercise, solution_code
+from auvlab.teaching.core import get_exercise
 from auvlab.teaching.lesson10 import (
     PitchSwitchScale,
     SmoothCoupling,
@@ -19,15 +20,9 @@ from auvlab.teaching.lesson10 import (
 )
 
 
-def _solution(name):
-    ns = {}
-    exec(compile(solution_code(name), name, "exec"), ns)
-    return ns[name]
-
-
 def test_solutions_are_right():
     for name in ("relay_df", "mode_from_eigenvalue"):
-        assert check(name, _solution(name)).passed
+        assert check(name, solution(name)).passed
 
 
 RELAY = {
