@@ -67,33 +67,30 @@ def harmonic_balance(f: Callable[[NDArray[np.float64]], Any], a: float,
 
 
 # ------------------------------------------------------------------ runs with a change
-class PitchSwitchScale:
-    """Within the ``with`` block the simulator's pitch law (51) uses k2 * factor.
+class _PatchedPitchLaw:
+    """Within the ``with`` block the simulator calls ``self.law`` where it calls the pitch
+    law (51), [`pitch_law()`][auvlab.controllers.adsmc.pitch_law]; the readable derivative
+    of auvlab.simulation is the one place it is called from."""
 
-    Only the pitch loop changes (surge, yaw and the virtual target keep k2). k2 * factor
-    is floored at the smallest gain the settings accept (auvlab.limits.TINY = 1e-6, five
-    orders of magnitude below the paper's 0.2), so a factor of 0 removes the term.
-    """
-
-    def __init__(self, factor: float) -> None:
-        self.factor = float(factor)
+    def __init__(self) -> None:
         self._saved: Callable[..., LoopOutput] | None = None
+        self._gains: dict[tuple[int, float], tuple[Any, Any]] = {}
 
-    def __enter__(self) -> PitchSwitchScale:
-        factor = self.factor
-        cache: dict[int, Any] = {}
+    def gains_with_k2(self, gains: Any, k2: float) -> Any:
+        """``gains`` with another k2, built once per (gains, k2) during the block."""
+        key = (id(gains), k2)
+        if key not in self._gains:  # keep ``gains`` alive so its id is not reused
+            self._gains[key] = (gains, dataclasses.replace(gains, k2=k2))
+        return self._gains[key][1]
 
-        def scaled(*args: Any) -> LoopOutput:
-            gains = args[-1]
-            key = id(gains)
-            if key not in cache:
-                cache[key] = (gains, dataclasses.replace(gains, k2=max(gains.k2 * factor, TINY)))
-            return pitch_law(*args[:-1], cache[key][1])
+    def law(self, *args: Any) -> LoopOutput:
+        raise NotImplementedError
 
+    def __enter__(self) -> Any:
         import auvlab.simulation as sim
 
         self._saved = sim.pitch_law
-        sim.pitch_law = scaled
+        sim.pitch_law = self.law
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -102,6 +99,25 @@ class PitchSwitchScale:
 
         assert self._saved is not None
         sim.pitch_law = self._saved
+        self._gains.clear()
+
+
+class PitchSwitchScale(_PatchedPitchLaw):
+    """Within the ``with`` block the simulator's pitch law (51) uses k2 * factor.
+
+    Only the pitch loop changes (surge, yaw and the virtual target keep k2). k2 * factor
+    is floored at the smallest gain the settings accept (auvlab.limits.TINY = 1e-6, five
+    orders of magnitude below the paper's 0.2), so a factor of 0 removes the term.
+    """
+
+    def __init__(self, factor: float) -> None:
+        super().__init__()
+        self.factor = float(factor)
+
+    def law(self, *args: Any) -> LoopOutput:
+        gains = args[-1]
+        return pitch_law(*args[:-1], self.gains_with_k2(gains, max(gains.k2 * self.factor,
+                                                                     TINY)))
 
 
 class SmoothCoupling:
@@ -458,38 +474,19 @@ def _check_pitch_mode(answer: Any) -> Outcome:
 
 
 # ------------------------------------------------------------------ the loop seen by eps sgn(s)
-class _SwitchInput:
+class _SwitchInput(_PatchedPitchLaw):
     """The pitch law with its switching term removed and an external input w in its place:
     delta_s' = (law without eps sgn(s2)) - w / (F_M k_delta)."""
 
     def __init__(self) -> None:
+        super().__init__()
         self.w = 0.0
-        self._saved: Callable[..., LoopOutput] | None = None
 
-    def __enter__(self) -> _SwitchInput:
-        import auvlab.simulation as sim
-
-        cache: dict[int, Any] = {}
-
-        def law(*args: Any) -> LoopOutput:
-            gains, model, u_r = args[-1], args[-2], args[8]
-            key = id(gains)
-            if key not in cache:
-                cache[key] = (gains, dataclasses.replace(gains, k2=TINY))
-            out = pitch_law(*args[:-1], cache[key][1])
-            extra = -self.w / (model.F_M * model.fin_gain_pitch(u_r))
-            return out._replace(actuator_rate=out.actuator_rate + extra)
-
-        self._saved = sim.pitch_law
-        sim.pitch_law = law
-        return self
-
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
-        import auvlab.simulation as sim
-
-        assert self._saved is not None
-        sim.pitch_law = self._saved
+    def law(self, *args: Any) -> LoopOutput:
+        gains, model, u_r = args[-1], args[-2], args[8]
+        out = pitch_law(*args[:-1], self.gains_with_k2(gains, TINY))
+        extra = -self.w / (model.F_M * model.fin_gain_pitch(u_r))
+        return out._replace(actuator_rate=out.actuator_rate + extra)
 
 
 def switch_loop(scenario: Scenario, rel_step: float = 1e-6,
