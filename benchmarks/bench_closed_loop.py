@@ -18,9 +18,9 @@ import time
 
 import numpy as np
 
-from auvlab.experiments import paper_scenario
-from auvlab.reproduce import PAPER_MPC_STEP_MS, time_mpc_backends
-from auvlab.simulation import simulate
+from auvlab.model.loop import simulate
+from auvlab.studies.experiments import paper_scenario
+from auvlab.studies.reproduce import PAPER_MPC_STEP_MS, time_mpc_backends
 
 
 def main() -> None:

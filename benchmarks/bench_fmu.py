@@ -4,7 +4,7 @@
 
 For each case, median wall time of
 
-* ``python``: :func:`auvlab.simulation.simulate` (the reference);
+* ``python``: :func:`auvlab.model.loop.simulate` (the reference);
 * ``fmpy``: ``fmpy.simulate_fmu`` of the built FMU with every Trajectory signal recorded
   at T = 0.1 s (what ``auvlab fmu cosim`` runs; includes fmpy's own per-step Python loop,
   model-description parsing and validation);
@@ -27,13 +27,13 @@ import tempfile
 import time
 from collections.abc import Callable
 
-from auvlab.experiments import paper_scenario
 from auvlab.fmu import build_fmu
 from auvlab.fmu.closed_loop import closed_loop_spec
 from auvlab.fmu.cosim import start_values
 from auvlab.fmu.slave import LoggedSlave
-from auvlab.simulation import simulate
-from auvlab.trajectory import SIGNALS
+from auvlab.model.loop import simulate
+from auvlab.results.trajectory import SIGNALS
+from auvlab.studies.experiments import paper_scenario
 
 
 def _median(f: Callable[[], object], repeats: int) -> float:

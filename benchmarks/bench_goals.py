@@ -42,7 +42,7 @@ def _median(f: Callable[[], object], repeats: int) -> float:
 
 def _sweep_rate(samples: int, duration: float | None) -> tuple[float, int, float]:
     """(cases/min, cases, wall s) of a fresh default sweep on 2 processes, C engine."""
-    from auvlab.sweep import default_spec, make_backend, make_evaluator, run_sweep
+    from auvlab.studies.sweep import default_spec, make_backend, make_evaluator, run_sweep
 
     spec = default_spec(samples=samples, seed=0, duration=duration)
     with tempfile.TemporaryDirectory() as tmp:
@@ -57,11 +57,11 @@ def measure(sweep_samples: int, full_sweep: bool = False) -> dict[str, float]:
     """The figures of the goal table, measured in this process (seconds, cases/min)."""
     from auvlab.engine import load_library, simulate
     from auvlab.engine.build import capacities_for
-    from auvlab.experiments import paper_scenario
     from auvlab.planning.planner import plan_path
-    from auvlab.planning.settings import PlannerSettings
-    from auvlab.sweep import default_spec
-    from auvlab.sweep.cases import build_cases
+    from auvlab.settings.planner import PlannerSettings
+    from auvlab.studies.experiments import paper_scenario
+    from auvlab.studies.sweep import default_spec
+    from auvlab.studies.sweep.cases import build_cases
 
     load_library()  # the libraries built (or found in the cache) before timing
     try:
@@ -82,7 +82,7 @@ def measure(sweep_samples: int, full_sweep: bool = False) -> dict[str, float]:
     m["build_10k"] = time.perf_counter() - t0
     m["ten_k_run"] = 0.0
     if full_sweep:
-        from auvlab.sweep import make_backend, make_evaluator, run_sweep
+        from auvlab.studies.sweep import make_backend, make_evaluator, run_sweep
 
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()

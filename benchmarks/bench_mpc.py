@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from auvlab.guidance.mpc import MPCGuidance
-from auvlab.params import MPCSettings
+from auvlab.model.guidance.mpc import MPCGuidance
+from auvlab.settings.scenario import MPCSettings
 
 PAPER_MS = 10.0
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from auvlab.planning.fitness import evaluate_paths
 from auvlab.planning.planner import make_encoding, make_objective, plan_path
-from auvlab.planning.settings import PlannerSettings
+from auvlab.settings.planner import PlannerSettings
 
 
 def _median_time(fn: Callable[[], object], repeats: int, inner: int = 1) -> float:

@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from auvlab.sweep import make_backend, run_sweep, spec_from_mapping
+from auvlab.studies.sweep import make_backend, run_sweep, spec_from_mapping
 
 
 def bench_spec(samples: int, duration: float, seed: int = 0):  # noqa: ANN201

@@ -22,7 +22,13 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=30.0)
     args = ap.parse_args()
     from auvlab.engine import load_library
-    from auvlab.sweep import DaskBackend, default_spec, make_backend, make_evaluator, run_sweep
+    from auvlab.studies.sweep import (
+        DaskBackend,
+        default_spec,
+        make_backend,
+        make_evaluator,
+        run_sweep,
+    )
 
     load_library()
     print(f"# sweep throughput ({os.cpu_count()} cores, load average "

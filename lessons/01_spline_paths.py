@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from auvlab.planning.spline import (
+from auvlab.model.path import (
     NaturalCubicSpline,
     curvature,
     sample_batch,
@@ -120,7 +120,7 @@ print(check("segment_coefficients", segment_coefficients))
 # %% [markdown]
 # ## 4. From here on: the library, checked against scipy
 #
-# The rest of the lesson uses the package (`auvlab.planning.spline`), so it runs whatever
+# The rest of the lesson uses the package (`auvlab.model.path`), so it runs whatever
 # your answers. The library solves system (8) with the Thomas algorithm (forward sweep,
 # back substitution: $O(N_s)$ operations instead of the $O(N_s^3)$ of a dense solve), for
 # all three axes and a whole swarm of waypoint sets at once, and keeps the coefficients

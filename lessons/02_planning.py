@@ -24,12 +24,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from auvlab.model.path import NaturalCubicSpline
 from auvlab.planning.fitness import evaluate_paths
 from auvlab.planning.planner import make_encoding, make_objective, plan_path
 from auvlab.planning.pso import run_ipso, run_pso
 from auvlab.planning.seabed import Seabed
-from auvlab.planning.settings import PlannerSettings
-from auvlab.planning.spline import NaturalCubicSpline
+from auvlab.settings.planner import PlannerSettings
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.interactive import Slider, explore
 from auvlab.teaching.style import save, use_lesson_style

@@ -29,12 +29,12 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.params import DEG, Remus100
+from auvlab.model.vehicle import CoupledPlant, NominalModel, kinematics
+from auvlab.settings.scenario import DEG, Remus100
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
 from auvlab.teaching.style import save, use_lesson_style
-from auvlab.vehicle.remus100 import CoupledPlant, NominalModel, kinematics
 
 use_lesson_style()
 vehicle = Remus100()

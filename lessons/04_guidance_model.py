@@ -30,8 +30,8 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.guidance.mpc import coupling_gains
-from auvlab.params import MPCSettings
+from auvlab.model.guidance.mpc import coupling_gains
+from auvlab.settings.scenario import MPCSettings
 from auvlab.teaching import check, hint, progress  # noqa: F401  (hint: use it when stuck)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.style import save, use_lesson_style
@@ -212,7 +212,7 @@ print(check("guidance_poles", guidance_poles))
 # and pick out the rows that make $u_k$. Then write `mpc_feedback_gain(A, B, Q, R, Np,
 # Nc)` returning $K$ (shape `(nu, nx)`) for a general model $(A, B)$ and weights $Q$,
 # $R$. You may use
-# `auvlab.guidance.mpc.prediction_matrices(A, B, Np, Nc)` for $(\Psi, \Theta)$. The checker
+# `auvlab.model.guidance.mpc.prediction_matrices(A, B, Np, Nc)` for $(\Psi, \Theta)$. The checker
 # compares your $K$ with the minimiser of (41) computed by stepping the model, without
 # $\Psi$ or $\Theta$, on the guidance model and on a 2-state system.
 
@@ -228,7 +228,7 @@ print(check("mpc_feedback_gain", mpc_feedback_gain))
 # ## 6. Closed-loop poles and a pole-zero map
 #
 # From here on the lesson uses the library's model and gain
-# (`auvlab.guidance.mpc.model_matrices` and `unconstrained_feedback_gain`), so it runs
+# (`auvlab.model.guidance.mpc.model_matrices` and `unconstrained_feedback_gain`), so it runs
 # whatever your answers.
 # With $u_k = -Kx_k$ and a disturbance $d = [d_y, d_z]$ entering the position rows of
 # (32) (Euler: $T d$), the loop is
@@ -242,7 +242,7 @@ print(check("mpc_feedback_gain", mpc_feedback_gain))
 # with the unit circle (the stability boundary in the $z$-plane).
 
 # %%
-from auvlab.guidance.mpc import model_matrices, unconstrained_feedback_gain  # noqa: E402
+from auvlab.model.guidance.mpc import model_matrices, unconstrained_feedback_gain  # noqa: E402
 
 A0, B0 = model_matrices(0.0, 0.0, u_rd, T, mpc.T1, mpc.T2)
 K0 = unconstrained_feedback_gain(mpc, u_rd, T)

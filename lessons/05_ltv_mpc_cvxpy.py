@@ -25,7 +25,7 @@ import cvxpy as cp  # noqa: F401  (for Exercise 3)
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.params import MPCSettings
+from auvlab.settings.scenario import MPCSettings
 from auvlab.teaching import check, hint, progress  # noqa: F401  (hint: use it when stuck)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
@@ -178,7 +178,7 @@ print(check("mpc_weights", mpc_weights))
 #
 # Write `mpc_first_move(x, settings, u_rd, T)` returning the first move
 # `np.array([theta_ed, psi_ed])` of (43) at the state `x = [y_e, z_e, theta_e, psi_e]`:
-# build $A_k$, $B_k$ at the state's angles (`auvlab.guidance.mpc.model_matrices` is
+# build $A_k$, $B_k$ at the state's angles (`auvlab.model.guidance.mpc.model_matrices` is
 # allowed, and `prediction_matrices` too, or your Exercise 1), $Q$ by (42), $E$ and $F$,
 # then a cvxpy `Variable` $U$ of size $2N_c$ ordered
 # $[\theta_{ed,0}, \psi_{ed,0}, \theta_{ed,1}, \dots]$, the cost, the box (36)–(37) from
@@ -211,13 +211,13 @@ print(check("mpc_first_move", mpc_first_move))
 # turning back towards the path at $\psi_e = -0.6$ rad:
 
 # %%
-from auvlab.guidance.mpc import (  # noqa: E402
+from auvlab.model.guidance.mpc import (  # noqa: E402
     MPCGuidance,
     build_qp,
     model_matrices,
     prediction_matrices,
 )
-from auvlab.guidance.qp import CvxpyBoxQP, kkt_residual, solve_box_qp  # noqa: E402
+from auvlab.model.guidance.qp import CvxpyBoxQP, kkt_residual, solve_box_qp  # noqa: E402
 
 x0 = np.array([1.0, -1.0, 0.2, -0.6])  # y_e (m), z_e (m), theta_e (rad), psi_e (rad)
 qp = build_qp(s, u_rd, T, *x0)

@@ -30,16 +30,16 @@ from dataclasses import replace
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.controllers.adsmc import surge_law
-from auvlab.experiments import paper_scenario
-from auvlab.params import ControllerGains, Remus100
-from auvlab.simulation import simulate
+from auvlab.model.control.adsmc import surge_law
+from auvlab.model.loop import simulate
+from auvlab.model.vehicle import NominalModel
+from auvlab.settings.scenario import ControllerGains, Remus100
+from auvlab.studies.experiments import paper_scenario
 from auvlab.teaching import check, hint, progress  # noqa: F401  (hint: use it when stuck)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
 from auvlab.teaching.lesson06 import LOG_KEYS, pitch_run
 from auvlab.teaching.style import save, use_lesson_style
-from auvlab.vehicle.remus100 import NominalModel
 
 use_lesson_style()
 gains = ControllerGains()  # the paper's Sec. 5.2 gains
@@ -70,7 +70,7 @@ diagram  # noqa: B018  (a notebook shows the figure)
 # model leaves out. The laws are **dynamic**: they give $\dot X_\tau, \dot\delta_s,
 # \dot\delta_r$. The printed paper drops several of these dots (and prints
 # $\dot{\hat d}$ as $\hat d$); each law below is rebuilt from the $\dot V$ line printed
-# under it, as `auvlab.controllers.adsmc` does.
+# under it, as `auvlab.model.control.adsmc` does.
 #
 # **Surge (44)–(46).** With $\tilde u_r = u_r - u_{rd}$ and $\tilde d_u = d_u - \hat d_u$:
 #

@@ -32,9 +32,10 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.experiments import paper_scenario
-from auvlab.params import ControllerGains, MPCSettings
-from auvlab.simulation import simulate
+from auvlab.model.loop import simulate
+from auvlab.model.waves import WaveField
+from auvlab.settings.scenario import ControllerGains, MPCSettings
+from auvlab.studies.experiments import paper_scenario
 from auvlab.teaching import check, hint, progress  # noqa: F401  (hint: use it when stuck)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.lesson07 import (
@@ -46,7 +47,6 @@ from auvlab.teaching.lesson07 import (
     vertical_channel,
 )
 from auvlab.teaching.style import save, use_lesson_style
-from auvlab.vehicle.waves import WaveField
 
 use_lesson_style()
 T, u_rd = 0.1, 1.0

@@ -28,10 +28,10 @@ from matplotlib import animation
 
 from auvlab.engine import select_engine
 from auvlab.engine import simulate as simulate_engine
-from auvlab.experiments import paper_scenario
-from auvlab.metrics import case_metrics, reduction_percent
-from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.reproduce import planned_waypoints
+from auvlab.model.path import NaturalCubicSpline
+from auvlab.results.metrics import case_metrics, reduction_percent
+from auvlab.studies.experiments import paper_scenario
+from auvlab.studies.reproduce import planned_waypoints
 from auvlab.teaching import check
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
@@ -115,7 +115,7 @@ print(check("airy_orbital_speed", airy_orbital_speed))
 # speed of 1 m/s.
 
 # %%
-from auvlab.vehicle.waves import WaveField  # noqa: E402
+from auvlab.model.waves import WaveField  # noqa: E402
 
 field = WaveField.from_settings(wave)
 tt = np.arange(0.0, 60.0, 0.05)
@@ -133,7 +133,7 @@ _ = save(fig, "08_wave_velocity")
 #
 # Each run follows the whole path (about 145 s of simulated time) at the paper's
 # $T = 0.1$ s guidance period, RK4 at 0.01 s. `select_engine()` picks the compiled
-# engine (the FMU's C core, same trajectories as `auvlab.simulation.simulate`) where it
+# engine (the FMU's C core, same trajectories as `auvlab.model.loop.simulate`) where it
 # builds, else the Python one (a few seconds per run).
 
 # %%
@@ -254,7 +254,7 @@ def rudder_ms_reduction(t_mpc, delta_mpc, t_los, delta_los, window):
 print(check("rudder_ms_reduction", rudder_ms_reduction))
 
 # %% [markdown]
-# The library computes the same statistics in `auvlab.metrics.case_metrics` (names
+# The library computes the same statistics in `auvlab.results.metrics.case_metrics` (names
 # `ms_delta_s`, `is_delta_s`, ...; see the metrics page). The table below uses it for both
 # lookaheads and two windows: from 60 s on, and the whole run.
 

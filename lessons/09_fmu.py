@@ -10,7 +10,7 @@
 # * the FMI 2.0 co-simulation calling sequence — instantiate, set start values,
 #   initialise, `doStep`, read outputs — which you drive by hand through
 #   `fmpy.fmi2.FMU2Slave`, checked against the Python reference;
-# * how to compare the FMU with `auvlab.simulation.simulate` signal by signal, with
+# * how to compare the FMU with `auvlab.model.loop.simulate` signal by signal, with
 #   stated tolerances.
 #
 # **Prerequisites**: lessons 04–08 (the cascade the FMU contains: guidance, ADSMC,
@@ -31,11 +31,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from fmpy.validation import validate_fmu
 
-from auvlab.experiments import paper_scenario
 from auvlab.fmu.build import build_fmu
 from auvlab.fmu.closed_loop import closed_loop_spec
 from auvlab.fmu.cosim import compare, fmu_capacities, run_fmu, start_values
-from auvlab.simulation import simulate
+from auvlab.model.loop import simulate
+from auvlab.studies.experiments import paper_scenario
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.style import output_dir, save, use_lesson_style
 
@@ -112,7 +112,7 @@ print(check("parameter_defaults", parameter_defaults, fmu_path=fmu_path))
 # Real outputs `names` at `t_end` as a numpy array. Use `fmpy.extract`, `FMU2Slave`
 # (from `fmpy.fmi2`) and the value references of the model description. The checker
 # runs an LOS case and an MPC case in waves and compares your outputs with
-# `auvlab.simulation.simulate` at the same time.
+# `auvlab.model.loop.simulate` at the same time.
 
 # %%
 def fmu_outputs(fmu_path, start_values, names, t_end):

@@ -30,8 +30,8 @@ from scipy.optimize import brentq
 
 from auvlab.engine import select_engine
 from auvlab.engine import simulate as simulate_engine
-from auvlab.experiments import paper_scenario
-from auvlab.simulation import simulate
+from auvlab.model.loop import simulate
+from auvlab.studies.experiments import paper_scenario
 from auvlab.teaching import check
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.lesson10 import (
@@ -182,7 +182,7 @@ _ = save(fig, "10_measured")
 # * the gain switch: `SmoothCoupling()`, which uses $\sin a / a$ at every angle.
 #
 # The two wrappers replace Python functions, so those runs use the Python simulator
-# (`auvlab.simulation.simulate`); the others may run on the compiled engine, which
+# (`auvlab.model.loop.simulate`); the others may run on the compiled engine, which
 # gives the same trajectories.
 
 # %%

@@ -30,7 +30,6 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auvlab.experiments import paper_scenario
 from auvlab.fmu.cosim import run_fmu
 from auvlab.fmu.master import (
     ATTITUDE,
@@ -43,7 +42,8 @@ from auvlab.fmu.master import (
     with_duration,
 )
 from auvlab.fmu.parts import ACTUATORS, CONTROLLER_INPUTS, PLANT_OUTPUTS
-from auvlab.simulation import simulate
+from auvlab.model.loop import simulate
+from auvlab.studies.experiments import paper_scenario
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.style import output_dir, save, use_lesson_style
 

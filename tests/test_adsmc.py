@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-from auvlab.controllers.adsmc import saturated_rate
-from auvlab.params import Scenario
-from auvlab.simulation import I_DR, I_DS, ClosedLoop
+from auvlab.model.control.adsmc import saturated_rate
+from auvlab.model.loop import I_DR, I_DS, ClosedLoop
+from auvlab.settings.scenario import Scenario
 
 
 def _eps(s, g):

@@ -1,9 +1,9 @@
-"""The C box-QP solver (auvlab/fmu_sources/boxqp.c) on thousands of random strictly convex
+"""The C box-QP solver (fmu/boxqp.c) on thousands of random strictly convex
 box-constrained QPs, minimise U^T E U + 2 U^T F s.t. lb <= U <= ub.
 
 Independent answers: brute force over every active set (3^n linear systems, numpy) for
 n <= 6, an independent numpy KKT check for every case, and cvxpy (CLARABEL) for a sample.
-The Python fast back end (auvlab.guidance.qp.active_set_box_qp, the same algorithm) must
+The Python fast back end (auvlab.model.guidance.qp.active_set_box_qp, the same algorithm) must
 give the same numbers and the same iteration counts.
 """
 
@@ -154,7 +154,7 @@ def test_thousands_of_small_qps_match_brute_force(lib: ctypes.CDLL) -> None:
 
 
 def test_larger_qps_pass_the_kkt_check_and_match_the_python_back_end(lib: ctypes.CDLL) -> None:
-    qp = pytest.importorskip("auvlab.guidance.qp")
+    qp = pytest.importorskip("auvlab.model.guidance.qp")
     rng = np.random.default_rng(7)
     for _ in range(1000):
         n = int(rng.integers(6, 13))
@@ -191,9 +191,9 @@ def test_matches_cvxpy_clarabel(lib: ctypes.CDLL) -> None:
 
 
 def test_mpc_channel_qps_match_the_python_guidance(lib: ctypes.CDLL) -> None:
-    mpc = pytest.importorskip("auvlab.guidance.mpc")
-    qp = pytest.importorskip("auvlab.guidance.qp")
-    from auvlab.params import MPCSettings
+    mpc = pytest.importorskip("auvlab.model.guidance.mpc")
+    qp = pytest.importorskip("auvlab.model.guidance.qp")
+    from auvlab.settings.scenario import MPCSettings
 
     rng = np.random.default_rng(11)
     builder = mpc.FastQPBuilder(MPCSettings(Delta_L=0.5), 1.0, 0.1)

@@ -1,4 +1,4 @@
-"""The committed parameter table is what its generator writes from auvlab.params today;
+"""The committed parameter table is what its generator writes from auvlab.settings.scenario today;
 the docs' maths is well formed, MathJax is pinned, and every lesson is listed."""
 
 import importlib.util

@@ -1,5 +1,5 @@
 """The C engine (auvlab.engine: the FMU's core closed_loop.c run in-process) against the
-Python reference (auvlab.simulation.simulate, an independent implementation): the six
+Python reference (auvlab.model.loop.simulate, an independent implementation): the six
 paper cases and sweep cases with irregular seas and model uncertainty give the same
 trajectory, element-wise on the same time grid (positions within 1e-6 m, every other
 signal within auvlab.fmu.cosim.TOLERANCES), with the same meta; plus the build cache and
@@ -18,13 +18,13 @@ import pytest
 from auvlab import engine
 from auvlab.engine import build as engine_build
 from auvlab.engine import core as engine_core
-from auvlab.experiments import PAPER_CASES, paper_scenario
 from auvlab.fmu.cosim import TOLERANCES
-from auvlab.params import Scenario
-from auvlab.simulation import simulate
-from auvlab.sweep.cases import build_cases
-from auvlab.sweep.spec import default_spec
-from auvlab.trajectory import SIGNALS
+from auvlab.model.loop import simulate
+from auvlab.results.trajectory import SIGNALS
+from auvlab.settings.scenario import Scenario
+from auvlab.studies.experiments import PAPER_CASES, paper_scenario
+from auvlab.studies.sweep.cases import build_cases
+from auvlab.studies.sweep.spec import default_spec
 
 POSITIONS = ("xi", "eta", "zeta", "x_e", "y_e", "z_e", "xi_P", "eta_P", "zeta_P")
 
@@ -167,8 +167,8 @@ def test_changed_sources_or_flags_get_another_key(monkeypatch: pytest.MonkeyPatc
 @needs_c
 def test_concurrent_first_use_builds_once_safely(tmp_path: Path) -> None:
     env = {**os.environ, "AUVLAB_CACHE_DIR": str(tmp_path / "cache")}
-    code = ("from auvlab.engine import load_library, simulate_c; from auvlab.params import "
-            "Scenario; load_library(); "
+    code = ("from auvlab.engine import load_library, simulate_c; "
+            "from auvlab.settings.scenario import Scenario; load_library(); "
             "print(len(simulate_c(Scenario().with_changes(run={'duration': 2.0}))))")
     procs = [subprocess.Popen([sys.executable, "-c", code], env=env, text=True,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]

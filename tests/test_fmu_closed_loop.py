@@ -1,5 +1,5 @@
-"""The closed-loop FMU (auvlab/fmu_sources/closed_loop.c) against the Python reference
-(auvlab.simulation.simulate): every signal of the six paper cases and of variants that
+"""The closed-loop FMU (fmu/closed_loop.c) against the Python reference
+(auvlab.model.loop.simulate): every signal of the six paper cases and of variants that
 exercise the other code paths, within the tolerances of auvlab.fmu.cosim.TOLERANCES
 (positions 1e-6 m over the whole run); plus the FMU's behaviour as an FMU: validation,
 independent instances, reset, FMU state, refused parameters and steps."""
@@ -19,7 +19,6 @@ from fmpy.fmi2 import fmi2Terminated  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from auvlab.errors import ParameterError  # noqa: E402
-from auvlab.experiments import PAPER_CASES, paper_scenario  # noqa: E402
 from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 from auvlab.fmu.cosim import (  # noqa: E402
@@ -31,8 +30,9 @@ from auvlab.fmu.cosim import (  # noqa: E402
     start_values,
 )
 from auvlab.fmu.slave import LoggedSlave  # noqa: E402
-from auvlab.params import Scenario  # noqa: E402
-from auvlab.simulation import simulate  # noqa: E402
+from auvlab.model.loop import simulate  # noqa: E402
+from auvlab.settings.scenario import Scenario  # noqa: E402
+from auvlab.studies.experiments import PAPER_CASES, paper_scenario  # noqa: E402
 
 POSITIONS = ("xi", "eta", "zeta", "x_e", "y_e", "z_e", "xi_P", "eta_P", "zeta_P")
 WATCH = ("xi", "eta", "zeta", "psi", "delta_r", "X_tau")
@@ -65,7 +65,7 @@ def test_validate_fmu_finds_no_problem(fmu_path: Path) -> None:
 def test_every_trajectory_signal_is_an_output(fmu_path: Path) -> None:
     from fmpy import read_model_description
 
-    from auvlab.trajectory import SIGNALS
+    from auvlab.results.trajectory import SIGNALS
 
     md = read_model_description(str(fmu_path))
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
@@ -277,6 +277,6 @@ def test_cli_cosim_one_case(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
 
 
 def test_tolerances_cover_every_signal() -> None:
-    from auvlab.trajectory import SIGNALS
+    from auvlab.results.trajectory import SIGNALS
 
     assert set(SIGNALS) == set(TOLERANCES)

@@ -1,4 +1,4 @@
-"""The FMI 3.0 co-simulation build (auvlab/fmu_sources/fmi3_cs.c) of the same model cores:
+"""The FMI 3.0 co-simulation build (fmu/fmi3_cs.c) of the same model cores:
 validation, the closed loop against the Python reference, independent instances, reset,
 FMU state, refused parameters and steps."""
 
@@ -16,10 +16,10 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi3 import FMU3Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from auvlab.experiments import paper_scenario  # noqa: E402
 from auvlab.fmu import build_fmu, oscillator_spec  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 from auvlab.fmu.cosim import cosim_case, start_values  # noqa: E402
+from auvlab.studies.experiments import paper_scenario  # noqa: E402
 
 WATCH = ("xi", "eta", "zeta", "psi", "delta_r")
 
@@ -169,7 +169,7 @@ def test_fmi3_any_step_is_accepted_and_bad_steps_are_refused(cl3_dir: str) -> No
 
 
 def test_fmi3_fixed_internal_step_follows_run_T(tmp_path: Path) -> None:
-    from auvlab.params import GuidanceSettings, MPCSettings, RunSettings, Scenario
+    from auvlab.settings.scenario import GuidanceSettings, MPCSettings, RunSettings, Scenario
 
     sc = Scenario(run=RunSettings(guidance_period=0.05),
                   guidance=GuidanceSettings(mpc=MPCSettings()))

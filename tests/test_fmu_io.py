@@ -1,4 +1,4 @@
-"""auvlab.io.atomic_open (issue 10): files, the .fmu included, get the user's umask."""
+"""auvlab.results.io.atomic_open (issue 10): files, the .fmu included, get the user's umask."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from auvlab.io import atomic_open, write_text
+from auvlab.results.io import atomic_open, write_text
 
 
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])

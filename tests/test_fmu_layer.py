@@ -1,4 +1,4 @@
-"""The generic FMI 2.0 co-simulation layer (auvlab/fmu_sources/fmi2_cs.c), proved on the
+"""The generic FMI 2.0 co-simulation layer (fmu/fmi2_cs.c), proved on the
 damped driven oscillator core: schema/validation, simulation against a Python RK4 of the
 same equations, independent instances, reset, FMU state get/set and serialisation,
 refused bad parameters and bad communication steps with logged messages."""

@@ -31,7 +31,6 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from auvlab.errors import ParameterError  # noqa: E402
-from auvlab.experiments import paper_scenario  # noqa: E402
 from auvlab.fmu.build import build_fmu  # noqa: E402
 from auvlab.fmu.cosim import run_fmu  # noqa: E402
 from auvlab.fmu.master import (  # noqa: E402
@@ -51,6 +50,7 @@ from auvlab.fmu.parts import (  # noqa: E402
     controller_spec,
     plant_spec,
 )
+from auvlab.studies.experiments import paper_scenario  # noqa: E402
 
 SCENARIO = with_duration(paper_scenario("wave_mpc"), 20.0)
 DT = SCENARIO.run.guidance_period / SCENARIO.run.substeps  # 0.01 s

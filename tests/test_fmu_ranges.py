@@ -1,6 +1,7 @@
 """The parameter ranges of the closed-loop FMU (issue 10, item 2): one table
 (auvlab.fmu.closed_loop.RANGES) gives the min/max of modelDescription.xml and the C range
-checks of closed_loop.c and the Python validation of auvlab.params (auvlab.limits.enforce);
+checks of closed_loop.c and the Python validation of auvlab.settings.scenario
+(auvlab.settings.limits.enforce);
 checked here parameter by parameter: every value one side refuses the other refuses too,
 subnormal gains and coordinates far outside the seabed included.
 """
@@ -21,7 +22,7 @@ from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec, range_of  # noqa: E402
 from auvlab.fmu.cosim import start_values  # noqa: E402
 from auvlab.fmu.slave import LoggedSlave  # noqa: E402
-from auvlab.params import Scenario  # noqa: E402
+from auvlab.settings.scenario import Scenario  # noqa: E402
 
 #: FMU parameter -> (Scenario section path, field); None: no single Python field.
 _SECTIONS = {"gains": ("gains",), "mpc": ("guidance", "mpc"), "los": ("guidance", "los"),
@@ -29,7 +30,8 @@ _SECTIONS = {"gains": ("gains",), "mpc": ("guidance", "mpc"), "los": ("guidance"
 _RUN = {"run.u_rd": "u_rd", "run.T": "guidance_period", "run.substeps": "substeps"}
 
 def python_accepts(name: str, value: float) -> bool | None:
-    """Does auvlab.params accept ``value`` for FMU parameter ``name``? None: not a field."""
+    """Does auvlab.settings.scenario accept ``value`` for FMU parameter ``name``? None: not a
+    field."""
     if name in ("plant.model", "guidance.law"):
         return None  # choices: strings in Python, 0/1 in the FMU
     sc = Scenario()
@@ -140,7 +142,7 @@ def test_python_and_the_fmu_refuse_the_same_values(
             if lo <= value <= hi and py and not _relation_refuses(v.name, value):
                 assert c, (v.name, value)  # inside the declared range the FMU accepts
     assert checked > 500
-    # one table (auvlab.limits): Python refuses exactly what the FMU refuses
+    # one table (auvlab.settings.limits): Python refuses exactly what the FMU refuses
     assert not stricter, sorted(stricter)
 
 

@@ -20,10 +20,10 @@ import pytest
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
 
-from auvlab.experiments import paper_scenario  # noqa: E402
 from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.build import fmi2_header_dir, platform_dir, platform_tuple  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
+from auvlab.studies.experiments import paper_scenario  # noqa: E402
 
 POS = ("xi", "eta", "zeta")
 T = 0.1

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from auvlab.guidance.frenet import frame_rates, frenet_errors, inertial_to_frenet, wrap_angle
-from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.vehicle.remus100 import body_to_inertial
+from auvlab.model.frenet import frame_rates, frenet_errors, inertial_to_frenet, wrap_angle
+from auvlab.model.path import NaturalCubicSpline
+from auvlab.model.vehicle import body_to_inertial
 
 RNG = np.random.default_rng(3)
 PATH3D = NaturalCubicSpline([(0, 0, 5), (20, 10, 8), (40, -5, 3), (60, 5, 6), (80, 0, 10)])

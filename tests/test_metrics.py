@@ -1,4 +1,4 @@
-"""Metrics against closed forms on synthetic signals (auvlab.metrics)."""
+"""Metrics against closed forms on synthetic signals (auvlab.results.metrics)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from auvlab.errors import ParameterError
-from auvlab.metrics import (
+from auvlab.results.metrics import (
     ERRORS,
     RUDDERS,
     boundary_layer_share,
@@ -24,7 +24,7 @@ from auvlab.metrics import (
     settling_time,
     window_mask,
 )
-from auvlab.trajectory import SIGNALS, Trajectory
+from auvlab.results.trajectory import SIGNALS, Trajectory
 
 T = 0.1  # the paper's guidance period
 

@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-import auvlab.guidance.mpc as mpc
+import auvlab.model.guidance.mpc as mpc
 from auvlab.errors import ParameterError, SolverError
-from auvlab.guidance.mpc import (
+from auvlab.model.guidance.mpc import (
     FastQPBuilder,
     MPCGuidance,
     build_qp,
@@ -26,8 +26,8 @@ from auvlab.guidance.mpc import (
     unconstrained_solution,
     weight_matrices,
 )
-from auvlab.guidance.qp import CvxpyBoxQP
-from auvlab.params import MPCSettings
+from auvlab.model.guidance.qp import CvxpyBoxQP
+from auvlab.settings.scenario import MPCSettings
 
 PI12 = math.pi / 12
 
@@ -332,12 +332,12 @@ def test_failure_mid_run_holds_previous_command(monkeypatch, caplog):
         raise SolverError("injected")
 
     monkeypatch.setattr(mpc, "active_set_box_qp", boom)
-    with caplog.at_level(logging.WARNING, logger="auvlab.guidance.mpc"):
+    with caplog.at_level(logging.WARNING, logger="auvlab.model.guidance.mpc"):
         c = g.command(-5.0, 3.0, -0.2, 0.4)
     assert c.status == "failed"
     assert (c.theta_ed, c.psi_ed) == (first.theta_ed, first.psi_ed)
     assert g.failures == 1
-    assert any(r.name == "auvlab.guidance.mpc" and r.levelno == logging.WARNING
+    assert any(r.name == "auvlab.model.guidance.mpc" and r.levelno == logging.WARNING
                and "injected" in r.getMessage() for r in caplog.records)
     assert all(math.isfinite(v) for v in (c.theta_ed, c.psi_ed, c.k_theta, c.k_psi))
 
@@ -353,11 +353,11 @@ def test_failure_mid_run_holds_previous_command(monkeypatch, caplog):
 
 def test_failure_before_first_success_gives_zero(monkeypatch, caplog):
     g = MPCGuidance(MPCSettings(backend="cvxpy"), 1.0, 0.1)
-    from auvlab.guidance.qp import QPResult
+    from auvlab.model.guidance.qp import QPResult
 
     monkeypatch.setattr(CvxpyBoxQP, "solve",
                         lambda self, E, F, lo, hi: QPResult((0.1,) * 6, "infeasible", 3, 0.0))
-    with caplog.at_level(logging.WARNING, logger="auvlab.guidance.mpc"):
+    with caplog.at_level(logging.WARNING, logger="auvlab.model.guidance.mpc"):
         c = g.command(1.0, 1.0, 0.0, 0.0)
     assert (c.theta_ed, c.psi_ed, c.status) == (0.0, 0.0, "failed")
     assert g.failures == 1 and "infeasible" in caplog.text

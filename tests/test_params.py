@@ -5,7 +5,7 @@ import math
 import pytest
 
 from auvlab.errors import ParameterError
-from auvlab.params import (
+from auvlab.settings.scenario import (
     ControllerGains,
     MPCSettings,
     PathSettings,

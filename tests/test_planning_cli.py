@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from auvlab.cli import main
-from auvlab.planning.settings import PlannerSettings
+from auvlab.settings.planner import PlannerSettings
 
 
 @pytest.fixture()

@@ -137,7 +137,7 @@ def test_swarm_fitness_is_evaluate_paths_fitness_bit_for_bit(plane: str) -> None
     exactly evaluate_paths(...).fitness, on swarms that hit hills and exceed c_max."""
     from auvlab.planning.fitness import swarm_fitness
     from auvlab.planning.planner import make_encoding
-    from auvlab.planning.settings import PlannerSettings
+    from auvlab.settings.planner import PlannerSettings
 
     s = PlannerSettings(plane=plane)
     enc = make_encoding(s)

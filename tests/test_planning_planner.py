@@ -10,7 +10,7 @@ from scipy.interpolate import CubicSpline
 
 from auvlab.errors import ParameterError
 from auvlab.planning.planner import plan_many, plan_path, plan_statistics
-from auvlab.planning.settings import PlannerSettings
+from auvlab.settings.planner import PlannerSettings
 
 _HILLS = list(zip([20, 50, 80, 10, 40, 70, 30, 60, 90, 20, 50, 80],
                   [-80, -80, -80, -60, -60, -60, -40, -40, -40, -20, -20, -20],

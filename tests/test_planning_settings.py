@@ -6,7 +6,7 @@ import pytest
 
 from auvlab.errors import ParameterError
 from auvlab.planning.seabed import Seabed
-from auvlab.planning.settings import PlannerSettings, settings_from_mapping, settings_to_mapping
+from auvlab.settings.planner import PlannerSettings, settings_from_mapping, settings_to_mapping
 
 
 def test_paper_defaults():

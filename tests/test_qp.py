@@ -1,4 +1,5 @@
-"""Box-QP back ends (auvlab.guidance.qp) against independent solvers and the KKT conditions."""
+"""Box-QP back ends (auvlab.model.guidance.qp) against independent solvers and the KKT
+conditions."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 from scipy.optimize import lsq_linear
 
 from auvlab.errors import SolverError
-from auvlab.guidance.qp import CvxpyBoxQP, active_set_box_qp, kkt_residual, solve_box_qp
+from auvlab.model.guidance.qp import CvxpyBoxQP, active_set_box_qp, kkt_residual, solve_box_qp
 
 
 def random_box_qp(rng: np.random.Generator, n: int, *, cond: float = 1e3, fixed_share=0.1):

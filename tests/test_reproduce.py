@@ -5,9 +5,9 @@ import json
 import pytest
 
 from auvlab.cli import main
-from auvlab.experiments import PAPER_CASES
-from auvlab.io import write_json
-from auvlab.reproduce import judge_claims, reproduce, results_json
+from auvlab.results.io import write_json
+from auvlab.studies.experiments import PAPER_CASES
+from auvlab.studies.reproduce import judge_claims, reproduce, results_json
 
 
 @pytest.fixture(scope="module")
@@ -148,7 +148,7 @@ def test_figures_drawn_by_a_forked_child_or_here_are_the_same(short_reproduction
                                                               monkeypatch):
     """write_outputs draws Fig. 4 and the rudder figure in a forked child where it can;
     the PNGs equal a serial draw, and a failed child's figures are drawn by the parent."""
-    import auvlab.reproduce as rep
+    import auvlab.studies.reproduce as rep
 
     serial = rep.write_figures(short_reproduction, tmp_path / "serial")
     rep.write_outputs(short_reproduction, tmp_path / "forked")

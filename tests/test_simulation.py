@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-import auvlab.guidance.mpc as mpc_module
-from auvlab.experiments import PAPER_CASES, paper_scenario
-from auvlab.params import DEFAULT_WAYPOINTS, Scenario
-from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.simulation import ClosedLoop, nearest_parameter, simulate
-from auvlab.trajectory import SIGNALS, Trajectory
+import auvlab.model.guidance.mpc as mpc_module
+from auvlab.model.loop import ClosedLoop, nearest_parameter, simulate
+from auvlab.model.path import NaturalCubicSpline
+from auvlab.results.trajectory import SIGNALS, Trajectory
+from auvlab.settings.scenario import DEFAULT_WAYPOINTS, Scenario
+from auvlab.studies.experiments import PAPER_CASES, paper_scenario
 
 SHORT = {"duration": 40.0}
 

@@ -7,7 +7,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from auvlab.errors import ParameterError
-from auvlab.planning.spline import (
+from auvlab.model.path import (
     NaturalCubicSpline,
     curvature,
     sample_batch,

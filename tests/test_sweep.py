@@ -1,4 +1,4 @@
-"""Robustness sweeps (auvlab.sweep, auvlab sweep): sampling, backends, resume, failures."""
+"""Robustness sweeps (auvlab.studies.sweep, auvlab sweep): sampling, backends, resume, failures."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from auvlab.cli import main
 from auvlab.errors import ParameterError
-from auvlab.sweep import (
+from auvlab.studies.sweep import (
     DaskBackend,
     MissingDependencyError,
     ProcessBackend,
@@ -26,8 +26,8 @@ from auvlab.sweep import (
     summary_markdown,
     write_report,
 )
-from auvlab.sweep.cases import Case
-from auvlab.sweep.table import read_rows
+from auvlab.studies.sweep.cases import Case
+from auvlab.studies.sweep.table import read_rows
 
 # two environments x (MPC, LOS-5) = 4 short closed-loop runs (~0.2 s each)
 SMALL: dict[str, Any] = {
@@ -316,7 +316,7 @@ def test_case_over_its_timeout_is_recorded_and_the_sweep_goes_on(tmp_path: Path,
                                                                 workers: int) -> None:
     import time
 
-    from auvlab.sweep import make_backend
+    from auvlab.studies.sweep import make_backend
 
     spec = small_spec(samples=3)
     start = time.perf_counter()
@@ -334,7 +334,7 @@ def test_python_engine_case_times_out_cooperatively_in_a_thread(tmp_path: Path) 
     deadline itself."""
     import threading
 
-    from auvlab.sweep import execute_case, make_evaluator
+    from auvlab.studies.sweep import execute_case, make_evaluator
 
     case = build_cases(small_spec(samples=1))[0]
     box: list[Any] = []
@@ -347,7 +347,7 @@ def test_python_engine_case_times_out_cooperatively_in_a_thread(tmp_path: Path) 
 
 
 def test_bad_timeout_is_refused_before_work() -> None:
-    from auvlab.sweep import make_backend
+    from auvlab.studies.sweep import make_backend
 
     with pytest.raises(ParameterError, match="--case-timeout"):
         make_backend(1, timeout=0.0)
@@ -399,7 +399,7 @@ def test_interrupted_10000_row_sweep_resumes_without_loss_or_duplicates(
 
 
 def test_appending_survives_a_first_batch_of_failures(tmp_path: Path) -> None:
-    from auvlab.sweep.engine import AppendedTable
+    from auvlab.studies.sweep.engine import AppendedTable
 
     path = tmp_path / "t.csv"
     table = AppendedTable(path, ["case_id", "status"], [])
@@ -440,7 +440,7 @@ def test_dask_runs_batches_on_a_local_cluster(tmp_path: Path) -> None:
 
 def test_c_engine_sweep_gives_the_python_table(tmp_path: Path) -> None:
     from auvlab.engine import engine_status
-    from auvlab.sweep import make_evaluator
+    from auvlab.studies.sweep import make_evaluator
 
     if not engine_status()[0]:
         pytest.skip("the C engine cannot be built here")
@@ -464,7 +464,7 @@ def test_progress_bar_on_a_terminal_and_lines_otherwise() -> None:
     import io
 
     from auvlab.cli.sweep import ProgressLine
-    from auvlab.sweep.engine import SweepProgress
+    from auvlab.studies.sweep.engine import SweepProgress
 
     tty = io.StringIO()
     bar = ProgressLine(tty, tty=True)
@@ -483,7 +483,7 @@ def test_progress_bar_on_a_terminal_and_lines_otherwise() -> None:
 
 
 def test_confidence_intervals_against_hand_values() -> None:
-    from auvlab.sweep.report import t_interval, wilson_interval
+    from auvlab.studies.sweep.report import t_interval, wilson_interval
 
     lo, hi = wilson_interval(8, 10)  # Wilson (1927) score interval, z = 1.96
     assert (lo, hi) == (pytest.approx(0.4902, abs=1e-4), pytest.approx(0.9433, abs=1e-4))
@@ -505,7 +505,7 @@ def test_robustness_section_bins_the_sampled_axes(tmp_path: Path) -> None:
     out = run_sweep(small_spec(samples=40), tmp_path, evaluate=metrics)
     text = summary_markdown(out.rows)
     assert "## Robustness" in text and "### wave height H (m)" in text
-    from auvlab.sweep.report import robustness_table
+    from auvlab.studies.sweep.report import robustness_table
 
     table = robustness_table(out.rows)
     height = [e for e in table if e["axis"] == "waves.height"]

@@ -71,8 +71,8 @@ def test_library_answers_are_recognised():
     accepted as the learner's answer, however they are wrapped."""
     import functools
 
-    import auvlab.planning.spline as spline
-    from auvlab.planning.spline import solve_tangents, spline_coefficients
+    import auvlab.model.path as spline
+    from auvlab.model.path import solve_tangents, spline_coefficients
 
     def via_module(xi):
         return spline.solve_tangents(xi)

@@ -52,8 +52,8 @@ def test_library_answers_are_recognised():
     """The library's trim thrust and the lesson's own linearisation are not answers."""
     import numpy as np
 
+    from auvlab.model.vehicle import NominalModel
     from auvlab.teaching.lesson03 import pitch_state_space
-    from auvlab.vehicle.remus100 import NominalModel
 
     r = check("trim_thrust", lambda v, u: NominalModel.from_vehicle(v, 1.0).trim_thrust(u))
     assert r.mistake == "library" and "library" in r.hint

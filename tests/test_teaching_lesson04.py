@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from exercise_helpers import expected_mistakes, solution
 
-from auvlab.guidance.mpc import prediction_matrices
+from auvlab.model.guidance.mpc import prediction_matrices
 from auvlab.teaching import check, exercises
 
 
@@ -147,7 +147,7 @@ def test_model_matrices_without_switch_is_switch_ignored():
 
 
 def test_library_answers_are_recognised():
-    from auvlab.guidance import mpc as lib
+    from auvlab.model.guidance import mpc as lib
     from auvlab.teaching.lesson04 import cost_41_by_simulation, jacobian_32
 
     assert check("guidance_model_matrices", lib.model_matrices).mistake == "library"

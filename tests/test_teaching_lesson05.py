@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from exercise_helpers import expected_mistakes, solution
 
-from auvlab.guidance.mpc import model_matrices, prediction_matrices
+from auvlab.model.guidance.mpc import model_matrices, prediction_matrices
 from auvlab.teaching import check, exercises
 
 
@@ -141,8 +141,8 @@ def test_lesson05_exercises_registered(name):
 
 
 def test_library_answers_are_recognised():
-    from auvlab.guidance.mpc import build_qp, weight_matrices
-    from auvlab.guidance.qp import CvxpyBoxQP, solve_box_qp
+    from auvlab.model.guidance.mpc import build_qp, weight_matrices
+    from auvlab.model.guidance.qp import CvxpyBoxQP, solve_box_qp
     from auvlab.teaching.lesson05 import exact_box_qp, reference_qp
 
     assert check("mpc_prediction_matrices", prediction_matrices).mistake == "library"

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from exercise_helpers import solution
 
-import auvlab.guidance.mpc as mpc
-import auvlab.simulation as sim
+import auvlab.model.guidance.mpc as mpc
+import auvlab.model.loop as sim
 from auvlab.teaching import check
 from auvlab.teaching.core import get_exercise
 from auvlab.teaching.lesson10 import (
@@ -114,8 +114,8 @@ def test_wrappers_restore_the_library():
 
 def test_pitch_switch_scale_changes_the_trajectory():
     """The wrapper must reach the integrator: a refactor of the simulator that stops
-    calling auvlab.simulation.pitch_law would make lesson 10's experiment a no-op."""
-    from auvlab.experiments import paper_scenario
+    calling auvlab.model.loop.pitch_law would make lesson 10's experiment a no-op."""
+    from auvlab.studies.experiments import paper_scenario
 
     sc = paper_scenario("still_mpc").with_changes(run={"duration": 6.0})
     plain = np.asarray(sim.simulate(sc)["delta_s"])
@@ -129,7 +129,7 @@ def test_pitch_switch_scale_changes_the_trajectory():
 
 
 def test_switch_loop_without_feedback_is_the_loop_without_the_switching_term():
-    from auvlab.experiments import paper_scenario
+    from auvlab.studies.experiments import paper_scenario
     from auvlab.teaching.lesson10 import cascade_jacobian, switch_loop
 
     wp = ((0.0, -10.0, 5.0), (0.0, -40.0, 5.0), (0.0, -70.0, 5.0))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from auvlab.fmu.closed_loop import closed_loop_spec
-from auvlab.trajectory import SIGNAL_INFO, SIGNALS, Trajectory
+from auvlab.results.trajectory import SIGNAL_INFO, SIGNALS, Trajectory
 
 
 def _trajectory(n=7):

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from auvlab.params import PlantSettings, Remus100
-from auvlab.vehicle.remus100 import (
+from auvlab.model.vehicle import (
     CoupledPlant,
     NominalModel,
     body_to_inertial,
@@ -16,6 +15,7 @@ from auvlab.vehicle.remus100 import (
     make_plant,
     propeller_speed,
 )
+from auvlab.settings.scenario import PlantSettings, Remus100
 
 RNG = np.random.default_rng(7)
 

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from auvlab.guidance.los import LOSGuidance
-from auvlab.guidance.virtual_target import (
+from auvlab.model.guidance.los import LOSGuidance
+from auvlab.model.virtual_target import (
     initial_observer_state,
     observer_estimate,
     observer_rate,
     switching_gain,
     target_speed,
 )
-from auvlab.params import ControllerGains, LOSSettings
+from auvlab.settings.scenario import ControllerGains, LOSSettings
 
 
 def test_observer_error_decays_as_exp_minus_kxp_t_for_a_constant_disturbance():

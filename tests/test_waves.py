@@ -1,4 +1,4 @@
-"""Wave kinematics against closed forms and independent numerics (auvlab.vehicle.waves)."""
+"""Wave kinematics against closed forms and independent numerics (auvlab.model.waves)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from auvlab.errors import ParameterError
-from auvlab.params import DEG, GRAVITY, WaveSettings
-from auvlab.vehicle.waves import (
+from auvlab.model.waves import (
     WaveComponents,
     WaveField,
     jonswap,
@@ -19,6 +18,7 @@ from auvlab.vehicle.waves import (
     wave_components,
     wavenumber,
 )
+from auvlab.settings.scenario import DEG, GRAVITY, WaveSettings
 
 G = GRAVITY
 
@@ -135,7 +135,7 @@ def test_finite_depth_velocity_closed_form() -> None:
 
 
 def test_huge_depth_does_not_overflow() -> None:
-    # the largest finite depth the settings accept (auvlab.limits): k h = 4e5 would
+    # the largest finite depth the settings accept (auvlab.settings.limits): k h = 4e5 would
     # overflow a naive cosh(k (h - z)) / sinh(k h)
     f = regular(period=1.0, water_depth=1e5)
     assert all(math.isfinite(c) for c in f.velocity(0.0, 0.0, 0.0, 2.0))

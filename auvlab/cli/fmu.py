@@ -13,16 +13,19 @@ def _default_model() -> str:
     return "closed_loop" if "closed_loop" in MODELS else "oscillator"
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
+def add_parser(subparsers: argparse._SubParsersAction,
+               parents: list[argparse.ArgumentParser]) -> None:
     """Register ``fmu`` with its sub-subcommands on the dispatcher's ``subparsers``."""
     parser = subparsers.add_parser(
-        "fmu", help="build / co-simulate the FMI 2.0 co-simulation FMU (C, libc + libm)",
+        "fmu", parents=parents,
+        help="build / co-simulate the FMI 2.0 co-simulation FMU (C, libc + libm)",
         description="Build the closed loop as an FMI 2.0 co-simulation FMU with the system "
                     "C compiler, or co-simulate it with fmpy against the Python reference.")
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
     sub = parser.add_subparsers(dest="fmu_command", metavar="ACTION")
 
-    build = sub.add_parser("build", help="compile and zip <modelIdentifier>.fmu")
+    build = sub.add_parser("build", parents=parents,
+                           help="compile and zip <modelIdentifier>.fmu")
     build.add_argument("--out", type=Path, default=Path("."),
                        help="folder to write the .fmu into (default: current folder)")
     build.add_argument("--model", choices=sorted(MODELS), default=_default_model(),
@@ -41,7 +44,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     build.set_defaults(func=_build)
 
     cosim = sub.add_parser(
-        "cosim", help="co-simulate the closed-loop FMU with fmpy against the Python reference",
+        "cosim", parents=parents,
+        help="co-simulate the closed-loop FMU with fmpy against the Python reference",
         description="Build the closed-loop FMU, run each case with fmpy.simulate_fmu and with "
                     "the Python simulator, print the worst deviation of every signal and "
                     "write the reference (CSV + options file) in the FMI cross-check layout.")
@@ -72,9 +76,9 @@ def _build(args: argparse.Namespace) -> int:
     from auvlab.fmu.build import FMUBuildError, build_fmu
 
     if args.model == "closed_loop" and (args.case or args.scenario):
-        from auvlab.experiments import paper_scenario
         from auvlab.fmu.closed_loop import closed_loop_spec
-        from auvlab.params import load_scenario
+        from auvlab.settings.scenario import load_scenario
+        from auvlab.studies.experiments import paper_scenario
 
         base = load_scenario(args.scenario) if args.scenario else None
         sc = paper_scenario(args.case, base=base) if args.case else base
@@ -109,10 +113,10 @@ def _build(args: argparse.Namespace) -> int:
 
 def _cosim(args: argparse.Namespace) -> int:
     from auvlab.errors import ParameterError
-    from auvlab.experiments import PAPER_CASES
     from auvlab.fmu.build import FMUBuildError, build_fmu
     from auvlab.fmu.closed_loop import closed_loop_spec
     from auvlab.fmu.cosim import cosim_case
+    from auvlab.studies.experiments import PAPER_CASES
 
     cases = args.cases or list(PAPER_CASES)
     for c in cases:
@@ -153,7 +157,6 @@ def _cosim(args: argparse.Namespace) -> int:
 
 
 def _cosim_parts(args: argparse.Namespace, cases: list[str]) -> int:
-    from auvlab.experiments import paper_scenario
     from auvlab.fmu.build import FMUBuildError
     from auvlab.fmu.master import (
         SCHEMES,
@@ -162,6 +165,7 @@ def _cosim_parts(args: argparse.Namespace, cases: list[str]) -> int:
         coupling_errors,
         with_duration,
     )
+    from auvlab.studies.experiments import paper_scenario
 
     steps = args.steps or [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0]
     schemes = list(SCHEMES) if args.scheme == "both" else [args.scheme]

@@ -8,12 +8,14 @@ import sys
 from pathlib import Path
 
 from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
-from auvlab.experiments import PAPER_CASES
+from auvlab.studies.experiments import PAPER_CASES
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
+def add_parser(sub: argparse._SubParsersAction,
+               parents: list[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "follow", help="run one path-following case",
+        "follow", parents=parents,
+        help="run one path-following case",
         description="Run one closed-loop case: a paper case (--case) or the default "
         "scenario, with a TOML file (--config) and options on top. Writes the trajectory "
         "CSV, its metrics (JSON), the scenario (TOML) and a Fig. 3-style figure.")
@@ -40,8 +42,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def scenario_from_args(args: argparse.Namespace):  # -> Scenario
     """The Scenario the options describe (TOML first, then the case, then options)."""
-    from auvlab.experiments import paper_scenario
-    from auvlab.params import Scenario, load_scenario
+    from auvlab.settings.scenario import Scenario, load_scenario
+    from auvlab.studies.experiments import paper_scenario
 
     sc = load_scenario(args.config) if args.config else Scenario(name="follow")
     if args.case:
@@ -77,11 +79,11 @@ def scenario_from_args(args: argparse.Namespace):  # -> Scenario
 
 def run(args: argparse.Namespace) -> int:
     from auvlab.engine import simulate
-    from auvlab.io import save_figure, write_json, write_text
-    from auvlab.metrics import case_metrics
-    from auvlab.params import scenario_to_toml
-    from auvlab.planning.spline import NaturalCubicSpline
-    from auvlab.reproduce import CONVERGENCE_BAND, WAVE_CONVERGENCE_BAND, WINDOW_START
+    from auvlab.model.path import NaturalCubicSpline
+    from auvlab.results.io import save_figure, write_json, write_text
+    from auvlab.results.metrics import case_metrics
+    from auvlab.settings.scenario import scenario_to_toml
+    from auvlab.studies.reproduce import CONVERGENCE_BAND, WAVE_CONVERGENCE_BAND, WINDOW_START
 
     sc = scenario_from_args(args)  # every value validated before the run starts
     engine = choose_engine(args)
@@ -107,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     write_text(out / "scenario.toml", scenario_to_toml(sc))
     written = ["trajectory.csv", "metrics.json", "scenario.toml"]
     if not args.no_figures:
-        from auvlab.plotting import case_figure
+        from auvlab.viz.follow import case_figure
 
         save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png", dpi=80)
         written.append("follow.png")

@@ -20,22 +20,24 @@ from pathlib import Path
 from typing import Any
 
 from auvlab.errors import check_int
-from auvlab.io import save_figure, write_json, write_text
-from auvlab.params import read_toml
 from auvlab.planning.encoding import INITIALISATIONS
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
-from auvlab.planning.report import PAPER_MEAN_FITNESS, compare, markdown_table
-from auvlab.planning.settings import (
+from auvlab.results.io import save_figure, write_json, write_text
+from auvlab.settings.planner import (
     METHODS,
     PlannerSettings,
     settings_from_mapping,
     settings_to_mapping,
 )
+from auvlab.settings.scenario import read_toml
+from auvlab.studies.planner_comparison import PAPER_MEAN_FITNESS, compare, markdown_table
 
 
-def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any,
+               parents: list[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register ``auvlab plan`` on the dispatcher's subparsers."""
-    p = subparsers.add_parser("plan", help="plan a path with IPSO-SP or PSO (Sec. 2, 5.1)",
+    p = subparsers.add_parser("plan", parents=parents,
+                              help="plan a path with IPSO-SP or PSO (Sec. 2, 5.1)",
                               description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--method", choices=METHODS, default=None,
@@ -132,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, "no_figures", False):
         print(f"wrote {json_path}")
         return 0
-    from auvlab.planning.plotting import plot_plans
+    from auvlab.viz.planning import plot_plans
 
     fig = plot_plans(batch.results, settings, highlight=batch.best)
     png_path = save_figure(fig, out / "plan.png", dpi=110)

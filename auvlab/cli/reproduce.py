@@ -8,12 +8,14 @@ import time
 from pathlib import Path
 
 from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
-from auvlab.experiments import PAPER_CASES
+from auvlab.studies.experiments import PAPER_CASES
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
+def add_parser(sub: argparse._SubParsersAction,
+               parents: list[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "reproduce", help="re-run the paper's path-following experiments (Sec. 5.2-5.3)",
+        "reproduce", parents=parents,
+        help="re-run the paper's path-following experiments (Sec. 5.2-5.3)",
         description="Plan the path (IPSO, seeded), run the six still-water and wave cases "
         "with MPC, LOS-1 and LOS-2, and write figures, trajectories, results.json and a "
         "Markdown table that marks each of the paper's claims reproduced or not.")
@@ -41,8 +43,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from auvlab.errors import ParameterError
-    from auvlab.params import Scenario, load_scenario
-    from auvlab.reproduce import markdown_report, reproduce, write_outputs
+    from auvlab.settings.scenario import Scenario, load_scenario
+    from auvlab.studies.reproduce import markdown_report, reproduce, write_outputs
 
     base = load_scenario(args.config) if args.config else Scenario()
     if args.duration is not None:

@@ -14,16 +14,18 @@ import sys
 import time
 from typing import TextIO
 
-from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
-from auvlab.sweep.backends import MissingDependencyError, make_backend
-from auvlab.sweep.engine import SweepProgress, run_sweep
-from auvlab.sweep.spec import default_spec, load_sweep
+from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine, is_quiet
+from auvlab.studies.sweep.backends import MissingDependencyError, make_backend
+from auvlab.studies.sweep.engine import SweepProgress, run_sweep
+from auvlab.studies.sweep.spec import default_spec, load_sweep
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction,
+               parents: list[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register the ``sweep`` subcommand."""
     p = subparsers.add_parser(
-        "sweep", help="robustness study: MPC vs LOS over sampled seas and uncertainties",
+        "sweep", parents=parents,
+        help="robustness study: MPC vs LOS over sampled seas and uncertainties",
         description="Run a paired sweep (every sampled environment with each guidance "
                     "variant) and write DIR/sweep.csv, DIR/summary.md and "
                     "DIR/distributions.png. Resumes into an existing DIR.")
@@ -53,7 +55,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
                    help="a case running longer is recorded as failed and the sweep goes on")
     p.add_argument("--batch-size", type=int, metavar="N",
                    help="cases per pool/Dask task (default: automatic, docs/sweep.md)")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=run)
     return p
 
@@ -123,9 +124,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"auvlab: error: {exc}", file=sys.stderr)
         return 2
     engine = choose_engine(args)
-    from auvlab.sweep.worker import make_evaluator
+    from auvlab.studies.sweep.worker import make_evaluator
 
-    line = None if args.quiet else ProgressLine()
+    line = None if is_quiet(args) else ProgressLine()
     start = time.perf_counter()
     try:
         outcome = run_sweep(spec, args.out, backend=backend, progress=line,
@@ -142,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
               f"moved to {args.out}/sweep.stale.csv", file=sys.stderr)
     paths = []
     if not args.no_report:
-        from auvlab.sweep.report import write_report
+        from auvlab.studies.sweep.report import write_report
 
         paths = write_report(args.out, outcome.rows, figures=not args.no_figures)
     print(f"auvlab sweep: {len(outcome.rows)} cases ({outcome.computed} computed, "

@@ -1,9 +1,9 @@
 """The compiled closed loop behind ``--engine c``: the FMU's C core run in-process.
 
 ``auvlab follow``, ``reproduce`` and ``sweep`` run a case on one of two engines that give
-the same [`Trajectory`][auvlab.trajectory.Trajectory]:
+the same [`Trajectory`][auvlab.results.trajectory.Trajectory]:
 
-* ``python`` -- [`auvlab.simulation.simulate()`][auvlab.simulation.simulate], the readable
+* ``python`` -- [`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate], the readable
   reference;
 * ``c`` -- [`simulate_c()`][auvlab.engine.core.simulate_c], the same sources as the FMU
   (``closed_loop.c``, ``boxqp.c``) built on first use and cached
@@ -20,9 +20,9 @@ from collections.abc import Callable
 from auvlab.engine.build import EngineUnavailableError, cache_dir, find_c_compiler
 from auvlab.engine.core import EngineError, load_library, simulate_c
 from auvlab.errors import ParameterError
-from auvlab.params import Scenario
-from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.trajectory import Trajectory
+from auvlab.model.path import NaturalCubicSpline
+from auvlab.results.trajectory import Trajectory
+from auvlab.settings.scenario import Scenario
 
 ENGINES: tuple[str, ...] = ("c", "python")
 
@@ -64,11 +64,11 @@ def simulate(scenario: Scenario, path: NaturalCubicSpline | None = None,
              progress: Callable[[float, float], None] | None = None, *,
              engine: str = "python") -> Trajectory:
     """Run ``scenario`` on ``engine`` (``"c"`` or ``"python"``); same arguments and result
-    as [`auvlab.simulation.simulate()`][auvlab.simulation.simulate]."""
+    as [`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate]."""
     if engine == "c":
         return simulate_c(scenario, path, progress)
     if engine != "python":
         raise ParameterError("engine", engine, "'c' or 'python'")
-    from auvlab.simulation import simulate as simulate_python
+    from auvlab.model.loop import simulate as simulate_python
 
     return simulate_python(scenario, path, progress)

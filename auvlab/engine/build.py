@@ -3,7 +3,7 @@
 The library is compiled from the FMU's own model core (``closed_loop.c`` with
 ``boxqp.c``, paper eqs. (1)-(55) in C, see [`auvlab.fmu.closed_loop`][auvlab.fmu.closed_loop])
 and the small driver ``engine_run.c`` that runs a whole case, all from
-``auvlab/fmu_sources/``, plus the generated ``model_vars.h`` of a closed-loop variable
+``fmu/``, plus the generated ``model_vars.h`` of a closed-loop variable
 table with fixed array capacities (waypoints and wave components; the smallest power of
 two >= 16 / >= 64 that holds the scenario, so one library serves nearly every case).
 
@@ -47,7 +47,7 @@ import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-#: Source files of the library, from auvlab/fmu_sources/ (the FMU's core and the driver).
+#: Source files of the library, from fmu/ (the FMU's core and the driver).
 SOURCES: tuple[str, ...] = ("engine_run.c", "closed_loop.c", "boxqp.c", "boxqp.h",
                             "model_api.h")
 #: Translation units compiled (closed_loop.c is included by engine_run.c).
@@ -154,7 +154,7 @@ def capacities_for(n_waypoints: int, n_waves: int) -> tuple[int, int]:
 def _header(capacities: tuple[int, int]) -> str:
     from auvlab.fmu.build import vars_header
     from auvlab.fmu.closed_loop import closed_loop_spec, closed_loop_variables
-    from auvlab.params import Scenario
+    from auvlab.settings.scenario import Scenario
 
     sc = Scenario()
     spec = closed_loop_spec(sc)

@@ -1,12 +1,12 @@
 """The compiled closed loop, loaded in-process with ctypes, and one run on it.
 
 [`simulate_c()`][auvlab.engine.core.simulate_c] is
-[`auvlab.simulation.simulate()`][auvlab.simulation.simulate] on the C core of the FMU: the
+[`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate] on the C core of the FMU: the
 same cascade (spline (1)-(8), REMUS 100 (15)-(18), waves, Frenet errors (20)-(25),
 virtual target (26)-(30), LTV-MPC (31)-(43) or LOS, ADSMC (44)-(55), RK4 with the
 guidance command held over each T), the same stop rules (duration, path end, position
 error beyond 1 km, non-finite state) and the same
-[`Trajectory`][auvlab.trajectory.Trajectory] with the same ``meta``. Only ``qp_time``
+[`Trajectory`][auvlab.results.trajectory.Trajectory] with the same ``meta``. Only ``qp_time``
 differs in meaning: the C core measures CPU time of the guidance step.
 
 Each process loads each library once ([`load_library()`][auvlab.engine.core.load_library]
@@ -30,9 +30,9 @@ from auvlab.engine.build import (
     capacities_for,
     plan_build,
 )
-from auvlab.params import Scenario
-from auvlab.planning.spline import NaturalCubicSpline
-from auvlab.trajectory import SIGNALS, Trajectory
+from auvlab.model.path import NaturalCubicSpline
+from auvlab.results.trajectory import SIGNALS, Trajectory
+from auvlab.settings.scenario import Scenario
 
 log = logging.getLogger(__name__)
 
@@ -150,7 +150,7 @@ def _ptr(a: np.ndarray, kind: type) -> object:
 def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
                progress: Callable[[float, float], None] | None = None) -> Trajectory:
     """Run ``scenario`` on the compiled C core; the same result as
-    [`auvlab.simulation.simulate()`][auvlab.simulation.simulate] (to round-off).
+    [`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate] (to round-off).
 
     Args:
         scenario: the experiment.
@@ -164,7 +164,7 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
         EngineError: the C core refused the scenario (message names the parameter).
         ParameterError: the scenario exceeds the C core's limits (e.g. mpc.Nc > 16).
     """
-    from auvlab.vehicle.waves import wave_components
+    from auvlab.model.waves import wave_components
 
     run = scenario.run
     n_waves = len(wave_components(scenario.waves)) if scenario.waves.kind != "none" else 0

@@ -2,7 +2,7 @@
 
 Layout:
 
-* ``auvlab/fmu_sources/`` -- the C sources (package data): ``fmu_core.c``/``fmu_core.h``
+* ``fmu/`` -- the C sources (package data): ``fmu_core.c``/``fmu_core.h``
   (the version-neutral layer core), ``fmi2_cs.c``/``fmi3_cs.c`` (thin FMI 2.0/3.0
   co-simulation adapters onto it), ``model_api.h`` (the narrow layer/core interface), model cores
   (``oscillator.c``; the closed loop later), ``boxqp.c``/``boxqp.h`` (exact box-QP solver).

@@ -6,7 +6,7 @@ Steps ([`build_fmu()`][auvlab.fmu.build.build_fmu]):
    and ``modelDescription.xml`` from the same Python table;
 2. gather the C sources: the FMI adapter ``fmi2_cs.c`` (or ``fmi3_cs.c``), the
    version-neutral layer core ``fmu_core.c`` + ``fmu_core.h``, ``model_api.h`` and the model
-   core, from ``auvlab/fmu_sources/`` (installed as package data, so this works from an
+   core, from ``fmu/`` (installed as package data, so this works from an
    installed package as well as from the repository), plus the three FMI 2.0 standard
    headers copied from the installed fmpy package (``fmpy/c-code/``) — they are not kept
    in this repository;
@@ -36,7 +36,7 @@ from pathlib import Path
 
 from auvlab.errors import ParameterError
 from auvlab.fmu.spec import UNITS, ModelSpec, Scalar, arrays, expand
-from auvlab.io import atomic_open
+from auvlab.results.io import atomic_open
 
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
@@ -63,8 +63,15 @@ class FMUBuildError(RuntimeError):
 
 
 def sources_dir() -> Path:
-    """The folder holding the C sources of the FMI layer and of the model cores."""
-    return Path(__file__).resolve().parent.parent / "fmu_sources"
+    """The folder holding the C sources of the FMI layer and of the model cores.
+
+    They live in the repository's top-level ``fmu/`` folder; a wheel installs them as the
+    data package ``auvlab/fmu/sources`` (pyproject's package-dir mapping).
+    """
+    installed = Path(__file__).resolve().parent / "sources"
+    if (installed / "closed_loop.c").is_file():
+        return installed
+    return Path(__file__).resolve().parents[2] / "fmu"
 
 
 def fmi2_header_dir(headers: Sequence[str] = FMI2_HEADERS) -> Path:

@@ -1,5 +1,5 @@
 """The variable table of the closed-loop FMU (core ``closed_loop.c``), built from a
-[`Scenario`][auvlab.params.Scenario].
+[`Scenario`][auvlab.settings.scenario.Scenario].
 
 Every setting of the scenario that the closed loop uses is a parameter whose start value
 is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
@@ -12,7 +12,7 @@ is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
 * ``initial.surge_given``: false means u_r(0) = u_rd (the scenario's ``surge = None``);
 * the waves as components (``waves.n`` and the arrays ``waves.amplitude[i]``,
   ``waves.omega[i]``, ``waves.wavenumber[i]``, ``waves.phase[i]``, from
-  [`auvlab.vehicle.waves.wave_components()`][auvlab.vehicle.waves.wave_components]),
+  [`auvlab.model.waves.wave_components()`][auvlab.model.waves.wave_components]),
   ``waves.direction`` and
   ``waves.water_depth`` (0 = deep water);
 * the waypoints (``path.n`` and the arrays ``path.xi[i]``, ``path.eta[i]``,
@@ -21,7 +21,8 @@ is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
 Array capacities are fixed when the FMU is built (at least 16 waypoints and 64 wave
 components, more if the scenario needs them); unused entries are ignored.
 
-Outputs: every signal of [`auvlab.trajectory.SIGNALS`][auvlab.trajectory.SIGNALS] except ``t``
+Outputs: every signal of [`auvlab.results.trajectory.SIGNALS`][auvlab.results.trajectory.SIGNALS]
+except ``t``
 (the master's
 time), with the same name, plus ``path_end`` and ``qp_failures``.
 """
@@ -33,7 +34,9 @@ import math
 
 from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
 from auvlab.fmu.spec import ModelSpec, Variable
-from auvlab.limits import (  # noqa: F401 - the FMU's table is auvlab.limits
+from auvlab.model.waves import wave_components
+from auvlab.results.trajectory import SIGNAL_INFO, SIGNALS
+from auvlab.settings.limits import (  # noqa: F401 - the FMU's table is auvlab.settings.limits
     DEPTH_RANGE,
     MAX_COEFFICIENT,
     MAX_HORIZONTAL,
@@ -46,9 +49,7 @@ from auvlab.limits import (  # noqa: F401 - the FMU's table is auvlab.limits
     range_of,
     vehicle_range,
 )
-from auvlab.params import Scenario
-from auvlab.trajectory import SIGNAL_INFO, SIGNALS
-from auvlab.vehicle.waves import wave_components
+from auvlab.settings.scenario import Scenario
 
 MODEL_IDENTIFIER = "auvlab_closed_loop"
 MIN_WAYPOINTS = 16

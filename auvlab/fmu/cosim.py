@@ -3,10 +3,11 @@
 [`run_fmu()`][auvlab.fmu.cosim.run_fmu] runs a built FMU for a scenario with ``fmpy.simulate_fmu``
 (the scenario's
 settings passed as start values, output interval = guidance period T) and returns a
-[`Trajectory`][auvlab.trajectory.Trajectory]; [`compare()`][auvlab.fmu.cosim.compare] measures the
+[`Trajectory`][auvlab.results.trajectory.Trajectory]; [`compare()`][auvlab.fmu.cosim.compare]
+measures the
 worst deviation of
 every signal against the Python reference
-[`auvlab.simulation.simulate()`][auvlab.simulation.simulate];
+[`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate];
 [`cosim_case()`][auvlab.fmu.cosim.cosim_case] does both for one paper case and writes the reference
 in the FMI
 cross-check layout ([`write_cross_check()`][auvlab.fmu.cosim.write_cross_check]).
@@ -32,9 +33,9 @@ from auvlab.errors import ParameterError
 from auvlab.fmu.build import build_fmu, platform_dir, platform_tuple
 from auvlab.fmu.closed_loop import MODEL_IDENTIFIER, closed_loop_spec, closed_loop_variables
 from auvlab.fmu.spec import ModelSpec, expand
-from auvlab.io import atomic_open
-from auvlab.params import Scenario
-from auvlab.trajectory import SIGNALS, Trajectory
+from auvlab.results.io import atomic_open
+from auvlab.results.trajectory import SIGNALS, Trajectory
+from auvlab.settings.scenario import Scenario
 
 _POS = 1e-6  # m: the target of issue 4
 _ANG = 1e-7  # rad
@@ -121,7 +122,7 @@ def run_fmu(fmu_path: str | Path, scenario: Scenario) -> Trajectory:
     scenario's duration (whole periods) with the output interval T; the FMU ends the run
     itself at the path end (FMI 2.0: fmi2Discard + fmi2Terminated; FMI 3.0:
     terminateSimulation), and the extra sample fmpy records then (flagged by the output
-    ``path_end``) is dropped. Returns the signals of [`SIGNALS`][auvlab.trajectory.SIGNALS]
+    ``path_end``) is dropped. Returns the signals of [`SIGNALS`][auvlab.results.trajectory.SIGNALS]
     (``t`` = the master's time).
     """
     import fmpy
@@ -202,7 +203,8 @@ def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Pat
     """Run paper case ``case`` in Python and as the FMU, compare, optionally write files.
 
     Args:
-        case: one of [`auvlab.experiments.PAPER_CASES`][auvlab.experiments.PAPER_CASES]
+        case: one of
+        [`auvlab.studies.experiments.PAPER_CASES`][auvlab.studies.experiments.PAPER_CASES]
         (names the scenario unless
             ``scenario`` is given).
         out_dir: where to write the cross-check files (None: write nothing).
@@ -212,8 +214,8 @@ def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Pat
     """
     import tempfile
 
-    from auvlab.experiments import paper_scenario
-    from auvlab.simulation import simulate
+    from auvlab.model.loop import simulate
+    from auvlab.studies.experiments import paper_scenario
 
     sc = scenario if scenario is not None else paper_scenario(case)
     t0 = time.perf_counter()

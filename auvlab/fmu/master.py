@@ -39,8 +39,8 @@ import numpy as np
 
 from auvlab.errors import ParameterError
 from auvlab.fmu.parts import ACTUATORS, CONTROLLER_INPUTS, PLANT_OUTPUTS
-from auvlab.params import Scenario
-from auvlab.trajectory import Trajectory
+from auvlab.results.trajectory import Trajectory
+from auvlab.settings.scenario import Scenario
 
 SCHEMES: tuple[str, ...] = ("jacobi", "gauss-seidel")
 #: Compared signals: position (m) and attitude (rad).
@@ -245,7 +245,7 @@ class CoupledRun:
     seconds: float
 
     def trajectory(self) -> Trajectory:
-        """The run as a [`Trajectory`][auvlab.trajectory.Trajectory] (t first, then the
+        """The run as a [`Trajectory`][auvlab.results.trajectory.Trajectory] (t first, then the
         plant's outputs and the actuators)."""
         return Trajectory({"t": self.t, **self.signals},
                           {"scheme": self.scheme, "step": self.step,
@@ -428,10 +428,10 @@ def coupling_errors(fmus: PartFMUs, scenario: Scenario, steps: Sequence[float],
                     monolithic: Trajectory | None = None,
                     python: Trajectory | None = None) -> list[ErrorRow]:
     """The coupling error per (scheme, H) against the monolithic FMU and the Python
-    reference ([`auvlab.simulation.simulate`][auvlab.simulation.simulate]) of
+    reference ([`auvlab.model.loop.simulate`][auvlab.model.loop.simulate]) of
     ``scenario`` (both computed here unless given)."""
     from auvlab.fmu.cosim import run_fmu
-    from auvlab.simulation import simulate
+    from auvlab.model.loop import simulate
 
     mono = monolithic if monolithic is not None else run_fmu(fmus.closed_loop, scenario)
     ref = python if python is not None else simulate(scenario)

@@ -36,8 +36,8 @@ from auvlab.fmu.closed_loop import (
     closed_loop_variables,
 )
 from auvlab.fmu.spec import ModelSpec, Variable
-from auvlab.params import Scenario
-from auvlab.trajectory import SIGNAL_INFO
+from auvlab.results.trajectory import SIGNAL_INFO
+from auvlab.settings.scenario import Scenario
 
 PLANT_IDENTIFIER = "auvlab_plant"
 CONTROLLER_IDENTIFIER = "auvlab_controller"

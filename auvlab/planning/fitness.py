@@ -13,11 +13,11 @@ omega = 0, d_omega, ..., 1 on every segment (N_s / d_omega + 1 points, knots cou
 * N2 -- samples whose curvature exceeds c_max.
 
 All arithmetic uses the spline code the path follower uses, vectorised over any leading
-batch axes. The samples come from [`sample_linear()`][auvlab.planning.spline.sample_linear], i.e.
+batch axes. The samples come from [`sample_linear()`][auvlab.model.path.sample_linear], i.e.
 ``sample_batch(spline_coefficients(P))`` precomputed as one matrix per derivative order
 (the spline is linear in its waypoints; the matrices are built by those two functions and
 the tests check both routes agree), and the curvature from
-[`curvature()`][auvlab.planning.spline.curvature]. ``reference=True`` takes the direct route.
+[`curvature()`][auvlab.model.path.curvature]. ``reference=True`` takes the direct route.
 """
 
 from __future__ import annotations
@@ -27,14 +27,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from auvlab.planning.seabed import Seabed
-from auvlab.planning.spline import (
+from auvlab.model.path import (
     curvature,
     sample_batch,
     sample_linear,
     sampling_matrices,
     spline_coefficients,
 )
+from auvlab.planning.seabed import Seabed
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -117,7 +117,7 @@ def swarm_fitness(waypoints: ArrayLike, seabed: Seabed, d_omega: float = 0.02,
     thousands of times per plan: ``evaluate_paths(...).fitness``, bit for bit.
 
     The samples are the same matrix products as
-    [`sample_linear()`][auvlab.planning.spline.sample_linear]; each coordinate is then
+    [`sample_linear()`][auvlab.model.path.sample_linear]; each coordinate is then
     copied into its own contiguous array (x, y, z instead of (..., M, 3) rows), so every
     later elementwise operation runs on contiguous memory, and the statistics that F does
     not use (max curvature, min clearance) are not formed. Each sum keeps the order

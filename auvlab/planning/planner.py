@@ -24,7 +24,7 @@ from auvlab.errors import ParameterError
 from auvlab.planning.encoding import Encoding
 from auvlab.planning.fitness import evaluate_paths, swarm_fitness
 from auvlab.planning.pso import run_ipso, run_pso
-from auvlab.planning.settings import PlannerSettings
+from auvlab.settings.planner import PlannerSettings
 
 FloatArray = NDArray[np.float64]
 Progress = Callable[[int, float], None]

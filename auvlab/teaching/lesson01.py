@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
-from auvlab.planning.spline import solve_tangents, spline_coefficients
+from auvlab.model.path import solve_tangents, spline_coefficients
 from auvlab.teaching.answers import as_array, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 

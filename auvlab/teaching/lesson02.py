@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from auvlab.model.path import NaturalCubicSpline
 from auvlab.planning import fitness as _lib_fitness
 from auvlab.planning import pso as _lib_pso
 from auvlab.planning.seabed import Seabed
-from auvlab.planning.spline import NaturalCubicSpline
 from auvlab.teaching.answers import as_array, as_float, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
@@ -32,7 +32,7 @@ def fitness_cases(seed: int = 7) -> list[tuple[str, FitnessParts]]:
     """Sampled test paths for eq. (14): (label, (points, seabed depth, curvature, c_max)).
 
     Splines through waypoints over the paper's seabed (58), sampled at d_omega = 0.02 with
-    [`NaturalCubicSpline.sample`][auvlab.planning.spline.NaturalCubicSpline.sample]: a
+    [`NaturalCubicSpline.sample`][auvlab.model.path.NaturalCubicSpline.sample]: a
     feasible detour, the straight line through the hills, a zig-zag that breaks the
     curvature limit, and random 3-D paths whose depth varies.
     """

@@ -25,10 +25,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from auvlab.params import Remus100
+from auvlab.model.vehicle import CoupledPlant, NominalModel
+from auvlab.settings.scenario import Remus100
 from auvlab.teaching.answers import as_float, as_floats, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.vehicle.remus100 import CoupledPlant, NominalModel
 
 FloatArray = NDArray[np.float64]
 

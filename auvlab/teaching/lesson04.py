@@ -43,7 +43,7 @@ _NAMES = ("y_e", "z_e", "theta_e", "psi_e")
 
 
 # --------------------------------------------------------------------------------------
-# Independent references (written out here, not taken from auvlab.guidance)
+# Independent references (written out here, not taken from auvlab.model.guidance)
 # --------------------------------------------------------------------------------------
 def _sinc(a: float) -> float:
     return math.sin(a) / a if a else 1.0  # its limit at 0 (only mis-readings ask for it)
@@ -265,7 +265,7 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
     },
 )
 def _check_model_matrices(answer: Any) -> Outcome:
-    from auvlab.guidance import mpc as _lib
+    from auvlab.model.guidance import mpc as _lib
 
     lib = library_mistake(answer, "guidance_model_matrices", _lib.model_matrices,
                           _lib.coupling_gains, euler_step_32, _ab_variant, _k_gains)
@@ -509,7 +509,7 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
     },
 )
 def _check_gain(answer: Any) -> Outcome:
-    from auvlab.guidance import mpc as _lib
+    from auvlab.model.guidance import mpc as _lib
 
     lib = library_mistake(answer, "mpc_feedback_gain", _lib.unconstrained_feedback_gain,
                           _lib.unconstrained_solution, cost_41_by_simulation, _gain_variant)
@@ -563,8 +563,8 @@ def _numeric(value: Any) -> bool:
 # --------------------------------------------------------------------------------------
 def _tau_cases() -> list[tuple[NDArray[np.float64], NDArray[np.float64],
                                NDArray[np.float64], float]]:
-    from auvlab.guidance.mpc import unconstrained_feedback_gain  # data for the cases only
-    from auvlab.params import MPCSettings
+    from auvlab.model.guidance.mpc import unconstrained_feedback_gain  # data for the cases only
+    from auvlab.settings.scenario import MPCSettings
 
     cases = []
     for th, ps, T in ((0.0, 0.0, 0.1), (0.3, 0.9, 0.2)):

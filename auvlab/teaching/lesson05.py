@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
-from auvlab.params import MPCSettings
+from auvlab.settings.scenario import MPCSettings
 from auvlab.teaching.answers import as_array, as_pair, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
@@ -226,7 +226,7 @@ def _pred_variant(A: Array, B: Array, Np: int, Nc: int, kind: str) -> tuple[Arra
     },
 )
 def _check_prediction(answer: Any) -> Outcome:
-    from auvlab.guidance import mpc as _lib
+    from auvlab.model.guidance import mpc as _lib
 
     lib = library_mistake(answer, "mpc_prediction_matrices", _lib.prediction_matrices,
                           _prediction_by_simulation, _pred_variant, _simulate)
@@ -326,7 +326,7 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
     },
 )
 def _check_weights(answer: Any) -> Outcome:
-    from auvlab.guidance import mpc as _lib
+    from auvlab.model.guidance import mpc as _lib
 
     lib = library_mistake(answer, "mpc_weights", _lib.weight_matrices, _weights)
     if lib:
@@ -496,8 +496,8 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
     },
 )
 def _check_first_move(answer: Any) -> Outcome:
-    from auvlab.guidance import mpc as _lib
-    from auvlab.guidance import qp as _qp
+    from auvlab.model.guidance import mpc as _lib
+    from auvlab.model.guidance import qp as _qp
 
     lib = library_mistake(answer, "mpc_first_move", _lib.build_qp, _lib.decoupled_qp,
                           _lib.FastQPBuilder, _lib.MPCGuidance, _lib.qp_matrices,

@@ -6,7 +6,7 @@ Three exercises:
   eps(s) sgn(s), eps = k2 (1 - exp(-k3 |s|)), of (46), (51), (55);
 * ``surge_loop_poles`` -- the poles of the surge loop (44)-(46) linearised at trim,
   checked against the eigenvalues of a numerical Jacobian of the library's
-  [`surge_law()`][auvlab.controllers.adsmc.surge_law] on the exact model (18);
+  [`surge_law()`][auvlab.model.control.adsmc.surge_law] on the exact model (18);
 * ``pitch_vdot`` -- the derivative of the pitch loop's Lyapunov function V4 (50) as a
   function of logged signals, checked on random signals against the chain rule and along
   a simulated run against a numerical derivative of V4 and the closed form printed
@@ -28,11 +28,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from auvlab.controllers.adsmc import pitch_law, saturated_rate, surge_law
-from auvlab.params import ControllerGains, Remus100
+from auvlab.model.control.adsmc import pitch_law, saturated_rate, surge_law
+from auvlab.model.vehicle import NominalModel
+from auvlab.settings.scenario import ControllerGains, Remus100
 from auvlab.teaching.answers import as_array, as_float, call, match_sets
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.vehicle.remus100 import NominalModel
 
 FloatArray = NDArray[np.float64]
 
@@ -54,7 +54,7 @@ def surge_loop_jacobian(gains: ControllerGains | None = None, u_rd: float = 1.0,
 
     State (u_r, X_tau, d_hat_u), plant u_r' = F_u(u_r) u_r + F_X X_tau (d_u constant, so
     it drops out of the Jacobian), controller
-    [`surge_law()`][auvlab.controllers.adsmc.surge_law] with the measured acceleration.
+    [`surge_law()`][auvlab.model.control.adsmc.surge_law] with the measured acceleration.
     Central differences of the library code: independent of any derivation by hand.
     """
     g = gains or ControllerGains()

@@ -32,12 +32,12 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from auvlab.controllers.adsmc import pitch_law
-from auvlab.guidance.mpc import model_matrices, unconstrained_feedback_gain
-from auvlab.params import ControllerGains, MPCSettings, Remus100
+from auvlab.model.control.adsmc import pitch_law
+from auvlab.model.guidance.mpc import model_matrices, unconstrained_feedback_gain
+from auvlab.model.vehicle import NominalModel
+from auvlab.settings.scenario import ControllerGains, MPCSettings, Remus100
 from auvlab.teaching.answers import as_array, as_pair, call, match_sets
 from auvlab.teaching.core import Outcome, exercise, right, wrong
-from auvlab.vehicle.remus100 import NominalModel
 
 FloatArray = NDArray[np.float64]
 
@@ -72,7 +72,7 @@ def pitch_loop_jacobian(gains: ControllerGains | None = None,
 
     State (theta, q, delta_s, d_hat_q) on a level straight path (theta_F = q_F = 0,
     theta_e = theta), surge held at u_rd, controller
-    [`pitch_law()`][auvlab.controllers.adsmc.pitch_law] with the measured pitch
+    [`pitch_law()`][auvlab.model.control.adsmc.pitch_law] with the measured pitch
     acceleration. Central differences of the library code.
     """
     A, _ = _vertical_linear(gains or ControllerGains(), u_rd)

@@ -6,7 +6,7 @@
 * ``fmu_outputs(fmu_path, start_values, names, t_end)`` -- instantiate
   ``fmpy.fmi2.FMU2Slave``, set start values by type, initialise, step to ``t_end`` with
   the guidance period and read outputs; checked against the Python reference
-  ``auvlab.simulation.simulate`` of the same scenario at the same time.
+  ``auvlab.model.loop.simulate`` of the same scenario at the same time.
 
 Both checkers need a built closed-loop FMU: pass ``fmu_path=...`` to ``check`` (the
 lesson does), otherwise one is built once per process into a temporary folder.
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from auvlab.experiments import paper_scenario
-from auvlab.params import Scenario
-from auvlab.simulation import simulate
+from auvlab.model.loop import simulate
+from auvlab.settings.scenario import Scenario
+from auvlab.studies.experiments import paper_scenario
 from auvlab.teaching.answers import as_array, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 

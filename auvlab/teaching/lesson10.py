@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from auvlab.controllers.adsmc import LoopOutput, pitch_law
-from auvlab.limits import TINY
-from auvlab.params import Scenario
+from auvlab.model.control.adsmc import LoopOutput, pitch_law
+from auvlab.settings.limits import TINY
+from auvlab.settings.scenario import Scenario
 from auvlab.teaching.answers import as_float, as_floats, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
@@ -69,8 +69,8 @@ def harmonic_balance(f: Callable[[NDArray[np.float64]], Any], a: float,
 # ------------------------------------------------------------------ runs with a change
 class _PatchedPitchLaw:
     """Within the ``with`` block the simulator calls ``self.law`` where it calls the pitch
-    law (51), [`pitch_law()`][auvlab.controllers.adsmc.pitch_law]; the readable derivative
-    of auvlab.simulation is the one place it is called from."""
+    law (51), [`pitch_law()`][auvlab.model.control.adsmc.pitch_law]; the readable derivative
+    of auvlab.model.loop is the one place it is called from."""
 
     def __init__(self) -> None:
         self._saved: Callable[..., LoopOutput] | None = None
@@ -87,7 +87,7 @@ class _PatchedPitchLaw:
         raise NotImplementedError
 
     def __enter__(self) -> Any:
-        import auvlab.simulation as sim
+        import auvlab.model.loop as sim
 
         self._saved = sim.pitch_law
         sim.pitch_law = self.law
@@ -95,7 +95,7 @@ class _PatchedPitchLaw:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        import auvlab.simulation as sim
+        import auvlab.model.loop as sim
 
         assert self._saved is not None
         sim.pitch_law = self._saved
@@ -106,7 +106,7 @@ class PitchSwitchScale(_PatchedPitchLaw):
     """Within the ``with`` block the simulator's pitch law (51) uses k2 * factor.
 
     Only the pitch loop changes (surge, yaw and the virtual target keep k2). k2 * factor
-    is floored at the smallest gain the settings accept (auvlab.limits.TINY = 1e-6, five
+    is floored at the smallest gain the settings accept (auvlab.settings.limits.TINY = 1e-6, five
     orders of magnitude below the paper's 0.2), so a factor of 0 removes the term.
     """
 
@@ -131,7 +131,7 @@ class SmoothCoupling:
         def smooth(theta_e: float, psi_e: float) -> tuple[float, float]:
             return math.cos(theta_e) * sinc(psi_e), sinc(theta_e)
 
-        import auvlab.guidance.mpc as mpc
+        import auvlab.model.guidance.mpc as mpc
 
         self._saved = mpc.coupling_gains
         mpc.coupling_gains = smooth
@@ -139,7 +139,7 @@ class SmoothCoupling:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        import auvlab.guidance.mpc as mpc
+        import auvlab.model.guidance.mpc as mpc
 
         mpc.coupling_gains = self._saved
 
@@ -149,13 +149,13 @@ def cascade_jacobian(scenario: Scenario, x0: list[float] | None = None,
                      rel_step: float = 1e-6) -> tuple[NDArray[np.float64], list[float]]:
     """Jacobian of the sampled closed loop x_{k+1} = Phi(x_k) over one guidance period.
 
-    Phi is what `auvlab.simulation.simulate` does between two samples: the guidance
+    Phi is what `auvlab.model.loop.simulate` does between two samples: the guidance
     law on the errors at t_k, then ``run.substeps`` RK4 steps with the command held.
     Central differences with steps rel_step * max(1, |x_i|). The default operating point
     is the scenario's initial state (on a straight, level path started on the path this
     is the equilibrium: zero errors, fins centred, trim thrust).
     """
-    from auvlab.simulation import ClosedLoop
+    from auvlab.model.loop import ClosedLoop
 
     loop = ClosedLoop(scenario)
     T, n_sub = scenario.run.guidance_period, scenario.run.substeps
@@ -184,7 +184,7 @@ def pitch_pair(J: NDArray[np.float64], T: float) -> complex:
     """The oscillatory eigenvalue s = ln(z)/T (Im s > 0) of J whose eigenvector lives most
     in the pitch states (theta, q, w_r, delta_s) rather than the yaw ones (psi, r, v_r,
     delta_r)."""
-    from auvlab.simulation import STATE_NAMES
+    from auvlab.model.loop import STATE_NAMES
 
     z, V = np.linalg.eig(J)
     idx = {name: i for i, name in enumerate(STATE_NAMES)}
@@ -500,7 +500,7 @@ def switch_loop(scenario: Scenario, rel_step: float = 1e-6,
     x_{k+1} = (A + N B C) x_k: with L(z) = -C (zI - A)^{-1} B the characteristic equation
     is 1 + N L(z) = 0, the describing-function condition L(e^{i w T}) = -1/N(a).
     """
-    from auvlab.simulation import ClosedLoop
+    from auvlab.model.loop import ClosedLoop
 
     T, n_sub = scenario.run.guidance_period, scenario.run.substeps
     dt = T / n_sub

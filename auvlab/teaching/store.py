@@ -18,7 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from auvlab.io import write_json
+from auvlab.results.io import write_json
 
 log = logging.getLogger(__name__)
 _MEMORY: dict[str, dict[str, Any]] = {}

@@ -1,4 +1,5 @@
-"""Write docs/parameters.md from the dataclasses of auvlab.params (run from the repo top).
+"""Write docs/parameters.md from the dataclasses of auvlab.settings.scenario (run from the repo
+top).
 
     python docs/scripts/gen_parameters.py
 
@@ -15,8 +16,8 @@ import math
 import re
 from pathlib import Path
 
-from auvlab import params
-from auvlab.planning.settings import PlannerSettings
+from auvlab.settings import scenario as params
+from auvlab.settings.planner import PlannerSettings
 
 SECTIONS = [
     ("vehicle", params.Remus100, "Prestero (2001) thesis values as transcribed in public "
@@ -125,7 +126,8 @@ def main() -> None:
     lines = [
         "# Parameters",
         "",
-        "Every number of `auvlab.params` (and the planner's `PlannerSettings`), with its",
+        "Every number of `auvlab.settings.scenario` (and the planner's `PlannerSettings`),",
+        "with its",
         "default, unit and source. Generated from the dataclasses by",
         "`python docs/scripts/gen_parameters.py`; the unit/source column is the comment",
         "beside the field in the code. TOML tables take the section names below",

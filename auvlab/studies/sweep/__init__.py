@@ -1,0 +1,52 @@
+"""Robustness sweeps: MPC vs LOS over many seas, model uncertainties and gains.
+
+>>> from auvlab.studies.sweep import default_spec, run_sweep, make_backend
+>>> spec = default_spec(samples=8, seed=1)                    # doctest: +SKIP
+>>> outcome = run_sweep(spec, "results/sweep", backend=make_backend(2))  # doctest: +SKIP
+
+Modules: [`spec`][auvlab.studies.sweep.spec] (definition, TOML),
+[`cases`][auvlab.studies.sweep.cases]
+(samples, case ids), [`worker`][auvlab.studies.sweep.worker] (one case),
+[`backends`][auvlab.studies.sweep.backends]
+(serial, process pool, Dask), [`table`][auvlab.studies.sweep.table] (CSV),
+[`engine`][auvlab.studies.sweep.engine] (resumable runs), [`report`][auvlab.studies.sweep.report]
+(summary,
+figures). See docs/sweep.md.
+"""
+
+from auvlab.studies.sweep.backends import (
+    DaskBackend,
+    MissingDependencyError,
+    ProcessBackend,
+    SerialBackend,
+    make_backend,
+)
+from auvlab.studies.sweep.cases import Case, build_cases, settings
+from auvlab.studies.sweep.engine import SweepOutcome, SweepProgress, run_sweep
+from auvlab.studies.sweep.report import summary_markdown, write_report
+from auvlab.studies.sweep.spec import (
+    Axis,
+    GuidanceVariant,
+    MetricSettings,
+    SweepSpec,
+    default_spec,
+    load_sweep,
+    spec_from_mapping,
+)
+from auvlab.studies.sweep.worker import (
+    CaseResult,
+    CaseTimeoutError,
+    execute_batch,
+    execute_case,
+    make_evaluator,
+    simulate_case,
+)
+
+__all__ = [
+    "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "GuidanceVariant",
+    "MetricSettings",
+    "MissingDependencyError", "ProcessBackend", "SerialBackend", "SweepOutcome",
+    "SweepProgress", "SweepSpec", "build_cases", "default_spec", "execute_batch", "execute_case",
+    "load_sweep", "make_backend", "make_evaluator", "run_sweep", "settings", "simulate_case",
+    "spec_from_mapping", "summary_markdown", "write_report",
+]

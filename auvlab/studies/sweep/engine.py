@@ -1,0 +1,276 @@
+"""Running a sweep into a folder, resumably, at the scale of 10,000s of cases.
+
+``run_sweep(spec, out)`` writes
+
+* ``out/sweep.csv`` -- one row per finished case (see
+  [`auvlab.studies.sweep.table`][auvlab.studies.sweep.table]).
+  While the sweep runs, the rows of each batch the backend returns are *appended* and
+  flushed (O(1) per case, not a rewrite of the file); when every case is done the file is
+  rewritten once in case order, so a finished table is byte-identical for the same
+  definition whatever the backend, batch size or history;
+* ``out/sweep.parquet`` -- the same table with typed columns, when pyarrow is installed
+  (``pip install 'auvlab[parquet]'``), written when the sweep completes;
+* ``out/timing.csv`` -- wall times per case (kept out of sweep.csv), appended likewise;
+* ``out/sweep.json`` -- the definition, for the record;
+* ``out/errors/<case_id>.txt`` -- the traceback of each failed case.
+
+Resuming: rows already in ``sweep.csv`` whose ``case_id`` belongs to the sweep are kept
+and not recomputed (failed ones too, unless ``retry_failed``); a row torn by a kill in the
+middle of a write (the file does not end in a newline, or the row has the wrong number of
+cells) is dropped and its case recomputed, and a case id seen twice is kept once, so no
+row is lost or duplicated. Rows whose id is *not* part of the sweep -- the definition,
+base scenario, metric settings or package version changed -- are never reused: they are
+moved to ``out/sweep.stale.csv`` and counted in
+[`SweepOutcome.stale`][auvlab.studies.sweep.engine.SweepOutcome.stale].
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from auvlab.results.io import write_json, write_text
+from auvlab.studies.sweep.backends import Backend, SerialBackend
+from auvlab.studies.sweep.cases import Case, build_cases, parameter_columns
+from auvlab.studies.sweep.spec import SweepSpec
+from auvlab.studies.sweep.table import (
+    TIMING_COLUMNS,
+    columns,
+    make_row,
+    read_rows,
+    timing_row,
+    write_parquet,
+    write_rows,
+)
+from auvlab.studies.sweep.worker import CaseResult, Evaluator, simulate_case
+
+CSV_NAME = "sweep.csv"
+PARQUET_NAME = "sweep.parquet"
+STALE_NAME = "sweep.stale.csv"
+TIMING_NAME = "timing.csv"
+SPEC_NAME = "sweep.json"
+
+
+@dataclass(frozen=True)
+class SweepProgress:
+    """Passed to the progress callback after each finished case."""
+
+    done: int  # cases finished, reused ones included
+    total: int
+    reused: int  # cases taken from an earlier run
+    errors: int  # failed cases so far (reused ones included)
+    elapsed: float  # s since run_sweep started computing
+    last: CaseResult | None  # None for the first call (before any computation)
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What [`run_sweep()`][auvlab.studies.sweep.engine.run_sweep] did."""
+
+    rows: list[dict[str, str]]  # the table, in case order
+    csv_path: Path
+    computed: int
+    reused: int
+    stale: int
+    errors: int
+    elapsed: float  # s
+    parquet_path: Path | None = None
+
+
+def _move_stale(out: Path, stale: list[dict[str, str]]) -> None:
+    if not stale:
+        return
+    rows = read_rows(out / STALE_NAME) + stale
+    header: dict[str, None] = {}
+    for row in rows:
+        header.update(dict.fromkeys(row))
+    write_rows(out / STALE_NAME, rows, list(header))
+
+
+def repair_table(path: Path) -> None:
+    """Drop a torn last line (no final newline) of an appended table, in place."""
+    if not path.is_file():
+        return
+    with open(path, "rb+") as fh:
+        fh.seek(0, 2)
+        size = fh.tell()
+        if size == 0:
+            return
+        fh.seek(size - 1)
+        if fh.read(1) == b"\n":
+            return
+        # find the last newline and cut after it
+        block = 65536
+        pos = size
+        while pos > 0:
+            start = max(0, pos - block)
+            fh.seek(start)
+            chunk = fh.read(pos - start)
+            k = chunk.rfind(b"\n")
+            if k >= 0:
+                fh.truncate(start + k + 1)
+                return
+            pos = start
+        fh.truncate(0)
+
+
+def read_table(path: Path) -> list[dict[str, str]]:
+    """The rows of an appended table: torn rows (wrong cell count) dropped, empty cells
+    left out, the first row of each case id kept."""
+    repair_table(path)
+    if not path.is_file():
+        return []
+    out: list[dict[str, str]] = []
+    seen: set[str] = set()
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, None)
+        if not header:
+            return []
+        for cells in reader:
+            if len(cells) != len(header):
+                continue
+            row = {k: v for k, v in zip(header, cells, strict=True) if v != ""}
+            cid = row.get("case_id", "")
+            if cid in seen:
+                continue
+            seen.add(cid)
+            out.append(row)
+    return out
+
+
+class AppendedTable:
+    """A CSV that grows by appending rows under a fixed header (flushed per batch).
+
+    A row with a column the header lacks (e.g. the first batch held only failures)
+    rewrites the file once with the wider header.
+    """
+
+    def __init__(self, path: Path, header: Sequence[str], rows: Sequence[dict[str, str]]) -> None:
+        self.path = path
+        self.header = list(header)
+        self.rows = list(rows)  # every row in the file, in file order
+        write_rows(path, self.rows, self.header)
+        self._fh = open(path, "a", newline="")  # noqa: SIM115 - closed in close()
+        self._writer = csv.DictWriter(self._fh, fieldnames=self.header, restval="",
+                                      lineterminator="\n")
+
+    def append(self, rows: Sequence[dict[str, str]]) -> None:
+        known = set(self.header)
+        extra = [k for r in rows for k in r if k not in known]
+        self.rows.extend(rows)
+        if extra:
+            self._fh.close()
+            self.header += list(dict.fromkeys(extra))
+            write_rows(self.path, self.rows, self.header)
+            self._fh = open(self.path, "a", newline="")  # noqa: SIM115
+            self._writer = csv.DictWriter(self._fh, fieldnames=self.header, restval="",
+                                          lineterminator="\n")
+        else:
+            self._writer.writerows(rows)
+        self._fh.flush()
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+def _batches(backend: Backend, evaluate: Evaluator, cases: list[Case],
+             ) -> Iterator[list[CaseResult]]:
+    run_batches = getattr(backend, "run_batches", None)
+    if run_batches is not None:
+        yield from run_batches(evaluate, cases)
+    else:
+        for result in backend.run(evaluate, cases):
+            yield [result]
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = None,
+              evaluate: Evaluator = simulate_case,
+              progress: Callable[[SweepProgress], None] | None = None,
+              retry_failed: bool = False, parquet: bool = True) -> SweepOutcome:
+    """Run every case of ``spec`` not already in ``out/sweep.csv`` and return the table.
+
+    Args:
+        spec: the sweep (validated; all cases are built before any runs).
+        out: the folder to write into (created).
+        backend: where to run (default: serially in this process).
+        evaluate: the case runner, ``evaluate(case) -> {column: value}``; the default
+            simulates and computes
+            [`auvlab.results.metrics.case_metrics()`][auvlab.results.metrics.case_metrics]
+            (see
+            [`auvlab.studies.sweep.worker.make_evaluator()`][auvlab.studies.sweep.worker.make_evaluator]
+            for the engine and the per-case timeout). Must be picklable (a module-level
+            function or a partial of one) for process and Dask backends.
+        progress: called after each finished case (and once before the first).
+        retry_failed: recompute cases recorded as failed.
+        parquet: also write ``sweep.parquet`` at the end if pyarrow is installed.
+    """
+    cases = build_cases(spec)
+    backend = backend or SerialBackend()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / CSV_NAME
+    params = parameter_columns(spec)
+    by_id: dict[str, Case] = {c.case_id: c for c in cases}
+
+    rows: dict[str, dict[str, str]] = {}
+    stale: list[dict[str, str]] = []
+    for row in read_table(csv_path):
+        cid = row.get("case_id", "")
+        if cid in by_id and not (retry_failed and row.get("status") != "ok"):
+            rows[cid] = row
+        elif cid not in by_id:
+            stale.append(row)
+    _move_stale(out, stale)
+    reused = len(rows)
+    timings = {r["case_id"]: r for r in read_table(out / TIMING_NAME) if r.get("case_id") in rows}
+
+    write_json(out / SPEC_NAME, spec.to_dict())
+    ordered = [rows[c.case_id] for c in cases if c.case_id in rows]
+    table = AppendedTable(csv_path, columns(ordered, params), ordered)
+    timed = [timings[c.case_id] for c in cases if c.case_id in timings]
+    timing_table = AppendedTable(out / TIMING_NAME, TIMING_COLUMNS, timed)
+
+    errors = sum(1 for r in rows.values() if r.get("status") != "ok")
+    todo = [c for c in cases if c.case_id not in rows]
+    start = time.perf_counter()
+    if progress is not None:
+        progress(SweepProgress(len(rows), len(cases), reused, errors, 0.0, None))
+    computed = 0
+    try:
+        for batch in _batches(backend, evaluate, todo):
+            new_rows, new_timings = [], []
+            for result in batch:
+                case = by_id[result.case_id]
+                row = make_row(case, result)
+                rows[case.case_id] = row
+                new_rows.append(row)
+                new_timings.append(timing_row(case, result, backend.name))
+                if result.status != "ok":
+                    errors += 1
+                    write_text(out / "errors" / f"{case.case_id}.txt",
+                               f"case {case.index} ({case.scenario.name})\n{result.traceback}")
+            table.append(new_rows)
+            timing_table.append(new_timings)
+            for result in batch:
+                computed += 1
+                if progress is not None:
+                    progress(SweepProgress(reused + computed, len(cases), reused, errors,
+                                           time.perf_counter() - start, result))
+    finally:
+        table.close()
+        timing_table.close()
+    # complete: the table once more, in case order (byte-identical whatever the history)
+    ordered = [rows[c.case_id] for c in cases]
+    write_rows(csv_path, ordered, columns(ordered, params))
+    by_timing = {r["case_id"]: r for r in timing_table.rows}
+    write_rows(out / TIMING_NAME, [by_timing[c.case_id] for c in cases
+                                   if c.case_id in by_timing], TIMING_COLUMNS)
+    parquet_path = None
+    if parquet:
+        parquet_path = write_parquet(out / PARQUET_NAME, ordered, columns(ordered, params))
+    return SweepOutcome(ordered, csv_path, computed, reused, len(stale), errors,
+                        time.perf_counter() - start, parquet_path)

@@ -1,0 +1,408 @@
+"""What a sweep is: parameter axes, guidance variants, run and metric settings.
+
+A [`SweepSpec`][auvlab.studies.sweep.spec.SweepSpec] is built from a mapping
+(a TOML file, [`load_sweep()`][auvlab.studies.sweep.spec.load_sweep]) or with
+[`default_spec()`][auvlab.studies.sweep.spec.default_spec]; everything is validated when it is
+built, so a
+bad range fails with a
+[`ParameterError`][auvlab.errors.ParameterError] naming the key before any simulation starts.
+
+Each parameter of a scenario section (``waves``, ``plant``, ``gains``, ``run``,
+``initial``, ``vehicle``) is given as
+
+* a scalar -- fixed for every case (``duration = 30.0``);
+* a list -- a set of values (grid: each one; random: one drawn uniformly per sample);
+* a table ``{min = a, max = b}`` -- a range (random: uniform, integers inclusive; grid:
+  needs ``num``, the number of evenly spaced points, ``num = 1`` meaning ``min``).
+
+Guidance laws are *variants*, not axes: every sampled environment is run with each
+variant (``[[guidance]]`` tables), so MPC and LOS are compared on the same sea.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from auvlab.errors import ParameterError, check_choice, check_int, check_range
+from auvlab.settings.scenario import Scenario, load_scenario, read_toml
+from auvlab.studies.experiments import LOS1_LOOKAHEAD, LOS2_LOOKAHEAD, WAVE_BOUNDARY_LAYER
+
+#: Scenario sections whose scalar fields can be swept.
+SECTIONS: tuple[str, ...] = ("waves", "plant", "gains", "run", "initial", "vehicle")
+DESIGNS: tuple[str, ...] = ("random", "grid")
+#: Largest wave seed drawn automatically for random samples.
+MAX_WAVE_SEED = 2**31 - 1
+_LABEL = re.compile(r"^[A-Za-z0-9_.+-]{1,40}$")
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One scenario field of the sweep.
+
+    ``kind`` is "fixed" (``values = (v,)``), "choice" (the listed values) or "range"
+    (``values = (min, max)``, ``num`` points on a grid). ``integer`` marks int fields.
+    """
+
+    name: str  # dotted, e.g. "waves.height"
+    kind: str
+    values: tuple[Any, ...]
+    num: int | None = None
+    integer: bool = False
+
+    @property
+    def section(self) -> str:
+        return self.name.split(".", 1)[0]
+
+    @property
+    def key(self) -> str:
+        return self.name.split(".", 1)[1]
+
+    def grid_values(self) -> tuple[Any, ...]:
+        """The values this axis takes on a grid, in order."""
+        if self.kind != "range":
+            return self.values
+        lo, hi = self.values
+        n = int(self.num or 1)
+        pts = [lo] if n == 1 else [lo + (hi - lo) * i / (n - 1) for i in range(n)]
+        if self.integer:
+            return tuple(dict.fromkeys(int(round(p)) for p in pts))
+        return tuple(float(p) for p in pts)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name, "kind": self.kind, "values": list(self.values)}
+        if self.num is not None:
+            out["num"] = self.num
+        return out
+
+
+@dataclass(frozen=True)
+class GuidanceVariant:
+    """One guidance configuration every environment is run with."""
+
+    label: str
+    law: str  # "mpc" | "los"
+    settings: tuple[tuple[str, Any], ...] = ()  # overrides of guidance.<law>
+
+    def apply(self, scenario: Scenario) -> Scenario:
+        return scenario.with_changes(guidance={"law": self.law, self.law: dict(self.settings)})
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"label": self.label, "law": self.law, **dict(self.settings)}
+
+
+@dataclass(frozen=True)
+class MetricSettings:
+    """Arguments of [`auvlab.results.metrics.case_metrics()`][auvlab.results.metrics.case_metrics]
+    used for every
+    case."""
+
+    window: tuple[float, float] | None = (20.0, math.inf)  # s; None = whole run
+    band: float = 0.1  # m
+    angle_band: float | None = None  # rad; None = band
+    Delta_L: float = WAVE_BOUNDARY_LAYER  # m, boundary-layer share (42)
+
+    def __post_init__(self) -> None:
+        if self.window is not None:
+            try:
+                t0, t1 = (float(w) for w in self.window)
+            except (TypeError, ValueError):
+                raise ParameterError("metrics.window", self.window,
+                                     "a pair [t_start, t_end] of seconds (t_end may be inf)"
+                                     ) from None
+            check_range("metrics.window[0]", t0, 0.0, 1e5)
+            if not t1 > t0:
+                raise ParameterError("metrics.window", self.window, "t_start < t_end")
+            object.__setattr__(self, "window", (t0, t1))
+        check_range("metrics.band", self.band, 0.0, math.inf, low_open=True)
+        if self.angle_band is not None:
+            check_range("metrics.angle_band", self.angle_band, 0.0, math.inf, low_open=True)
+        check_range("metrics.Delta_L", self.Delta_L, 0.0, math.inf, low_open=True)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"window": None if self.window is None else [repr(w) for w in self.window],
+                "band": repr(self.band),
+                "angle_band": None if self.angle_band is None else repr(self.angle_band),
+                "Delta_L": repr(self.Delta_L)}
+
+
+DEFAULT_VARIANTS: tuple[GuidanceVariant, ...] = (
+    GuidanceVariant("mpc", "mpc", (("Delta_L", WAVE_BOUNDARY_LAYER),)),
+    GuidanceVariant("los5", "los", (("lookahead", LOS1_LOOKAHEAD),)),
+    GuidanceVariant("los15", "los", (("lookahead", LOS2_LOOKAHEAD),)),
+)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep definition;
+    [`auvlab.studies.sweep.cases.build_cases()`][auvlab.studies.sweep.cases.build_cases] expands
+    it."""
+
+    axes: tuple[Axis, ...]
+    variants: tuple[GuidanceVariant, ...] = DEFAULT_VARIANTS
+    design: str = "random"
+    samples: int = 8
+    seed: int = 0
+    metrics: MetricSettings = field(default_factory=MetricSettings)
+    base: Scenario = field(default_factory=Scenario)
+
+    def __post_init__(self) -> None:
+        check_choice("sweep.design", self.design, DESIGNS)
+        check_int("sweep.samples", self.samples, 1, 1_000_000)
+        check_int("sweep.seed", self.seed, 0)
+        if not self.variants:
+            raise ParameterError("guidance", [], "at least one [[guidance]] variant")
+        labels = [v.label for v in self.variants]
+        if len(set(labels)) != len(labels):
+            raise ParameterError("guidance.label", labels, "distinct variant labels")
+        names = [a.name for a in self.axes]
+        if len(set(names)) != len(names):
+            raise ParameterError("sweep axes", names, "each parameter given once")
+        duration = self.fixed_scenario().run.duration
+        for a in self.axes:
+            if a.name == "run.duration":
+                duration = min(a.values)
+        if self.metrics.window is not None and self.metrics.window[0] >= duration:
+            raise ParameterError("metrics.window", list(self.metrics.window),
+                                 f"t_start < run.duration = {duration:g} s")
+
+    @property
+    def varied(self) -> tuple[Axis, ...]:
+        """Axes that are not fixed."""
+        return tuple(a for a in self.axes if a.kind != "fixed")
+
+    def fixed_scenario(self) -> Scenario:
+        """The base scenario with every fixed axis applied."""
+        return apply_values(self.base, {a.name: a.values[0] for a in self.axes
+                                        if a.kind == "fixed"})
+
+    def n_settings(self) -> int:
+        """Number of environments (samples or grid points)."""
+        if self.design == "random":
+            return self.samples
+        return math.prod(len(a.grid_values()) for a in self.axes)
+
+    def with_overrides(self, *, samples: int | None = None, seed: int | None = None,
+                       duration: float | None = None) -> SweepSpec:
+        """A copy with the command-line overrides applied (and validated)."""
+        axes = self.axes
+        if duration is not None:
+            axes = tuple(a for a in axes if a.name != "run.duration")
+            axes += (_make_axis(self.base, "run", "duration", duration),)
+        if samples is not None and self.design != "random":
+            raise ParameterError("sweep.samples", samples, "no value: a grid sweep's size "
+                                 "follows from its axes (use design = \"random\")")
+        return dataclasses.replace(
+            self, axes=axes, samples=self.samples if samples is None else samples,
+            seed=self.seed if seed is None else seed)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready record of the definition (written next to the table)."""
+        return {"design": self.design, "samples": self.samples, "seed": self.seed,
+                "axes": [a.to_dict() for a in self.axes],
+                "guidance": [v.to_dict() for v in self.variants],
+                "metrics": self.metrics.to_dict(), "base": self.base.name}
+
+
+# --------------------------------------------------------------------------------------
+# building
+# --------------------------------------------------------------------------------------
+def apply_values(scenario: Scenario, values: Mapping[str, Any]) -> Scenario:
+    """``scenario`` with dotted ``section.field`` values applied."""
+    changes: dict[str, dict[str, Any]] = {}
+    for name, value in values.items():
+        section, key = name.split(".", 1)
+        changes.setdefault(section, {})[key] = value
+    return scenario.with_changes(**changes) if changes else scenario
+
+
+def _field_kind(base: Scenario, section: str, key: str, value: Any) -> type:
+    if section not in SECTIONS:
+        raise ParameterError(section, value, "a sweepable section: " + ", ".join(SECTIONS))
+    obj = getattr(base, section)
+    known = {f.name for f in fields(obj)}
+    if key not in known:
+        raise ParameterError(f"{section}.{key}", value,
+                             "a known key: " + ", ".join(sorted(known)))
+    current = getattr(obj, key)
+    if current is None:
+        return float
+    if isinstance(current, bool | int | float | str):
+        return type(current)
+    raise ParameterError(f"{section}.{key}", current, "a scalar field (this one cannot be swept)")
+
+
+def _check_value(base: Scenario, name: str, value: Any, where: str) -> Any:
+    """Apply ``value`` alone to the base scenario so its own validation runs; an error
+    names ``where`` (e.g. ``waves.height.max``) and keeps the field's allowed range."""
+    try:
+        applied = apply_values(base, {name: value})
+    except ParameterError as exc:
+        raise ParameterError(where, exc.value, exc.allowed) from None
+    section, key = name.split(".", 1)
+    return getattr(getattr(applied, section), key)
+
+
+def _make_axis(base: Scenario, section: str, key: str, spec: Any) -> Axis:
+    name = f"{section}.{key}"
+    kind = _field_kind(base, section, key, spec)
+    integer = kind is int
+    if isinstance(spec, Mapping):
+        unknown = set(spec) - {"min", "max", "num"}
+        if unknown:
+            raise ParameterError(f"{name}.{sorted(unknown)[0]}", spec[sorted(unknown)[0]],
+                                 "a range key: min, max, num")
+        if kind not in (int, float):
+            raise ParameterError(name, dict(spec), "a value or a list of values (not a range)")
+        for k in ("min", "max"):
+            if k not in spec:
+                raise ParameterError(f"{name}.{k}", None, "a number (a range needs min and max)")
+        lo = _check_value(base, name, spec["min"], f"{name}.min")
+        hi = _check_value(base, name, spec["max"], f"{name}.max")
+        if integer and not (isinstance(spec["min"], int) and isinstance(spec["max"], int)):
+            raise ParameterError(name, dict(spec), "integer min and max")
+        if hi < lo:
+            raise ParameterError(f"{name}.max", spec["max"], f"a number >= min = {lo!r}")
+        num = spec.get("num")
+        if num is not None:
+            check_int(f"{name}.num", num, 1, 10_000)
+        return Axis(name, "range", (lo, hi), num, integer)
+    if isinstance(spec, list):
+        if not spec:
+            raise ParameterError(name, spec, "a non-empty list of values")
+        values = tuple(_check_value(base, name, v, f"{name}[{i}]") for i, v in enumerate(spec))
+        return Axis(name, "choice", values, None, integer)
+    return Axis(name, "fixed", (_check_value(base, name, spec, name),), None, integer)
+
+
+def _make_variant(base: Scenario, data: Any, index: int) -> GuidanceVariant:
+    where = f"guidance[{index}]"
+    if not isinstance(data, Mapping):
+        raise ParameterError(where, data, "a table with law = \"mpc\" or \"los\"")
+    law = data.get("law")
+    check_choice(f"{where}.law", law, ("mpc", "los"))
+    settings = tuple((k, v) for k, v in data.items() if k not in ("law", "label"))
+    default_label = law if law == "mpc" else "los"
+    if law == "los" and "lookahead" in data:
+        default_label = f"los{data['lookahead']:g}"
+    label = data.get("label", default_label)
+    if not isinstance(label, str) or not _LABEL.match(label):
+        raise ParameterError(f"{where}.label", label, "1-40 letters, digits or _ . + -")
+    variant = GuidanceVariant(label, law, settings)
+    try:
+        variant.apply(base)
+    except ParameterError as exc:  # name the variant, keep the allowed range
+        raise ParameterError(f"{where}.{exc.field.removeprefix('guidance.')}", exc.value,
+                             exc.allowed) from None
+    return variant
+
+
+def _default_axes(design: str) -> dict[str, dict[str, Any]]:
+    """Sections added when the file does not mention them (random seas by default)."""
+    axes: dict[str, dict[str, Any]] = {"waves": {"kind": "irregular"}}
+    if design == "random":
+        axes["waves"]["seed"] = {"min": 0, "max": MAX_WAVE_SEED}
+    return axes
+
+
+def spec_from_mapping(data: Mapping[str, Any], *, root: Path | None = None) -> SweepSpec:
+    """Build and validate a sweep from nested mappings (the TOML layout of docs/sweep.md).
+
+    ``root`` resolves a relative ``sweep.base`` scenario file.
+    """
+    known_top = {"sweep", "metrics", "guidance", *SECTIONS}
+    for key in data:
+        if key not in known_top:
+            raise ParameterError(key, data[key], "a known table: " + ", ".join(sorted(known_top)))
+    head = dict(data.get("sweep", {}))
+    known_head = {"design", "samples", "seed", "base"}
+    for key in head:
+        if key not in known_head:
+            raise ParameterError(f"sweep.{key}", head[key],
+                                 "a known key: " + ", ".join(sorted(known_head)))
+    design = head.get("design", "random")
+    check_choice("sweep.design", design, DESIGNS)
+    base = Scenario(name="sweep")
+    if "base" in head:
+        path = Path(head["base"])
+        if root is not None and not path.is_absolute():
+            path = root / path
+        if not path.is_file():
+            raise ParameterError("sweep.base", str(path), "an existing scenario TOML file")
+        base = load_scenario(path)
+
+    sections: dict[str, dict[str, Any]] = {}
+    for section, defaults in _default_axes(design).items():
+        given = data.get(section, {})
+        sections[section] = {k: v for k, v in defaults.items() if k not in given}
+    for section in SECTIONS:
+        table = data.get(section, {})
+        if not isinstance(table, Mapping):
+            raise ParameterError(section, table, "a table of parameters")
+        sections.setdefault(section, {}).update(table)
+    axes = tuple(_make_axis(base, s, k, v) for s in SECTIONS for k, v in sections[s].items())
+
+    metrics_data = dict(data.get("metrics", {}))
+    known_m = {f.name for f in fields(MetricSettings)}
+    for key in metrics_data:
+        if key not in known_m:
+            raise ParameterError(f"metrics.{key}", metrics_data[key],
+                                 "a known key: " + ", ".join(sorted(known_m)))
+    if "window" in metrics_data and isinstance(metrics_data["window"], list):
+        metrics_data["window"] = tuple(metrics_data["window"])
+    metrics = MetricSettings(**metrics_data)
+
+    variants_data = data.get("guidance")
+    if variants_data is None:
+        variants = DEFAULT_VARIANTS
+    elif isinstance(variants_data, Sequence) and not isinstance(variants_data, str):
+        variants = tuple(_make_variant(base, v, i) for i, v in enumerate(variants_data))
+    else:
+        raise ParameterError("guidance", variants_data, "an array of [[guidance]] tables")
+
+    kwargs: dict[str, Any] = {}
+    for key in ("samples", "seed"):
+        if key in head:
+            kwargs[key] = head[key]
+    if design == "grid" and "samples" in head:
+        raise ParameterError("sweep.samples", head["samples"],
+                             "no value: a grid sweep's size follows from its axes")
+    if design == "grid":
+        for a in axes:
+            if a.kind == "range" and a.num is None:
+                raise ParameterError(f"{a.name}.num", None,
+                                     "an integer >= 1 (a grid range needs num points)")
+    else:
+        for a in axes:
+            if a.num is not None:
+                raise ParameterError(f"{a.name}.num", a.num,
+                                     "no value: num is for design = \"grid\"")
+    return SweepSpec(axes=axes, variants=variants, design=design, metrics=metrics, base=base,
+                     **kwargs)
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read a sweep definition from TOML (see docs/sweep.md)."""
+    path = Path(path)
+    return spec_from_mapping(read_toml(path, "--config"), root=path.parent)
+
+
+def default_spec(samples: int = 8, seed: int = 0, duration: float | None = None) -> SweepSpec:
+    """The sweep ``auvlab sweep`` runs without ``--config``: irregular seas with height
+    0.5-1.5 m, peak period 4-8 s, any direction, a new realisation per sample, and a
+    +-20 % model uncertainty, each run with MPC, LOS-1 and LOS-2."""
+    data: dict[str, Any] = {
+        "sweep": {"design": "random", "samples": samples, "seed": seed},
+        "waves": {"height": {"min": 0.5, "max": 1.5}, "period": {"min": 4.0, "max": 8.0},
+                  "direction": {"min": 0.0, "max": 2.0 * math.pi}},
+        "plant": {"hydro_scale": {"min": 0.8, "max": 1.2}},
+    }
+    if duration is not None:
+        data["run"] = {"duration": duration}
+    return spec_from_mapping(data)

@@ -1,0 +1,240 @@
+/*
+ * engine_run.c -- one whole closed-loop run on the FMU's model core, for
+ * `--engine c` (auvlab.engine). Not part of the FMU.
+ *
+ * The core closed_loop.c is compiled into this translation unit unchanged (it is
+ * #included, so its private state CL is visible here), with boxqp.c linked beside it:
+ * the same numerics as the FMU, driven without the FMI layer. The loop below is the
+ * one of auvlab.model.loop.simulate():
+ *
+ *   model_initialize      x(0), guidance on it, the row at t = 0
+ *   model_do_step         `substeps` RK4 steps over [t_k, t_k + T), then the guidance
+ *                         law and the row at t_{k+1}; MODEL_STOPPED when the target
+ *                         reached the path end during the period (the step is not
+ *                         taken, as simulate() ends with the previous sample),
+ *                         MODEL_FINISHED when the position error passed 1 km (the row
+ *                         is kept), -1 when the state is no longer finite (no row).
+ *
+ * Only auvlab_engine_run is exported (the library is compiled with
+ * -fvisibility=hidden). Only libc and libm. Built with -DENGINE_SINCOS_MEMO (glibc),
+ * the core's sin/cos calls go through a one-angle sincos memo (below): the same bits,
+ * fewer libm calls.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <string.h>
+
+#if defined(ENGINE_SINCOS_MEMO) && defined(__GLIBC__) && defined(__GNUC__)
+/*
+ * sin(a) and cos(a) of one angle from one glibc sincos() call. The core asks for the
+ * cosine and then the sine of the same angle in many places -- above all
+ * cos(chi_i), sin(chi_i) of every component of an irregular sea, where the compiler
+ * does not merge the two calls -- so the first of the pair computes both and the second
+ * is a look-up of the last angle (compared bit for bit). glibc's sincos() runs the same
+ * code as its sin() and cos() (the compiler itself turns such pairs into sincos when it
+ * can), so every value is bit-identical. A 145 s case in a 40-component sea runs about
+ * 20 % faster; with one wave component or none, where the compiler already merges the
+ * pairs and the memo would only get in its way, it is about 15 % slower -- so
+ * auvlab.engine builds this variant (-DENGINE_SINCOS_MEMO) beside the plain one and
+ * runs irregular seas on it. The memo is per thread (ctypes releases the GIL; a sweep
+ * may run cases in threads), in the initial-exec TLS model: a plain load from %fs,
+ * where the default model would call __tls_get_addr at every sin/cos (that call alone
+ * took most of the gain). Should a process have no static TLS left for it, loading this
+ * variant fails and auvlab.engine runs the plain library instead.
+ */
+extern void sincos(double x, double *s, double *c);
+
+typedef struct {
+    uint64_t bits; /* of the last angle; starts as the bits of +0.0 */
+    double s, c;
+} EngineSinCos;
+
+static __thread EngineSinCos engine_sincos __attribute__((tls_model("initial-exec")))
+    = {0u, 0.0, 1.0}; /* sin(+0) = +0, cos(+0) = 1 */
+
+static inline EngineSinCos *engine_sincos_of(double x)
+{
+    EngineSinCos *m = &engine_sincos;
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    if (b != m->bits) {
+        sincos(x, &m->s, &m->c);
+        m->bits = b;
+    }
+    return m;
+}
+
+static inline double engine_sin(double x) { return engine_sincos_of(x)->s; }
+static inline double engine_cos(double x) { return engine_sincos_of(x)->c; }
+
+#define sin(x) engine_sin(x)
+#define cos(x) engine_cos(x)
+#endif
+
+#include "closed_loop.c"
+
+#if defined(__GNUC__)
+#define ENGINE_EXPORT __attribute__((visibility("default")))
+#else
+#define ENGINE_EXPORT
+#endif
+
+/* Where the run stopped (info[2]); the texts are simulate()'s stop_reason. */
+enum {
+    ENGINE_DURATION = 0,   /* "duration" */
+    ENGINE_PATH_END = 1,   /* "path end" */
+    ENGINE_DIVERGED = 2,   /* "diverged at t = ... s" (position error beyond 1 km) */
+    ENGINE_NON_FINITE = 3  /* "diverged at t = ... s (non-finite state)" */
+};
+
+/* Return codes of auvlab_engine_run. */
+#define ENGINE_OK 0
+#define ENGINE_INIT_FAILED (-1)   /* model_initialize refused the values: see message */
+#define ENGINE_BAD_LAYOUT (-2)    /* the value arrays do not match this build */
+#define ENGINE_NO_MEMORY (-3)
+
+typedef struct {
+    char *buf;
+    int size;
+    int used;
+} EngineLog;
+
+static void engine_append(void *log, const char *fmt, va_list ap)
+{
+    EngineLog *lg = (EngineLog *)log;
+    int n;
+    if (lg == NULL || lg->buf == NULL || lg->size <= 0 || lg->used >= lg->size - 1) {
+        return;
+    }
+    if (lg->used > 0) {
+        lg->buf[lg->used++] = '\n';
+        lg->buf[lg->used] = '\0';
+        if (lg->used >= lg->size - 1) {
+            return;
+        }
+    }
+    n = vsnprintf(lg->buf + lg->used, (size_t)(lg->size - lg->used), fmt, ap);
+    if (n > 0) {
+        lg->used += n < lg->size - lg->used ? n : lg->size - lg->used - 1;
+    }
+}
+
+/* The layer's logging functions (model_api.h): errors are kept for the caller, debug
+ * messages (a failed QP step; counted in the outputs anyway) are dropped. */
+void model_log_error(void *log, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    engine_append(log, fmt, ap);
+    va_end(ap);
+}
+
+void model_log_debug(void *log, const char *fmt, ...)
+{
+    (void)log;
+    (void)fmt;
+}
+
+static void engine_row(const ModelValues *v, double t, const int *out_index, int n_out,
+                       double *row)
+{
+    int j;
+    row[0] = t;
+    for (j = 0; j < n_out; ++j) {
+        row[1 + j] = v->r[out_index[j]];
+    }
+}
+
+/*
+ * Run the closed loop whose parameters are real[n_real], integer[n_integer],
+ * boolean[n_boolean] (the value arrays of model_vars.h, in index order) for at most
+ * max_rows samples (n_steps + 1 of simulate()).
+ *
+ * rows: max_rows x (1 + n_out) doubles, row k = t_k followed by v.r[out_index[j]].
+ * info: [0] rows written, [1] QP failures over the written rows, [2] stop reason
+ *       (ENGINE_*), [3] 1 if the target reached the path end (stop reason path end).
+ * final: [0] sigma of the last state (the one simulate() tests for reached_path_end),
+ *        [1] the time the run stopped at (t of the sample that diverged).
+ * message: the core's error messages (NUL-terminated) when ENGINE_INIT_FAILED.
+ */
+ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *integer,
+                                    int n_integer, const int *boolean, int n_boolean,
+                                    const int *out_index, int n_out, int max_rows,
+                                    double *rows, int *info, double *final, char *message,
+                                    int message_size)
+{
+    ModelValues v;
+    EngineLog lg;
+    CL *cl;
+    int n = 0, rc, width = 1 + n_out, j;
+    double T;
+    lg.buf = message;
+    lg.size = message_size;
+    lg.used = 0;
+    if (message != NULL && message_size > 0) {
+        message[0] = '\0';
+    }
+    if (n_real != MODEL_N_REAL || n_integer != MODEL_N_INTEGER || n_boolean != MODEL_N_BOOLEAN
+        || n_out < 0 || max_rows < 1) {
+        return ENGINE_BAD_LAYOUT;
+    }
+    for (j = 0; j < n_out; ++j) {
+        if (out_index[j] < 0 || out_index[j] >= MODEL_N_REAL) {
+            return ENGINE_BAD_LAYOUT;
+        }
+    }
+    memset(&v, 0, sizeof v);
+    memcpy(v.r, real, sizeof(double) * (size_t)MODEL_N_REAL);
+    if (MODEL_N_INTEGER > 0) {
+        memcpy(v.i, integer, sizeof(int) * (size_t)MODEL_N_INTEGER);
+    }
+    if (MODEL_N_BOOLEAN > 0) {
+        memcpy(v.b, boolean, sizeof(int) * (size_t)MODEL_N_BOOLEAN);
+    }
+    cl = (CL *)calloc(1, model_state_size());
+    if (cl == NULL) {
+        return ENGINE_NO_MEMORY;
+    }
+    info[0] = info[1] = info[2] = info[3] = 0;
+    if (model_initialize(cl, &v, &lg) != 0) {
+        free(cl);
+        return ENGINE_INIT_FAILED;
+    }
+    T = v.r[R_run_T];
+    final[1] = 0.0;
+    if (cl->done && v.b[B_path_end]) {
+        /* simulate(): the target starts at the path end, no sample is taken */
+        info[2] = ENGINE_PATH_END;
+        info[3] = 1;
+    } else {
+        engine_row(&v, (double)cl->k * T, out_index, n_out, rows);
+        n = 1;
+        info[2] = cl->done ? ENGINE_DIVERGED : ENGINE_DURATION;
+        final[1] = 0.0;
+        while (!cl->done && n < max_rows) {
+            rc = model_do_step(cl, &v, (double)cl->k * T, &lg);
+            if (rc == MODEL_STOPPED) {
+                info[2] = ENGINE_PATH_END;
+                info[3] = 1;
+                break;
+            }
+            if (rc != 0 && rc != MODEL_FINISHED) {
+                info[2] = ENGINE_NON_FINITE;
+                final[1] = (double)cl->k * T;
+                break;
+            }
+            engine_row(&v, (double)cl->k * T, out_index, n_out, rows + (size_t)n * width);
+            n += 1;
+            final[1] = (double)cl->k * T;
+            if (rc == MODEL_FINISHED) {
+                info[2] = ENGINE_DIVERGED;
+            }
+        }
+    }
+    info[0] = n;
+    info[1] = v.i[I_qp_failures];
+    final[0] = cl->x[I_SIGMA];
+    free(cl);
+    return ENGINE_OK;
+}
