@@ -58,11 +58,11 @@ def main() -> None:
     timing = time_mpc_backends(states, sc.guidance.mpc, sc.run.u_rd, sc.run.guidance_period)
     print("\n| MPC back end | median (ms) | p95 (ms) | steps | paper |")
     print("|---|---|---|---|---|")
-    for be in ("fast", "cvxpy"):
+    for be in ("daqp", "cvxpy"):
         t = timing[be]
         print(f"| {be} | {t['median_ms']:.4f} | {t['p95_ms']:.4f} | {t['steps']} | "
               f"< {PAPER_MPC_STEP_MS:.0f} |")
-    ratio = timing["cvxpy"]["median_ms"] / timing["fast"]["median_ms"]
+    ratio = timing["cvxpy"]["median_ms"] / timing["daqp"]["median_ms"]
     print(f"\ncvxpy / fast median ratio: {ratio:.0f}x; largest first-move difference "
           f"{timing['agreement']['max_abs_first_move_difference']:.1e} rad")
 

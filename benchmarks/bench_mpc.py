@@ -61,7 +61,7 @@ def main() -> None:
     args = ap.parse_args()
     states = random_states(args.states, args.seed)
     t0 = time.perf_counter()
-    results = {"fast": run("fast", states, args.fast_repeats), "cvxpy": run("cvxpy", states, 1)}
+    results = {"daqp": run("daqp", states, args.fast_repeats), "cvxpy": run("cvxpy", states, 1)}
     wall = time.perf_counter() - t0
 
     print(f"MPC guidance step (build + solve), Np=6 Nc=3, {args.states} random states, "
@@ -75,7 +75,7 @@ def main() -> None:
               f"{r['mean'] * 1e6:>10.1f}us{r['iters']:>8.2f}{r['failed']:>8d}"
               f"{PAPER_MS * 1e-3 / r['median']:>13.0f}x")
     print(f"{'paper':<10}{'':>12}{'':>12}{PAPER_MS * 1e3:>10.1f}us  (average, Matlab QP)")
-    f, c = results["fast"], results["cvxpy"]
+    f, c = results["daqp"], results["cvxpy"]
     print(f"cvxpy / fast: median {c['median'] / f['median']:.0f}x, "
           f"p95 {c['p95'] / f['p95']:.0f}x   (measured in this run, {wall:.1f} s)")
 

@@ -295,7 +295,7 @@ _ = save(fig, "05_first_move")
 #
 # ## 7. Back ends: how close is "the same answer"?
 #
-# The library solves (43) two ways: `backend="fast"` splits it into its two decoupled
+# The library solves (43) two ways: `backend="daqp"` splits it into its two decoupled
 # channels and solves each exactly by an active-set method; `backend="cvxpy"` uses a
 # cvxpy problem built once with Parameters (`CvxpyBoxQP`), solved by the interior-point
 # solver CLARABEL. An interior-point answer is only *near* the vertex of the active

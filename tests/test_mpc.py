@@ -308,7 +308,7 @@ def test_unconstrained_feedback_gain():
 # --------------------------------------------------------------------------------------
 # Guidance object: records, failures, inputs
 # --------------------------------------------------------------------------------------
-@pytest.mark.parametrize("backend", ["fast", "cvxpy"])
+@pytest.mark.parametrize("backend", ["daqp", "cvxpy"])
 def test_command_records_time_status_iterations(backend):
     g = MPCGuidance(MPCSettings(backend=backend), 1.0, 0.1, keep_history=True)
     c = g.command(3.0, -1.0, 0.2, 0.5)

@@ -122,7 +122,7 @@ def test_reproduce_reports_the_engine_difference(short_reproduction):
     assert doc["engine_comparison"]["max_abs_position_difference_m"] == \
         cmp_["max_abs_position_difference_m"]
     # without --time-solvers the step time is the runs' own and cvxpy is not timed
-    assert r.mpc_timing["fast"]["steps"] == len(r.trajectories["still_mpc"]) + \
+    assert r.mpc_timing["daqp"]["steps"] == len(r.trajectories["still_mpc"]) + \
         len(r.trajectories["wave_mpc"])
     assert r.mpc_timing["cvxpy"]["steps"] == 0
 

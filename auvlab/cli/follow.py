@@ -24,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction,
     p.add_argument("--law", choices=("mpc", "los"), help="guidance law")
     p.add_argument("--lookahead", type=float, help="LOS lookahead Delta (m)")
     p.add_argument("--boundary-layer", type=float, help="MPC boundary layer Delta_L (m)")
-    p.add_argument("--backend", choices=("fast", "cvxpy"), help="MPC QP back end")
+    p.add_argument("--backend", choices=("daqp", "cvxpy"), help="MPC QP back end")
     p.add_argument("--waves", choices=("none", "regular", "irregular"), help="wave model")
     p.add_argument("--wave-height", type=float, help="wave (significant) height (m)")
     p.add_argument("--wave-period", type=float, help="wave (peak) period (s)")

@@ -227,7 +227,7 @@ class ControllerGains:
 class MPCSettings:
     """LTV-MPC guidance (31)-(43); defaults are Sec. 5.2's (Delta_L = 0.5 in waves).
 
-    ``backend``: "fast" (exact active-set box-QP, for long runs) or "cvxpy" (the readable
+    ``backend``: "daqp" (exact active-set box-QP, for long runs) or "cvxpy" (the readable
     reference with Parameters built once). ``hold_last_move`` keeps u_{k+Nc-1} applied
     after the control horizon instead of the paper's zero moves (35).
     """
@@ -247,7 +247,7 @@ class MPCSettings:
     psi_ed_max: float = math.pi / 2  # rad, (36)
     stability_constraints: bool = True  # (40)
     hold_last_move: bool = False
-    backend: str = "fast"
+    backend: str = "daqp"
 
     def __post_init__(self) -> None:
         check_positive("guidance.mpc.T1", self.T1)
@@ -269,7 +269,7 @@ class MPCSettings:
         check_range("guidance.mpc.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
                     high_open=True)
         check_range("guidance.mpc.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
-        check_choice("guidance.mpc.backend", self.backend, ("fast", "cvxpy"))
+        check_choice("guidance.mpc.backend", self.backend, ("daqp", "cvxpy"))
         enforce(self, "mpc", "guidance.mpc")
 
 

@@ -114,7 +114,7 @@ def time_mpc_backends(states: np.ndarray, settings: MPCSettings, u_rd: float, T:
     (rows y_e, z_e, theta_e, psi_e), and the largest difference of their first moves."""
     out: dict[str, dict[str, float]] = {}
     moves: dict[str, np.ndarray] = {}
-    for backend in ("fast", "cvxpy"):
+    for backend in ("daqp", "cvxpy"):
         guidance = MPCGuidance(
             MPCSettings(**{**asdict(settings), "backend": backend}), u_rd, T)
         times, first = [], []
@@ -127,7 +127,7 @@ def time_mpc_backends(states: np.ndarray, settings: MPCSettings, u_rd: float, T:
                         "failures": guidance.failures}
         moves[backend] = np.asarray(first)
     out["agreement"] = {"max_abs_first_move_difference": float(
-        np.max(np.abs(moves["fast"] - moves["cvxpy"])))}
+        np.max(np.abs(moves["daqp"] - moves["cvxpy"])))}
     return out
 
 
@@ -144,7 +144,7 @@ def run_timing(trajectories: Mapping[str, Trajectory], engine: str,
     [`time_mpc_backends()`][auvlab.studies.reproduce.time_mpc_backends]; cvxpy is not timed."""
     times = np.concatenate([trajectories[c]["qp_time"] for c in ("still_mpc", "wave_mpc")]) * 1e3
     nan = math.nan
-    return {"fast": {"median_ms": float(np.median(times)),
+    return {"daqp": {"median_ms": float(np.median(times)),
                      "p95_ms": float(np.percentile(times, 95)), "steps": int(times.size),
                      "failures": int(sum(trajectories[c].meta.get("qp_failures", 0)
                                          for c in ("still_mpc", "wave_mpc"))),
@@ -304,7 +304,7 @@ def judge_claims(m: Mapping[str, Mapping[str, float]], red: Mapping[str, Mapping
                 f"{paper_red[rudder]:.0f} % lower",
                 f"{_lower_text(vals['wave_los1'])} than LOS-1, "
                 f"{_lower_text(vals['wave_los2'])} than LOS-2", verdict))
-    fast, cvx = timing["fast"]["median_ms"], timing["cvxpy"]["median_ms"]
+    fast, cvx = timing["daqp"]["median_ms"], timing["cvxpy"]["median_ms"]
     timed = [x for x in (fast, cvx) if math.isfinite(x)]
     cvx_text = f"cvxpy {cvx:.2f} ms" if math.isfinite(cvx) else "cvxpy not timed"
     claims.append(Claim(
@@ -462,7 +462,7 @@ def markdown_report(r: Reproduction) -> str:
                      + " | ".join(_fmt_percent(r.reductions[c][key]) for c in
                                   ("wave_los1", "wave_los2", "still_los1", "still_los2"))
                      + " |")
-    f, c = r.mpc_timing["fast"], r.mpc_timing["cvxpy"]
+    f, c = r.mpc_timing["daqp"], r.mpc_timing["cvxpy"]
     lines += ["", "## MPC step time (build + solve, on the states met in the runs)", ""]
     if math.isfinite(c["median_ms"]):
         lines += ["| back end | median (ms) | p95 (ms) | paper |", "|---|---|---|---|",

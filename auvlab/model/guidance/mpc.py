@@ -26,7 +26,7 @@ Two paths build and solve it:
   [`qp_matrices()`][auvlab.model.guidance.mpc.qp_matrices],
   [`move_bounds()`][auvlab.model.guidance.mpc.move_bounds], collected by
   [`build_qp()`][auvlab.model.guidance.mpc.build_qp]), solved by cvxpy (``backend="cvxpy"``);
-* the fast path (``backend="fast"``, [`decoupled_qp()`][auvlab.model.guidance.mpc.decoupled_qp]):
+* the fast path (``backend="daqp"``, [`decoupled_qp()`][auvlab.model.guidance.mpc.decoupled_qp]):
   A_k,
 B_k, Q and R are such that
   the vertical pair (z_e, theta_e; input theta_ed) and the lateral pair (y_e, psi_e; input
@@ -456,7 +456,7 @@ class MPCGuidance:
             constructed with ``keep_history=True``; empty otherwise (the simulator records
             the same numbers in its Trajectory, and long sweeps need not grow a list).
         last_solution: the full U of the last successful step (None before one).
-        last_qp: the QPResult(s) of the last step (one per channel for "fast").
+        last_qp: the QPResult(s) of the last step (one per channel for "daqp").
     """
 
     def __init__(self, settings: MPCSettings, u_rd: float, T: float, *,
@@ -521,7 +521,7 @@ class MPCGuidance:
         is the safe wrapper."""
         if not all(math.isfinite(v) for v in (y_e, z_e, theta_e, psi_e)):
             raise SolverError(f"non-finite MPC state {(y_e, z_e, theta_e, psi_e)}")
-        if self.backend == "fast":
+        if self.backend == "daqp":
             return self._solve_fast(y_e, z_e, theta_e, psi_e)
         return self._solve_cvxpy(y_e, z_e, theta_e, psi_e)
 
