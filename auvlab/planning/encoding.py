@@ -77,7 +77,8 @@ class Encoding:
     def average_points(self) -> FloatArray:
         """The N_s - 1 equally spaced points of (12) with r4 = 0, shape (N_s - 1, 3)."""
         s = np.arange(1, self.n_segments) / self.n_segments
-        p0, p1 = np.asarray(self.start), np.asarray(self.end)
+        p0 = np.asarray(self.start, dtype=np.float64)
+        p1 = np.asarray(self.end, dtype=np.float64)
         return p0 + s[:, None] * (p1 - p0)
 
     def decode(self, x: ArrayLike) -> FloatArray:

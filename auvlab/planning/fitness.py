@@ -57,7 +57,8 @@ class PathScores:
 
     @property
     def feasible(self) -> NDArray[np.bool_]:
-        return (self.n1 == 0) & (self.n2 == 0)
+        ok: NDArray[np.bool_] = (self.n1 == 0) & (self.n2 == 0)
+        return ok
 
 
 def sample_paths(waypoints: ArrayLike, d_omega: float, *, planar: bool = False,
@@ -138,9 +139,9 @@ def swarm_fitness(waypoints: ArrayLike, seabed: Seabed, d_omega: float = 0.02,
     else:
         kappa = curvature(d1, d2)
     dx, dy, dz = (np.diff(c, axis=-1) for c in (px, py, pz))
-    length = np.sum(np.sqrt(dx * dx + dy * dy + dz * dz), axis=-1)
+    length: FloatArray = np.sum(np.sqrt(dx * dx + dy * dy + dz * dz), axis=-1)
     water = seabed.depth(px, py) - pz
     inside = (water < clearance) | (pz < 0.0)
-    n1 = np.count_nonzero(inside, axis=-1)
-    n2 = np.count_nonzero(kappa > c_max, axis=-1)
+    n1: IntArray = np.count_nonzero(inside, axis=-1)
+    n2: IntArray = np.count_nonzero(kappa > c_max, axis=-1)
     return length * (1.0 + n1 + n2)

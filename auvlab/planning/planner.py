@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TypedDict
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,19 @@ from auvlab.settings.planner import PlannerSettings
 
 FloatArray = NDArray[np.float64]
 Progress = Callable[[int, float], None]
+
+
+class _SwarmOptions(TypedDict):
+    """The keyword arguments run_pso and run_ipso share (eqs. 9-11)."""
+
+    n_particles: int
+    generations: int
+    b1: float
+    b2: float
+    w_max: float
+    w_min: float
+    v_max: float
+    progress: Progress | None
 
 
 @dataclass(frozen=True)
@@ -120,9 +134,9 @@ def plan_path(settings: PlannerSettings, seed: int,
         return enc.initial_positions(n, r, settings.init, settings.init_spread,
                                      settings.init_depth_spread)
 
-    common = dict(n_particles=settings.n_particles, generations=settings.generations,
-                  b1=settings.b1, b2=settings.b2, w_max=settings.w_max,
-                  w_min=settings.w_min, v_max=settings.v_max, progress=progress)
+    common = _SwarmOptions(n_particles=settings.n_particles, generations=settings.generations,
+                            b1=settings.b1, b2=settings.b2, w_max=settings.w_max,
+                            w_min=settings.w_min, v_max=settings.v_max, progress=progress)
     if settings.method == "ipso":
         out = run_ipso(objective, initialiser, rng, stall_limit=settings.stall_limit, **common)
     else:

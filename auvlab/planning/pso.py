@@ -82,11 +82,12 @@ def roulette_probabilities(fitness: ArrayLike) -> FloatArray:
     fitness gets a higher probability, but only mildly: for similar fitness values every
     P_i is close to 1/n.
     """
-    f = np.asarray(fitness, dtype=float)
-    n = f.shape[-1]
+    f = np.asarray(fitness, dtype=np.float64)
+    n: int = f.shape[-1]
     if n < 2:
         raise ValueError("eq. (10) needs at least 2 particles")
-    return (1.0 - f / np.sum(f, axis=-1, keepdims=True)) / (n - 1)
+    total: FloatArray = np.sum(f, axis=-1, keepdims=True)
+    return (1.0 - f / total) / (n - 1)
 
 
 def roulette_pick(probabilities: ArrayLike, u: ArrayLike) -> NDArray[np.intp]:

@@ -78,13 +78,15 @@ class Seabed:
     @functools.cached_property
     def _expansion(self) -> tuple[float, float, FloatArray, FloatArray]:
         """Centre (xc, yc) and the 5 x n_hills matrix C of the expanded exponent (below)."""
-        xo, yo = np.asarray(self.xi_o), np.asarray(self.eta_o)
-        kx, ky = np.asarray(self.k_xi), np.asarray(self.k_eta)
+        xo = np.asarray(self.xi_o, dtype=np.float64)
+        yo = np.asarray(self.eta_o, dtype=np.float64)
+        kx = np.asarray(self.k_xi, dtype=np.float64)
+        ky = np.asarray(self.k_eta, dtype=np.float64)
         xc = float(xo.mean()) if xo.size else 0.0
         yc = float(yo.mean()) if yo.size else 0.0
         ax, ay = xo - xc, yo - yc
         C = np.stack([-kx, 2.0 * kx * ax, -ky, 2.0 * ky * ay, -kx * ax**2 - ky * ay**2])
-        return xc, yc, C, np.asarray(self.H_o)
+        return xc, yc, C, np.asarray(self.H_o, dtype=np.float64)
 
     @property
     def n_hills(self) -> int:
@@ -100,8 +102,8 @@ class Seabed:
         are clipped (exp would be subnormal, a slow path; the terms dropped are < 1e-300 m).
         """
         xc, yc, C, H = self._expansion
-        u, v = np.broadcast_arrays(np.asarray(xi, dtype=float) - xc,
-                                   np.asarray(eta, dtype=float) - yc)
+        u, v = np.broadcast_arrays(np.asarray(xi, dtype=np.float64) - xc,
+                                   np.asarray(eta, dtype=np.float64) - yc)
         feats = np.stack([u * u, u, v * v, v, np.ones_like(u)], axis=-1)
         expo = feats @ C
         np.maximum(expo, -700.0, out=expo)
@@ -109,5 +111,5 @@ class Seabed:
 
     def clearance(self, points: ArrayLike) -> FloatArray:
         """zeta_e - zeta of points (..., 3): metres of water below each point (< 0 inside)."""
-        p = np.asarray(points, dtype=float)
+        p = np.asarray(points, dtype=np.float64)
         return self.depth(p[..., 0], p[..., 1]) - p[..., 2]
