@@ -30,13 +30,10 @@ from __future__ import annotations
 import math
 
 from auvlab.errors import MIN_WAYPOINT_GAP
-from auvlab.fmu.closed_loop import (
-    MIN_FIN_MOMENT,
-    MIN_WATER_DEPTH,
-    closed_loop_variables,
-)
+from auvlab.fmu.closed_loop import closed_loop_variables
 from auvlab.fmu.spec import ModelSpec, Variable
 from auvlab.results.trajectory import SIGNAL_INFO
+from auvlab.settings.limits import MIN_FIN_MOMENT, MIN_WATER_DEPTH
 from auvlab.settings.scenario import Scenario
 
 PLANT_IDENTIFIER = "auvlab_plant"

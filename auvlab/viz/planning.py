@@ -11,13 +11,18 @@ from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 from auvlab.planning.fitness import sample_paths
 from auvlab.planning.planner import PlanResult
 from auvlab.settings.planner import PlannerSettings
 
+FloatArray = NDArray[np.float64]
 
-def _grid(settings: PlannerSettings, results: Sequence[PlanResult], n: int = 121):
+
+def _grid(settings: PlannerSettings, results: Sequence[PlanResult],
+          n: int = 121) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Mesh (xi, eta) covering the paths and the paper's 100 m x 100 m box, and zeta_e (58)."""
     pts = np.concatenate([r.waypoints for r in results] + [
         np.array([settings.start, settings.end])])
     lo, hi = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
