@@ -20,14 +20,30 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Sequence
+from typing import TextIO
 
 from auvlab import __version__
-from auvlab.cli.common import EXIT_INTERRUPTED, EXIT_USAGE, CLIError, verbosity_parent
+from auvlab.cli.common import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    CLIError,
+    merge_verbosity,
+    verbosity_parent,
+)
 from auvlab.errors import ParameterError
 
 SUBCOMMANDS = ("reproduce", "follow", "plan", "fmu", "sweep")
+
+#: Third-party loggers held at WARNING unless ``-v`` (INFO) or ``-vv`` (DEBUG).
+THIRD_PARTY_LOGGERS = ("distributed", "dask", "tornado", "bokeh", "matplotlib", "PIL",
+                       "cvxpy", "asyncio", "fsspec")
+
+_DASK_LOG_ENV = "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"
+_dask_level_set: str | None = None
 
 log = logging.getLogger("auvlab.cli")
 
@@ -36,7 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
     parent = verbosity_parent()
     parser = argparse.ArgumentParser(
         prog="auvlab", parents=[verbosity_parent(top_level=True)],
-        description="Plan a path for an underactuated AUV and follow it (IPSO-SP, LTV-MPC, ADSMC).",
+        description="Plan a path for an underactuated AUV and follow it (IPSO-SP, LTV-MPC, "
+                    "ADSMC). Results go to stdout, diagnostics to stderr; exit codes: 0 ok, "
+                    "1 failed, 2 bad input, 3 diverged, 130 interrupted (docs/cli.md).",
     )
     parser.add_argument("--version", action="version", version=f"auvlab {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -45,30 +63,81 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
+    """Writes to whatever ``sys.stderr`` is at the time of each record (so a redirected
+    or captured stderr gets the lines), marked so a second configure replaces it."""
+
+    auvlab_cli = True
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+
+    @property
+    def stream(self) -> TextIO:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value: object) -> None:
+        pass
+
+
+class _Formatter(logging.Formatter):
+    """``message`` for info, ``warning: message`` for warnings and errors; with ``-v``
+    every line names its level and logger."""
+
+    def __init__(self, detailed: bool) -> None:
+        super().__init__("%(levelname)s %(name)s: %(message)s" if detailed else "%(message)s")
+        self.detailed = detailed
+
+    def format(self, record: logging.LogRecord) -> str:
+        text = super().format(record)
+        if not self.detailed and record.levelno >= logging.WARNING:
+            text = f"{record.levelname.lower()}: {text}"
+        return text
+
+
 def configure_logging(verbosity: int) -> None:
-    """Diagnostics to stderr: -1 = warnings only (``-q``), 0 = info, 1 = debug (``-v``)."""
-    level = {-1: logging.WARNING, 0: logging.INFO}.get(verbosity, logging.DEBUG)
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter(
-        "%(levelname)s %(name)s: %(message)s" if verbosity > 0 else "%(message)s"))
-    root = logging.getLogger("auvlab")
-    root.handlers[:] = [handler]
-    root.setLevel(level)
-    root.propagate = False
-    # Third-party chatter (distributed, matplotlib, cvxpy) only when asked for.
-    logging.getLogger().setLevel(logging.DEBUG if verbosity > 0 else logging.WARNING)
+    """Diagnostics to stderr: -1 = warnings only (``-q``), 0 = info, 1 = debug (``-v``),
+    2 = debug for third-party libraries too (``-vv``)."""
+    level = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 \
+        else logging.DEBUG
+    third = logging.WARNING if verbosity < 1 else logging.INFO if verbosity == 1 \
+        else logging.DEBUG
+    root = logging.getLogger()
+    root.handlers[:] = [h for h in root.handlers if not getattr(h, "auvlab_cli", False)]
+    handler = _StderrHandler()
+    handler.setFormatter(_Formatter(detailed=verbosity > 0))
+    root.addHandler(handler)
+    root.setLevel(third)
+    ours = logging.getLogger("auvlab")
+    ours.handlers[:] = [h for h in ours.handlers if not getattr(h, "auvlab_cli", False)]
+    ours.setLevel(level)
+    ours.propagate = True
+    for name in THIRD_PARTY_LOGGERS:
+        logging.getLogger(name).setLevel(third)
+    # distributed installs its own handler and levels when first imported, from its config
+    # (read from the environment at import): give it the same level, unless the user set it.
+    global _dask_level_set
+    if os.environ.get(_DASK_LOG_ENV) in (None, _dask_level_set):
+        _dask_level_set = logging.getLevelName(third).lower()
+        os.environ[_DASK_LOG_ENV] = _dask_level_set
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    configure_logging(int(getattr(args, "verbosity", 0) or 0))
+    try:
+        args = merge_verbosity(parser.parse_args(argv))
+    except SystemExit as exc:  # argparse: usage errors (2, message on stderr), --help (0)
+        return EXIT_OK if exc.code is None else exc.code if isinstance(exc.code, int) \
+            else EXIT_USAGE
+    configure_logging(args.verbosity)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
         return int(args.func(args) or 0)
     except (ParameterError, CLIError) as exc:
+        log.debug("refused", exc_info=True)
         print(f"auvlab: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -1,12 +1,15 @@
-"""What every subcommand shares: verbosity, exit codes, output folders, ``--engine`` and
-``--no-figures``."""
+"""What every subcommand shares: verbosity, exit codes, output folders, input files,
+errors that name the option, ``--engine`` and ``--no-figures``."""
 
 from __future__ import annotations
 
 import argparse
 import logging
 import os
+import stat
 import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 from auvlab.errors import ParameterError
@@ -24,6 +27,15 @@ EXIT_USAGE = 2
 EXIT_DIVERGED = 3
 #: Interrupted by the user (Ctrl-C); finished work is kept.
 EXIT_INTERRUPTED = 130
+
+#: Largest settings file read (bytes). A file of overrides is a few kB; the bound keeps a
+#: wrong path (a log, a device) from being read whole into memory.
+MAX_CONFIG_BYTES = 4 * 1024 * 1024
+
+# Where ``-v`` / ``-q`` given after the subcommand are counted (argparse parses the
+# subcommand's options into a namespace of its own and would overwrite the top level's
+# count; ``verbosity()`` adds the two).
+_SUB_DEST = "verbosity_after_command"
 
 
 class CLIError(Exception):
@@ -44,31 +56,51 @@ def _count(delta: int) -> type[argparse.Action]:
 def verbosity_parent(top_level: bool = False) -> argparse.ArgumentParser:
     """``-v`` / ``-q``, accepted before and after the subcommand (they add up)."""
     p = argparse.ArgumentParser(add_help=False)
+    dest = "verbosity" if top_level else _SUB_DEST
     default = 0 if top_level else argparse.SUPPRESS
-    p.add_argument("-v", "--verbose", dest="verbosity", action=_count(+1), default=default,
-                   help="log debug messages on stderr")
-    p.add_argument("-q", "--quiet", dest="verbosity", action=_count(-1), default=default,
+    p.add_argument("-v", "--verbose", dest=dest, action=_count(+1), default=default,
+                   help="log debug messages on stderr (-vv: third-party debug too)")
+    p.add_argument("-q", "--quiet", dest=dest, action=_count(-1), default=default,
                    help="log only warnings and errors (no progress lines)")
     return p
 
 
+def verbosity(args: argparse.Namespace) -> int:
+    """-1 or less = quiet, 0 = normal, 1 = debug, 2 = debug for third-party libraries too."""
+    return int(getattr(args, "verbosity", 0) or 0) + int(getattr(args, _SUB_DEST, 0) or 0)
+
+
+def merge_verbosity(args: argparse.Namespace) -> argparse.Namespace:
+    """Store the total count of ``-v`` / ``-q`` (both sides of the subcommand) in
+    ``args.verbosity``."""
+    total = verbosity(args)
+    args.verbosity = total
+    setattr(args, _SUB_DEST, 0)
+    return args
+
+
 def is_quiet(args: argparse.Namespace) -> bool:
-    return int(getattr(args, "verbosity", 0) or 0) < 0
+    return verbosity(args) < 0
 
 
-def prepare_output_dir(path: str | Path, option: str = "--out") -> Path:
+def prepare_output_dir(path: str | Path, option: str = "--out", *,
+                       files: Sequence[str] = ()) -> Path:
     """Check, before any work, that ``path`` is (or can become) a writable folder.
 
-    Creates the folder if needed and proves it writable with a temporary file.
+    Creates the folder if needed and proves it writable with a temporary file. ``files``
+    are the names the command will write there: none may be an existing folder.
 
     Raises:
-        CLIError: naming ``option``, when the path is a file, a device or not writable.
+        CLIError: naming ``option``, when the path is empty, a file, a device or not
+            writable, or one of ``files`` is in the way.
     """
+    if str(path) == "":
+        raise CLIError(f"{option} is empty; give a folder to write the results into")
     out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise CLIError(f"{option} {str(out)!r} is not a folder (it is a file or a device); "
-                       "give a folder to write the results into")
     try:
+        if out.exists() and not out.is_dir():
+            raise CLIError(f"{option} {str(out)!r} is not a folder (it is a file or a "
+                           "device); give a folder to write the results into")
         out.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".auvlab-write-test-", dir=out)
         os.close(fd)
@@ -76,7 +108,99 @@ def prepare_output_dir(path: str | Path, option: str = "--out") -> Path:
     except OSError as exc:
         raise CLIError(f"{option} {str(out)!r} cannot be written: {exc.strerror or exc}") \
             from None
+    except ValueError as exc:  # e.g. an embedded NUL byte
+        raise CLIError(f"{option} {str(out)!r} is not a usable path ({exc})") from None
+    for name in files:
+        if (out / name).is_dir():
+            raise CLIError(f"{option} {str(out)!r}: {name!r} there is a folder; the "
+                           "command writes a file of that name")
     return out
+
+
+def check_input_file(path: str | Path, option: str = "--config",
+                     max_bytes: int = MAX_CONFIG_BYTES) -> Path:
+    """``path`` names a readable regular file of at most ``max_bytes``.
+
+    Raises:
+        CLIError: naming ``option``, for a missing file, a folder, a device or a pipe, a
+            file too large or one that cannot be opened.
+    """
+    if str(path) == "":
+        raise CLIError(f"{option} is empty; give the path of a TOML file")
+    p = Path(path)
+    try:
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+            raise CLIError(f"{option} {str(p)!r} is {kind}; give the path of a TOML file")
+        if st.st_size > max_bytes:
+            raise CLIError(f"{option} {str(p)!r} is {st.st_size} bytes; a settings file "
+                           f"is at most {max_bytes} bytes")
+        with open(p, "rb"):
+            pass
+    except OSError as exc:
+        raise CLIError(f"{option} {str(p)!r} cannot be read: {exc.strerror or exc}") \
+            from None
+    except ValueError as exc:
+        raise CLIError(f"{option} {str(p)!r} is not a usable path ({exc})") from None
+    return p
+
+
+@contextmanager
+def reading_settings(path: str | Path, option: str = "--config") -> Iterator[None]:
+    """Turn whatever reading and validating the settings file ``path`` raises into a
+    CLIError naming ``option`` (and the field, when the reader names one).
+
+    Only wraps the reading of settings: no run has started, so any exception there
+    (including a TypeError or RecursionError from a file of an unexpected shape) is an
+    input the user can fix; ``-v`` logs its traceback.
+    """
+    where = f"{option} {str(path)!r}"
+    try:
+        yield
+    except CLIError:
+        raise
+    except ParameterError as exc:
+        if exc.field == option:  # the reader already names the option
+            raise
+        raise CLIError(f"{where}: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise CLIError(f"{where} is not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at "
+                       f"offset {exc.start}); save it as UTF-8") from None
+    except OSError as exc:
+        raise CLIError(f"{where} cannot be read: {exc.strerror or exc}") from None
+    except RecursionError:
+        raise CLIError(f"{where} is nested too deeply to be a settings file") from None
+    except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
+        log.debug("reading %s", where, exc_info=True)
+        raise CLIError(f"{where} has a value of the wrong shape ({type(exc).__name__}: "
+                       f"{exc})") from None
+
+
+@contextmanager
+def naming_options(options: Mapping[str, str], values: Mapping[str, object]
+                   ) -> Iterator[None]:
+    """Turn a ParameterError about a settings field set by an option into a CLIError
+    naming the option. ``options`` maps field names (``"waves.height"``) to options
+    (``"--wave-height"``); ``values`` maps options to what the user gave."""
+    try:
+        yield
+    except ParameterError as exc:
+        option = _option_for(exc.field, options)
+        if option is None:
+            raise
+        value = values.get(option, exc.value)
+        raise CLIError(f"{option} = {value!r} is not allowed ({exc.field}); expected "
+                       f"{exc.allowed}") from None
+
+
+def _option_for(field: str, options: Mapping[str, str]) -> str | None:
+    if field in options:
+        return options[field]
+    for name, option in options.items():  # "los.lookahead" for "guidance.los.lookahead"
+        if name.endswith("." + field) or field.endswith("." + name):
+            return option
+    return None
 
 
 def add_engine_option(p: argparse.ArgumentParser) -> None:
@@ -106,4 +230,5 @@ def choose_engine(args: argparse.Namespace) -> str:
                              "use --engine python") from None
     if note:
         log.warning("%s", note)
+    log.debug("engine: %s", engine)
     return engine

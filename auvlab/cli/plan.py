@@ -8,17 +8,26 @@ Writes ``plan.json`` (best path's waypoints, its fitness, L, N1, N2, max curvatu
 fitness history and dense re-check, the settings, every run's numbers and the statistics)
 and ``plan.png`` (Fig. 2-style). ``--compare`` writes ``compare.md`` and ``compare.json``.
 The TOML file holds PlannerSettings fields at top level (a ``[seabed]`` table for hills);
-unknown keys are errors naming the key.
+unknown keys are errors naming the key. Each run's line, the statistics (or the
+comparison table) and the files written go to stdout; progress to stderr.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import logging
 import time
 from pathlib import Path
 from typing import Any
 
+from auvlab.cli.common import (
+    EXIT_OK,
+    add_figures_option,
+    check_input_file,
+    prepare_output_dir,
+    reading_settings,
+)
 from auvlab.errors import check_int
 from auvlab.planning.encoding import INITIALISATIONS
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
@@ -32,11 +41,16 @@ from auvlab.settings.planner import (
 from auvlab.settings.scenario import read_toml
 from auvlab.studies.planner_comparison import PAPER_MEAN_FITNESS, compare, markdown_table
 
+log = logging.getLogger("auvlab.cli.plan")
+
+#: Most runs one command starts (``--runs``; with ``--compare`` each is run six times).
+MAX_RUNS = 1000
+
 
 def add_parser(subparsers: Any,
                parents: list[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register ``auvlab plan`` on the dispatcher's subparsers."""
-    p = subparsers.add_parser("plan", parents=parents,
+    p: argparse.ArgumentParser = subparsers.add_parser("plan", parents=parents,
                               help="plan a path with IPSO-SP or PSO (Sec. 2, 5.1)",
                               description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -46,15 +60,15 @@ def add_parser(subparsers: Any,
                    help="swarm initialisation (default: lateral, or the config's)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--runs", type=int, default=None,
-                   help="number of runs, seeds seed..seed+runs-1 (default 3; 20 with --compare)")
+                   help="number of runs, seeds seed..seed+runs-1 (default 3; 20 with --compare; "
+                        f"at most {MAX_RUNS})")
     p.add_argument("--out", type=Path, default=Path("results/plan"),
                    help="output folder (default results/plan)")
     p.add_argument("--config", type=Path, default=None,
                    help="TOML file of PlannerSettings overrides")
     p.add_argument("--compare", action="store_true",
                    help="statistics report: PSO and IPSO for every initialisation")
-    p.add_argument("--no-figures", action="store_true",
-                   help="do not draw or save plan.png (plan.json only)")
+    add_figures_option(p)
     p.set_defaults(func=run)
     return p
 
@@ -62,14 +76,12 @@ def add_parser(subparsers: Any,
 def load_settings(config: Path | None, method: str | None = None,
                   init: str | None = None) -> PlannerSettings:
     """PlannerSettings from a TOML file of overrides, then the command-line choices."""
-    data: dict[str, Any] = {}
-    if config is not None:
-        data = read_toml(config, "--config")
-    if method is not None:
-        data["method"] = method
-    if init is not None:
-        data["init"] = init
-    return settings_from_mapping(data)
+    overrides = {k: v for k, v in (("method", method), ("init", init)) if v is not None}
+    if config is None:
+        return settings_from_mapping(overrides)
+    path = check_input_file(config, "--config")
+    with reading_settings(path, "--config"):
+        return settings_from_mapping(read_toml(path, "--config") | overrides)
 
 
 def _run_record(r: PlanResult) -> dict[str, Any]:
@@ -99,29 +111,33 @@ def plan_record(batch: PlanBatch, settings: PlannerSettings) -> dict[str, Any]:
     }
 
 
-def _line(r: PlanResult, i: int, n: int, dt: float, prefix: str = "") -> str:
+def _line(r: PlanResult, i: int, n: int, prefix: str = "") -> str:
     dense = "ok" if r.dense.feasible else f"N1={r.dense.n1} N2={r.dense.n2}"
     return (f"{prefix}run {i + 1}/{n} seed {r.seed}: F = {r.fitness:.2f}  L = {r.length:.2f} m"
             f"  N1 = {r.n1}  N2 = {r.n2}  max curvature = {r.max_curvature:.4f} 1/m"
-            f"  dense re-check {dense} (clearance {r.dense.min_clearance:+.3f} m)  [{dt:.2f} s]")
+            f"  dense re-check {dense} (clearance {r.dense.min_clearance:+.3f} m)")
 
 
 def run(args: argparse.Namespace) -> int:
+    """Plan, print one result line per run and the statistics, write the files."""
     settings = load_settings(args.config, args.method, args.init)
     runs = args.runs if args.runs is not None else (20 if args.compare else 3)
-    check_int("--runs", runs, 1)
+    check_int("--runs", runs, 1, MAX_RUNS)
     check_int("--seed", args.seed, 0)
     seeds = list(range(args.seed, args.seed + runs))
-    out: Path = args.out
+    files = ("compare.md", "compare.json") if args.compare else ("plan.json", "plan.png")
+    out = prepare_output_dir(args.out, "--out", files=files)
     if args.compare:
         return _run_compare(settings, seeds, out)
-    print(f"auvlab plan: {settings.method.upper()}, init {settings.init}, {runs} run(s), "
-          f"N_PSO = {settings.n_particles}, G_g = {settings.generations}", flush=True)
+    log.info("auvlab plan: %s, init %s, %d run(s), N_PSO = %d, G_g = %d",
+             settings.method.upper(), settings.init, runs, settings.n_particles,
+             settings.generations)
     clock = [time.perf_counter()]
 
     def progress(i: int, r: PlanResult) -> None:
         now = time.perf_counter()
-        print(_line(r, i, runs, now - clock[0]), flush=True)
+        print(_line(r, i, runs), flush=True)  # each run's numbers are results
+        log.debug("run %d took %.2f s", i + 1, now - clock[0])
         clock[0] = now
 
     batch = plan_many(settings, seeds, progress=progress)
@@ -131,27 +147,27 @@ def run(args: argparse.Namespace) -> int:
           f"{100 * s.feasible_share:.0f} % at d_omega, {100 * s.dense_feasible_share:.0f} % "
           f"dense")
     json_path = write_json(out / "plan.json", plan_record(batch, settings))
-    if getattr(args, "no_figures", False):
+    if args.no_figures:
         print(f"wrote {json_path}")
-        return 0
+        return EXIT_OK
     from auvlab.viz.planning import plot_plans
 
     fig = plot_plans(batch.results, settings, highlight=batch.best)
     png_path = save_figure(fig, out / "plan.png", dpi=110)
     print(f"wrote {json_path} and {png_path}")
-    return 0
+    return EXIT_OK
 
 
 def _run_compare(settings: PlannerSettings, seeds: list[int], out: Path) -> int:
     n = len(seeds)
-    print(f"auvlab plan --compare: PSO and IPSO x {', '.join(INITIALISATIONS)}; {n} seeds "
-          f"({seeds[0]}..{seeds[-1]})", flush=True)
+    log.info("auvlab plan --compare: PSO and IPSO x %s; %d seeds (%d..%d)",
+             ", ".join(INITIALISATIONS), n, seeds[0], seeds[-1])
     clock = [time.perf_counter()]
 
     def progress(method: str, init: str, i: int, r: PlanResult) -> None:
         now = time.perf_counter()
-        print(_line(r, i, n, now - clock[0], prefix=f"{method.upper():4s} {init:7s} "),
-              flush=True)
+        log.info("%s  [%.2f s]", _line(r, i, n, prefix=f"{method.upper():4s} {init:7s} "),
+                 now - clock[0])
         clock[0] = now
 
     rows = compare(settings, seeds, progress=progress)
@@ -170,4 +186,4 @@ def _run_compare(settings: PlannerSettings, seeds: list[int], out: Path) -> int:
                   "statistics": dataclasses.asdict(r.batch.statistics),
                   "fitness": [x.fitness for x in r.batch.results]} for r in rows]})
     print(f"wrote {md} and {js}")
-    return 0
+    return EXIT_OK
