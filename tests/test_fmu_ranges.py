@@ -21,7 +21,7 @@ from auvlab.errors import ParameterError  # noqa: E402
 from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec, range_of  # noqa: E402
 from auvlab.fmu.cosim import start_values  # noqa: E402
-from auvlab.fmu.slave import LoggedSlave  # noqa: E402
+from fixtures.fmu_slave import LoggedSlave  # noqa: E402
 from auvlab.settings.scenario import Scenario  # noqa: E402
 
 #: FMU parameter -> (Scenario section path, field); None: no single Python field.

@@ -49,7 +49,7 @@ def test_repeated_waypoint_is_rejected():
 @pytest.mark.parametrize("value", [0.0, -0.1, 1e6])
 def test_out_of_range_gains_are_rejected(gain, value):
     err = _raises(f"gains.{gain}", ControllerGains, **{gain: value})
-    assert "(0, 1000]" in err.allowed
+    assert "[1e-6, 1000]" in err.allowed
 
 
 def test_unknown_toml_keys_are_rejected(tmp_path):

@@ -33,7 +33,7 @@ import dataclasses
 import math
 
 from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
-from auvlab.fmu.spec import ModelSpec, Variable
+from auvlab.fmu.spec import UNITS, ModelSpec, Variable
 from auvlab.model.waves import wave_components
 from auvlab.results.trajectory import SIGNAL_INFO, SIGNALS
 from auvlab.settings.limits import (  # noqa: F401 - the FMU's table is auvlab.settings.limits
@@ -44,8 +44,8 @@ from auvlab.settings.limits import (  # noqa: F401 - the FMU's table is auvlab.s
     MAX_NP,
     MIN_FIN_MOMENT,
     MIN_WATER_DEPTH,
-    RANGES,
     TINY,
+    fmu_specs,
     range_of,
     vehicle_range,
 )
@@ -55,25 +55,34 @@ MODEL_IDENTIFIER = "auvlab_closed_loop"
 MIN_WAYPOINTS = 16
 MIN_WAVES = 64
 
-_VEHICLE_UNITS = {
-    "mass": "kg", "weight": "N", "buoyancy": "N", "length": "m", "diameter": "m",
-    "I_yy": "kg.m2", "I_zz": "kg.m2", "z_g": "m", "X_udot": "kg", "Y_vdot": "kg",
-    "Z_wdot": "kg", "prop_diameter": "m", "fin_limit": "rad", "max_rpm": "rpm",
-}
+
+def _unit(name: str) -> str | None:
+    """The schema's unit of FMU variable ``name``, if FMI can declare it."""
+    spec = fmu_specs().get(name)
+    return spec.unit if spec is not None and spec.unit in UNITS else None
 
 
-def _par(name: str, start: float | int | bool, unit: str | None = None,
-         description: str = "", type: str = "Real") -> Variable:
+def _doc(name: str) -> str:
+    spec = fmu_specs().get(name)
+    return spec.doc if spec is not None else ""
+
+
+def _par(name: str, start: float | int | bool, description: str | None = None,
+         type: str = "Real") -> Variable:
+    """A parameter; unit, range and (by default) description from the schema."""
     lo, hi = range_of(name) or (None, None)
     return Variable(name, type=type, causality="parameter", variability="fixed",
-                    start=start, unit=unit, description=description, min=lo, max=hi)
+                    start=start, unit=_unit(name) if type == "Real" else None,
+                    description=_doc(name) if description is None else description,
+                    min=lo, max=hi)
 
 
-def _arr(name: str, start: tuple[float, ...], unit: str, size: int,
-         description: str) -> Variable:
+def _arr(name: str, start: tuple[float, ...], size: int,
+         description: str | None = None) -> Variable:
     lo, hi = range_of(name) or (None, None)
     return Variable(name, causality="parameter", variability="fixed", start=start,
-                    unit=unit, size=size, description=description, min=lo, max=hi)
+                    unit=_unit(name), size=size, min=lo, max=hi,
+                    description=_doc(name) if description is None else description)
 
 
 def _capacity(field: str, needed: int, capacity: int | None, minimum: int) -> int:
@@ -97,65 +106,44 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
         raise ParameterError("guidance.mpc.Nc", mpc.Nc, f"<= {MAX_NC} for the FMU")
     if mpc.Np > MAX_NP:
         raise ParameterError("guidance.mpc.Np", mpc.Np, f"<= {MAX_NP} for the FMU")
+    integer, boolean = "Integer", "Boolean"
     out: list[Variable] = [
-        _par("run.u_rd", run.u_rd, "m/s", "desired relative surge speed u_rd"),
-        _par("run.T", run.guidance_period, "s",
+        _par("run.u_rd", run.u_rd),
+        _par("run.T", run.guidance_period,
              "guidance period T: the guidance law fires at k T (any communication step)"),
-        _par("run.substeps", run.substeps, None, "RK4 steps per guidance period",
-             "Integer"),
-        _par("run.stop_at_path_end", run.stop_at_path_end, None,
-             "end the run (fmi2Terminated) when the target reaches the path end", "Boolean"),
-        _par("guidance.law", 0 if sc.guidance.law == "mpc" else 1, None,
-             "guidance law: 0 = LTV-MPC (31)-(43), 1 = LOS", "Integer"),
-        _par("mpc.T1", mpc.T1, "s", "pitch-loop time constant (31)"),
-        _par("mpc.T2", mpc.T2, "s", "yaw-loop time constant (31)"),
-        _par("mpc.Nc", mpc.Nc, None, f"control horizon (<= {MAX_NC})", "Integer"),
-        _par("mpc.Np", mpc.Np, None, f"prediction horizon (Nc..{MAX_NP})", "Integer"),
-        _par("mpc.Q_max", mpc.Q_max, None, "Q11/Q22 outside the boundary layer (42)"),
-        _par("mpc.Q_min", mpc.Q_min, None, "Q11/Q22 inside the boundary layer (42)"),
-        _par("mpc.Q33", mpc.Q33, None, "weight of theta_e (41)"),
-        _par("mpc.Q44", mpc.Q44, None, "weight of psi_e (41)"),
-        _par("mpc.R11", mpc.R11, None, "weight of theta_ed moves (41)"),
-        _par("mpc.R22", mpc.R22, None, "weight of psi_ed moves (41)"),
-        _par("mpc.Delta_L", mpc.Delta_L, "m", "boundary layer (42)"),
-        _par("mpc.theta_ed_max", mpc.theta_ed_max, "rad", "bound on theta_ed (36)"),
-        _par("mpc.psi_ed_max", mpc.psi_ed_max, "rad", "bound on psi_ed (36)"),
-        _par("mpc.stability_constraints", mpc.stability_constraints, None,
-             "impose the stability conditions (40) on the first move", "Boolean"),
-        _par("mpc.hold_last_move", mpc.hold_last_move, None,
-             "hold the last move after the control horizon (not the paper's)", "Boolean"),
-        _par("los.lookahead", los.lookahead, "m", "LOS lookahead distance Delta"),
-        _par("los.theta_ed_max", los.theta_ed_max, "rad", "LOS bound on theta_ed"),
-        _par("los.psi_ed_max", los.psi_ed_max, "rad", "LOS bound on psi_ed"),
+        _par("run.substeps", run.substeps, type=integer),
+        _par("run.stop_at_path_end", run.stop_at_path_end,
+             "end the run (fmi2Terminated) when the target reaches the path end", boolean),
+        _par("guidance.law", 0 if sc.guidance.law == "mpc" else 1,
+             "guidance law: 0 = LTV-MPC (31)-(43), 1 = LOS", integer),
     ]
+    for name in ("T1", "T2", "Nc", "Np", "Q_max", "Q_min", "Q33", "Q44", "R11", "R22",
+                 "Delta_L", "theta_ed_max", "psi_ed_max", "stability_constraints",
+                 "hold_last_move"):
+        value = getattr(mpc, name)
+        kind = boolean if isinstance(value, bool) else integer if isinstance(value, int) \
+            else "Real"
+        out.append(_par(f"mpc.{name}", value, type=kind))
+    for name in ("lookahead", "theta_ed_max", "psi_ed_max"):
+        out.append(_par(f"los.{name}", getattr(los, name)))
     for f in dataclasses.fields(g):
-        out.append(_par(f"gains.{f.name}", getattr(g, f.name), None,
-                        f"controller gain {f.name} (Sec. 5.2)"))
+        out.append(_par(f"gains.{f.name}", getattr(g, f.name)))
     for f in dataclasses.fields(sc.vehicle):
-        out.append(_par(f"vehicle.{f.name}", getattr(sc.vehicle, f.name),
-                        _VEHICLE_UNITS.get(f.name), f"REMUS 100 coefficient {f.name}"))
+        out.append(_par(f"vehicle.{f.name}", getattr(sc.vehicle, f.name)))
     out += [
-        _par("plant.model", 0 if sc.plant.model == "coupled" else 1, None,
-             "simulated vehicle: 0 = coupled (Prestero), 1 = nominal (18)", "Integer"),
-        _par("plant.hydro_scale", sc.plant.hydro_scale, None,
-             "factor on the plant's hydrodynamic coefficients"),
+        _par("plant.model", 0 if sc.plant.model == "coupled" else 1,
+             "simulated vehicle: 0 = coupled (Prestero), 1 = nominal (18)", integer),
+        _par("plant.hydro_scale", sc.plant.hydro_scale),
     ]
     ini = sc.initial
     u0 = run.u_rd if ini.surge is None else ini.surge
-    out += [
-        _par("initial.xi", ini.xi, "m", "initial xi"),
-        _par("initial.eta", ini.eta, "m", "initial eta"),
-        _par("initial.zeta", ini.zeta, "m", "initial depth"),
-        _par("initial.theta", ini.theta, "rad", "initial pitch"),
-        _par("initial.psi", ini.psi, "rad", "initial yaw"),
-        _par("initial.surge", u0, "m/s", "initial surge (used if initial.surge_given)"),
-        _par("initial.sway", ini.sway, "m/s", "initial sway"),
-        _par("initial.heave", ini.heave, "m/s", "initial heave"),
-        _par("initial.pitch_rate", ini.pitch_rate, "rad/s", "initial pitch rate"),
-        _par("initial.yaw_rate", ini.yaw_rate, "rad/s", "initial yaw rate"),
-        _par("initial.surge_given", ini.surge is not None, None,
-             "false: u_r(0) = run.u_rd", "Boolean"),
-    ]
+    out += [_par(f"initial.{name}", getattr(ini, name))
+            for name in ("xi", "eta", "zeta", "theta", "psi")]
+    out.append(_par("initial.surge", u0, "initial surge (used if initial.surge_given)"))
+    out += [_par(f"initial.{name}", getattr(ini, name))
+            for name in ("sway", "heave", "pitch_rate", "yaw_rate")]
+    out.append(_par("initial.surge_given", ini.surge is not None,
+                    "false: u_r(0) = run.u_rd", boolean))
     comps = wave_components(sc.waves)
     nw = len(comps)
     cap_w = _capacity("waves.components", nw, wave_capacity, MIN_WAVES)
@@ -168,17 +156,12 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
         Variable("waves.n", type="Integer", causality="parameter", variability="fixed",
                  start=nw, description="number of wave components in use", min=0,
                  max=cap_w),
-        _arr("waves.amplitude", padded(comps.amplitude, 0.0), "m", cap_w,
-             "wave component amplitude a_i"),
-        _arr("waves.omega", padded(comps.omega, 1.0), "rad/s", cap_w,
-             "wave component angular frequency omega_i"),
-        _arr("waves.wavenumber", padded(comps.wavenumber, 1.0), "1/m", cap_w,
-             "wave component wavenumber k_i"),
-        _arr("waves.phase", padded(comps.phase, 0.0), "rad", cap_w,
-             "wave component phase phi_i"),
-        _par("waves.direction", comps.direction, "rad",
-             "direction the waves travel to, from the xi axis"),
-        _par("waves.water_depth", depth, "m", "water depth h (0 = deep water)"),
+        _arr("waves.amplitude", padded(comps.amplitude, 0.0), cap_w),
+        _arr("waves.omega", padded(comps.omega, 1.0), cap_w),
+        _arr("waves.wavenumber", padded(comps.wavenumber, 1.0), cap_w),
+        _arr("waves.phase", padded(comps.phase, 0.0), cap_w, "wave component phase phi_i"),
+        _par("waves.direction", comps.direction),
+        _par("waves.water_depth", depth, "water depth h (0 = deep water)"),
     ]
     pts = sc.path.waypoints
     cap_p = _capacity("path.waypoints", len(pts), path_capacity, MIN_WAYPOINTS)
@@ -189,13 +172,9 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
         Variable("path.n", type="Integer", causality="parameter", variability="fixed",
                  start=len(pts), description="number of waypoints in use", min=2,
                  max=cap_p),
-        _arr("path.xi", tuple(p[0] for p in allp), "m", cap_p,
-             "waypoint xi"),
-        _arr("path.eta", tuple(p[1] for p in allp), "m", cap_p,
-             "waypoint eta"),
-        _arr("path.zeta", tuple(p[2] for p in allp), "m", cap_p,
-             "waypoint depth"),
     ]
+    out += [_arr(f"path.{axis}", tuple(p[i] for p in allp), cap_p)
+            for i, axis in enumerate(("xi", "eta", "zeta"))]
     for name in SIGNALS:
         if name == "t":
             continue

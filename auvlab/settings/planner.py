@@ -1,7 +1,9 @@
 """Settings of the IPSO-SP planner (Sec. 2.3.3 Step 1, values of Sec. 5.1), validated.
 
-Every field is checked when the object is built, so a bad value stops before any work with
-a [`ParameterError`][auvlab.errors.ParameterError] naming the field and the accepted range.
+Every field is a setting of the schema (auvlab.settings.schema), checked when the object
+is built, so a bad value stops before any work with a
+[`ParameterError`][auvlab.errors.ParameterError] naming the field and the accepted range;
+the sampling density is bounded by the memory and time budgets of auvlab.settings.budgets.
 [`settings_from_mapping()`][auvlab.settings.planner.settings_from_mapping] reads overrides
 (e.g. a TOML table); unknown keys are errors.
 """
@@ -10,116 +12,92 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
-from auvlab.errors import (
-    ParameterError,
-    check_choice,
-    check_int,
-    check_nonnegative,
-    check_positive,
-)
+from auvlab.errors import ParameterError
 from auvlab.planning.encoding import INITIALISATIONS, PLANES
 from auvlab.planning.seabed import Seabed
+from auvlab.settings.budgets import check_planner_work
+from auvlab.settings.schema import from_mapping, section, setting, to_mapping, validate
 
 METHODS = ("pso", "ipso")
 PSO_INERTIA = ("w_max", "w_min", "linear")
 
+PAPER = "paper Sec. 5.1"
+AUVLAB = "auvlab choice"
 
-def _point(name: str, value: Any) -> tuple[float, float, float]:
-    try:
-        pt = tuple(float(c) for c in value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, "three numbers [xi, eta, zeta]") from None
-    if len(pt) != 3 or not all(math.isfinite(c) for c in pt):
-        raise ParameterError(name, value, "three finite numbers [xi, eta, zeta]")
-    return pt  # type: ignore[return-value]
+
+def _positive(default: float, doc: str, unit: str = "", source: str = PAPER) -> Any:
+    return setting(default, unit=unit, low=0.0, low_open=True, doc=doc, source=source)
 
 
 @dataclass(frozen=True)
 class PlannerSettings:
     """Everything one planning run needs; defaults are the paper's Sec. 5.1.
 
-    Attributes (paper symbols in brackets):
-        method: "ipso" (Sec. 2.2.2) or "pso" (eq. 9 only).
-        n_segments [N_s]: spline segments; N_s - 1 free waypoints.
-        n_particles [N_PSO]: swarm size, even and >= 4 (half global, half local).
-        b1, b2: learning parameters of (9).
-        w_max, w_min: inertia of the global / local particles (IPSO).
-        v_max [V_max]: velocity clamp, metres per generation.
-        generations [G_g]: iterations; stall_limit [G_L]: IPSO restart after G_L stalls.
-        d_omega [Delta omega]: fitness sampling of omega; 1 / d_omega must be whole.
-        c_max: curvature limit, 1/m (10 m turning radius -> 0.1).
-        start, end: fixed end waypoints (xi, eta, zeta), depth positive down.
-        plane: "horizontal" (paper; depth of ``start`` fixed), "vertical" or "3d".
-        init: swarm initialisation "line" | "jitter" | "lateral" (see encoding.py).
-        init_spread: half-width (m) of the lateral offset of "lateral".
-        init_depth_spread: half-width (m) of the depth offset of "lateral" when depth is
-            optimised.
-        clearance: margin (m): a sample closer than this above the seabed counts in N1
-            (0 = the paper's zeta_s > zeta_e).
-        pso_inertia: inertia of traditional PSO: "w_max", "w_min" or "linear".
-        dense_factor: the dense re-check samples at d_omega / dense_factor.
-        seabed: the hills of eq. (58).
+    Each field's meaning, unit and source is in its schema entry (docs/parameters.md).
     """
 
-    method: str = "ipso"
-    n_segments: int = 5
-    n_particles: int = 20
-    b1: float = 2.0
-    b2: float = 2.0
-    w_max: float = 0.8
-    w_min: float = 0.5
-    v_max: float = 1.0
-    generations: int = 200
-    stall_limit: int = 10
-    d_omega: float = 0.02
-    c_max: float = 0.1
-    start: tuple[float, float, float] = (0.0, -10.0, 5.0)
-    end: tuple[float, float, float] = (100.0, -100.0, 5.0)
-    plane: str = "horizontal"
-    init: str = "lateral"
-    init_spread: float = 30.0
-    init_depth_spread: float = 2.0
-    clearance: float = 0.0
-    pso_inertia: str = "w_max"
-    dense_factor: int = 20
-    seabed: Seabed = field(default_factory=Seabed)
+    method: str = setting("ipso", choices=METHODS, doc="'ipso' (Sec. 2.2.2) or 'pso' "
+                          "(eq. 9 only)", source="paper Sec. 2.2")
+    n_segments: int = setting(5, low=2, high=100, doc="spline segments N_s (N_s - 1 free "
+                              "waypoints)", source=PAPER)
+    n_particles: int = setting(20, low=4, high=100_000, doc="swarm size N_PSO, even (half "
+                               "global, half local particles)", source=PAPER)
+    b1: float = _positive(2.0, "learning parameter b1 of (9)")
+    b2: float = _positive(2.0, "learning parameter b2 of (9)")
+    w_max: float = _positive(0.8, "inertia of the global particles (IPSO)")
+    w_min: float = _positive(0.5, "inertia of the local particles (IPSO); <= w_max")
+    v_max: float = _positive(1.0, "velocity clamp V_max per generation", "m")
+    generations: int = setting(200, low=1, high=10_000_000, doc="iterations G_g",
+                               source=PAPER)
+    stall_limit: int = setting(10, low=1, high=10_000_000, doc="IPSO restart after G_L "
+                               "stalled generations", source=PAPER)
+    d_omega: float = setting(0.02, low=0.0, high=1.0, low_open=True,
+                             doc="fitness sampling interval Delta omega of (14); 1 / d_omega "
+                             "must be whole; bounded by the memory and time budgets",
+                             source=PAPER)
+    c_max: float = _positive(0.1, "curvature limit (10 m turning radius)", "1/m")
+    start: tuple[float, float, float] = setting((0.0, -10.0, 5.0), kind="point",
+                                                doc="fixed first waypoint (depth positive "
+                                                "down, >= 0)", source=PAPER)
+    end: tuple[float, float, float] = setting((100.0, -100.0, 5.0), kind="point",
+                                              doc="fixed last waypoint (depth positive "
+                                              "down, >= 0)", source=PAPER)
+    plane: str = setting("horizontal", choices=PLANES, doc="'horizontal' (the paper; depth "
+                         "of start fixed), 'vertical' or '3d'", source=PAPER)
+    init: str = setting("lateral", choices=INITIALISATIONS, doc="swarm initialisation",
+                        source=AUVLAB)
+    init_spread: float = _positive(30.0, "half-width of the lateral offset of 'lateral'",
+                                   "m", AUVLAB)
+    init_depth_spread: float = setting(2.0, unit="m", low=0.0, doc="half-width of the depth "
+                                       "offset of 'lateral' when depth is optimised",
+                                       source=AUVLAB)
+    clearance: float = setting(0.0, unit="m", low=0.0, doc="margin above the seabed that "
+                               "counts in N1 (0: the paper's zeta_s > zeta_e)", source=AUVLAB)
+    pso_inertia: str = setting("w_max", choices=PSO_INERTIA, doc="inertia of traditional "
+                               "PSO", source=AUVLAB)
+    dense_factor: int = setting(20, low=1, high=10_000, doc="the dense re-check samples at "
+                                "d_omega / dense_factor", source=AUVLAB)
+    seabed: Seabed = section(Seabed, doc="the hills of eq. (58)", source=PAPER)
 
     def __post_init__(self) -> None:
-        check_choice("method", self.method, METHODS)
-        check_int("n_segments", self.n_segments, 2, 100)
-        check_int("n_particles", self.n_particles, 4, 100_000)
+        validate(self, "")
         if self.n_particles % 2:
             raise ParameterError("n_particles", self.n_particles,
                                  "an even integer >= 4 (half global, half local particles)")
-        for name in ("b1", "b2", "w_max", "w_min", "v_max", "c_max", "init_spread"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
         if self.w_min > self.w_max:
             raise ParameterError("w_min", self.w_min, f"a number <= w_max = {self.w_max:g}")
-        check_int("generations", self.generations, 1, 10_000_000)
-        check_int("stall_limit", self.stall_limit, 1, 10_000_000)
-        d = check_positive("d_omega", self.d_omega)
-        if d > 1.0:
-            raise ParameterError("d_omega", self.d_omega, "a number in (0, 1]")
-        per = round(1.0 / d)
-        if not math.isclose(per * d, 1.0, rel_tol=1e-9):
+        per = round(1.0 / self.d_omega)
+        if not math.isclose(per * self.d_omega, 1.0, rel_tol=1e-9):
             raise ParameterError("d_omega", self.d_omega,
                                  "1 / n for a whole number n (e.g. 0.02 = 1/50)")
-        object.__setattr__(self, "d_omega", d)
-        object.__setattr__(self, "init_depth_spread",
-                           check_nonnegative("init_depth_spread", self.init_depth_spread))
-        object.__setattr__(self, "clearance", check_nonnegative("clearance", self.clearance))
-        check_int("dense_factor", self.dense_factor, 1, 10_000)
-        check_choice("plane", self.plane, PLANES)
-        check_choice("init", self.init, INITIALISATIONS)
-        check_choice("pso_inertia", self.pso_inertia, PSO_INERTIA)
-        if not isinstance(self.seabed, Seabed):
-            raise ParameterError("seabed", self.seabed, "a Seabed")
-        start, end = _point("start", self.start), _point("end", self.end)
-        object.__setattr__(self, "start", start)
-        object.__setattr__(self, "end", end)
+        samples = self.n_segments * per + 1
+        check_planner_work("d_omega", self.d_omega, particles=self.n_particles,
+                           samples=samples, dense_samples=samples * self.dense_factor,
+                           generations=self.generations)
+        start, end = self.start, self.end
         if math.dist(start, end) < 1e-6:
             raise ParameterError("end", end, "a point distinct from start")
         for name, pt in (("start", start), ("end", end)):
@@ -148,13 +126,7 @@ class PlannerSettings:
 
 def settings_to_mapping(settings: PlannerSettings) -> dict[str, Any]:
     """Plain nested dict (JSON/TOML-friendly) of every field."""
-    out: dict[str, Any] = {}
-    for f in fields(settings):
-        v = getattr(settings, f.name)
-        if isinstance(v, Seabed):
-            v = {g.name: getattr(v, g.name) for g in fields(v)}
-        out[f.name] = list(v) if isinstance(v, tuple) else v
-    return out
+    return to_mapping(settings)
 
 
 def settings_from_mapping(data: Mapping[str, Any],
@@ -164,23 +136,4 @@ def settings_from_mapping(data: Mapping[str, Any],
     A ``seabed`` table overrides fields of the seabed. Unknown keys raise ParameterError
     naming the key.
     """
-    base = base or PlannerSettings()
-    known = {f.name for f in fields(base)}
-    changes: dict[str, Any] = {}
-    for key, value in data.items():
-        if key not in known:
-            raise ParameterError(key, value, "a known key: " + ", ".join(sorted(known)))
-        if key == "seabed":
-            if not isinstance(value, Mapping):
-                raise ParameterError("seabed", value, "a table of seabed fields")
-            sb_known = {f.name for f in fields(Seabed)}
-            for k in value:
-                if k not in sb_known:
-                    raise ParameterError(f"seabed.{k}", value[k],
-                                         "a known key: " + ", ".join(sorted(sb_known)))
-            value = replace(base.seabed, **dict(value))
-        elif isinstance(getattr(base, key), float) and isinstance(value, int) \
-                and not isinstance(value, bool):
-            value = float(value)
-        changes[key] = value
-    return replace(base, **changes)
+    return from_mapping(base or PlannerSettings(), data)

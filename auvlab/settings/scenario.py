@@ -2,140 +2,51 @@
 
 The paper (Sec. 5.2) lists the controller gains and MPC settings; it does *not* list the
 REMUS 100 coefficients, the wave period and direction, nor the model uncertainty it
-simulated. Those are chosen here, with their source beside each, and every one is a
-parameter (see docs/parameters.md).
+simulated. Those are chosen here, and every one is a setting of the schema
+(auvlab.settings.schema: unit, range, description and source beside each field; see
+docs/parameters.md, generated from it).
 
-A [`Scenario`][auvlab.settings.scenario.Scenario] bundles them; it can be read from and written to
-TOML
-([`load_scenario()`][auvlab.settings.scenario.load_scenario],
-[`scenario_to_toml()`][auvlab.settings.scenario.scenario_to_toml]). Unknown keys and out-of-range
-values
-raise [`ParameterError`][auvlab.errors.ParameterError] naming the field before any work starts.
+A [`Scenario`][auvlab.settings.scenario.Scenario] bundles them; it can be read from and
+written to TOML ([`load_scenario()`][auvlab.settings.scenario.load_scenario],
+[`scenario_to_toml()`][auvlab.settings.scenario.scenario_to_toml]). Unknown keys and
+out-of-range values raise [`ParameterError`][auvlab.errors.ParameterError] naming the
+TOML path before any work starts.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
-from auvlab.errors import (
-    ParameterError,
-    check_choice,
-    check_finite,
-    check_int,
-    check_nonnegative,
-    check_positive,
-    check_range,
-    check_waypoints,
+from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
+from auvlab.settings.budgets import MAX_WAYPOINTS, check_run_work
+from auvlab.settings.limits import (
+    DEPTH_RANGE,
+    HALF_PI_OPEN,
+    MAX_HORIZONTAL,
+    MAX_NC,
+    MAX_NP,
+    MIN_WATER_DEPTH,
+    TINY,
 )
-from auvlab.settings.limits import MIN_FIN_MOMENT, MIN_WATER_DEPTH, check_in_range, enforce
+from auvlab.settings.schema import from_mapping, section, setting, validate
+from auvlab.settings.toml_io import dumps, read_toml
+from auvlab.settings.vehicle import DEG, Remus100
 
-DEG = math.pi / 180.0
+__all__ = [
+    "DEFAULT_WAYPOINTS", "DEG", "GRAVITY", "ControllerGains", "GuidanceSettings",
+    "InitialState", "LOSSettings", "MPCSettings", "PathSettings", "PlantSettings",
+    "Remus100", "RunSettings", "Scenario", "WaveComponentLimits", "WaveSettings", "Waypoint",
+    "load_scenario", "read_toml", "scenario_from_mapping", "scenario_to_toml",
+]
+
 GRAVITY = 9.81  # m/s^2
 
-
-# --------------------------------------------------------------------------------------
-# Vehicle
-# --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Remus100:
-    """REMUS 100 coefficients (Prestero, "Verification of a six-degree of freedom
-    simulation model for the REMUS autonomous underwater vehicle", MIT MSc thesis 2001,
-    Tables 4-x, as transcribed in public simulators). SI units; body axes x fwd, y stbd,
-    z down; origin at the centre of buoyancy.
-
-    Where public copies disagree the choice is noted. The thesis has no linear damping;
-    the nominal model (18) takes its linear terms from the speed-dependent lift terms at
-    the design speed (see [`NominalModel`][auvlab.model.vehicle.NominalModel]).
-    """
-
-    mass: float = 30.48  # kg, m
-    weight: float = 299.0  # N, W = m g
-    # N; the thesis has 306 N. Neutral by default: the paper's g(eta) has no heave force.
-    buoyancy: float = 299.0
-    length: float = 1.33  # m
-    diameter: float = 0.191  # m
-    I_yy: float = 3.45  # kg m^2
-    I_zz: float = 3.45  # kg m^2
-    z_g: float = 0.0196  # m, CG below CB
-    # added mass
-    X_udot: float = -0.93  # kg
-    Y_vdot: float = -35.5  # kg
-    Z_wdot: float = -35.5  # kg
-    M_qdot: float = -4.88  # kg m^2/rad
-    N_rdot: float = -4.88  # kg m^2/rad
-    Y_rdot: float = 1.93  # kg m/rad
-    Z_qdot: float = -1.93  # kg m/rad
-    M_wdot: float = -1.93  # kg m
-    N_vdot: float = 1.93  # kg m
-    # quadratic (cross-flow) drag
-    X_uu: float = -1.62  # kg/m, X_u|u|
-    Y_vv: float = -131.0  # kg/m, Y_v|v|; copies print -1310, Prestero's formula gives ~-131
-    Z_ww: float = -131.0  # kg/m, Z_w|w|
-    M_qq: float = -188.0  # kg m^2/rad^2, M_q|q|
-    N_rr: float = -94.0  # kg m^2/rad^2, N_r|r|
-    Y_rr: float = 0.632  # kg m/rad^2
-    Z_qq: float = -0.632  # kg m/rad^2
-    M_ww: float = 3.18  # kg
-    N_vv: float = -3.18  # kg
-    # added-mass cross terms (surge)
-    X_wq: float = -35.5  # kg/rad
-    X_qq: float = -1.93  # kg m/rad
-    X_vr: float = 35.5  # kg/rad
-    X_rr: float = -1.93  # kg m/rad
-    # body lift + added-mass Munk terms
-    Y_uv: float = -28.6  # kg/m
-    Y_ur: float = 5.22  # kg/rad
-    Z_uw: float = -28.6  # kg/m
-    Z_uq: float = -5.22  # kg/rad
-    M_uw: float = 24.0  # kg (Munk moment, destabilising)
-    M_uq: float = -2.0  # kg m/rad
-    N_uv: float = -24.0  # kg
-    N_ur: float = -2.0  # kg m/rad
-    # fins (signs as in the thesis; both moment coefficients are negative)
-    Y_uudr: float = 9.64  # kg/(m rad)
-    Z_uuds: float = -9.64  # kg/(m rad)
-    M_uuds: float = -6.15  # kg/rad   -> k_delta (pitch) = M_uuds u_r^2
-    N_uudr: float = -6.15  # kg/rad   -> k_delta (yaw)   = N_uudr u_r^2
-    # propeller, eq. (47)
-    prop_diameter: float = 0.1397  # m, 5.5 in
-    thrust_coefficient: float = 0.1  # K_T, assumed (not in the paper)
-    water_density: float = 1025.0  # kg/m^3
-    # actuator limits (public REMUS simulators: 15-20 deg fins, 1525 rpm)
-    fin_limit: float = 20.0 * DEG  # rad
-    max_rpm: float = 1525.0  # rpm
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            check_finite(f"vehicle.{f.name}", getattr(self, f.name))
-        for name in ("mass", "weight", "buoyancy", "length", "diameter", "I_yy", "I_zz",
-                     "prop_diameter", "thrust_coefficient", "water_density", "max_rpm"):
-            check_positive(f"vehicle.{name}", getattr(self, name))
-        check_range("vehicle.fin_limit", self.fin_limit, 0.0, math.pi / 2, low_open=True)
-        inertia = (self.mass - self.X_udot, self.I_yy - self.M_qdot, self.I_zz - self.N_rdot)
-        if min(inertia) <= 0:
-            raise ParameterError("vehicle.X_udot/M_qdot/N_rdot", (self.X_udot, self.M_qdot,
-                                 self.N_rdot), "added mass that keeps m - X_udot, "
-                                 "I_yy - M_qdot and I_zz - N_rdot positive")
-        if self.M_uuds == 0 or self.N_uudr == 0:
-            raise ParameterError("vehicle.M_uuds/N_uudr", (self.M_uuds, self.N_uudr),
-                                 "non-zero fin moment coefficients (the laws divide by them)")
-        enforce(self, "vehicle")  # the shared range table (auvlab.settings.limits)
-        for name in ("M_uuds", "N_uudr"):
-            if abs(getattr(self, name)) < MIN_FIN_MOMENT:
-                raise ParameterError(f"vehicle.{name}", getattr(self, name),
-                                     f"a fin moment coefficient with |x| >= {MIN_FIN_MOMENT}")
-
-    @property
-    def max_thrust(self) -> float:
-        """X_tau at the rpm limit, inverting eq. (47): K_T rho D^4 n^2 (n in rev/s)."""
-        n = self.max_rpm / 60.0
-        return self.thrust_coefficient * self.water_density * self.prop_diameter**4 * n * n
+PAPER = "paper Sec. 5.2"
+AUVLAB = "auvlab choice"
 
 
 @dataclass(frozen=True)
@@ -151,12 +62,20 @@ class PlantSettings:
     plant (not of the controllers): 1.1 means the real vehicle has 10 % more of each.
     """
 
-    model: str = "coupled"
-    hydro_scale: float = 1.0
+    model: str = setting("coupled", choices=("coupled", "nominal"),
+                         doc="simulated vehicle: 'coupled' (Prestero 5-DOF) or 'nominal' "
+                         "(eq. 18, d = 0)", source="auvlab choice (the paper does not say "
+                         "what it simulated)")
+    hydro_scale: float = setting(1.0, low=0.2, high=5.0, doc="factor on the plant's damping, "
+                                 "lift and fin coefficients (model uncertainty)",
+                                 source=AUVLAB)
 
     def __post_init__(self) -> None:
-        check_choice("plant.model", self.model, ("coupled", "nominal"))
-        check_range("plant.hydro_scale", self.hydro_scale, 0.2, 5.0)
+        validate(self, "plant")
+
+
+def _velocity(doc: str) -> Any:
+    return setting(0.0, unit="m/s", low=-10.0, high=10.0, doc=doc, source=AUVLAB)
 
 
 @dataclass(frozen=True)
@@ -167,33 +86,37 @@ class InitialState:
     is assumed to start at the design surge speed, so surge = None means u_r(0) = u_rd.
     """
 
-    xi: float = 0.0  # m
-    eta: float = 0.0  # m
-    zeta: float = 3.0  # m, depth (positive down)
-    theta: float = 0.0  # rad
-    psi: float = -math.pi / 2  # rad
-    surge: float | None = None  # m/s, None -> u_rd
-    sway: float = 0.0
-    heave: float = 0.0
-    pitch_rate: float = 0.0
-    yaw_rate: float = 0.0
+    xi: float = setting(0.0, unit="m", low=-MAX_HORIZONTAL, high=MAX_HORIZONTAL,
+                        doc="initial position xi", source=PAPER)
+    eta: float = setting(0.0, unit="m", low=-MAX_HORIZONTAL, high=MAX_HORIZONTAL,
+                         doc="initial position eta", source=PAPER)
+    zeta: float = setting(3.0, unit="m", low=DEPTH_RANGE[0], high=DEPTH_RANGE[1],
+                          doc="initial depth (positive down)", source=PAPER)
+    theta: float = setting(0.0, unit="rad", low=-HALF_PI_OPEN, high=HALF_PI_OPEN,
+                           doc="initial pitch", source=PAPER)
+    psi: float = setting(-math.pi / 2, unit="rad", low=-1e3, high=1e3, doc="initial yaw",
+                         source=PAPER)
+    surge: float | None = setting(None, kind="float", optional=True, unit="m/s", low=-10.0,
+                                  high=10.0, doc="initial surge u_r(0); none: run.u_rd",
+                                  source=AUVLAB)
+    sway: float = _velocity("initial sway v_r(0)")
+    heave: float = _velocity("initial heave w_r(0)")
+    pitch_rate: float = setting(0.0, unit="rad/s", low=-10.0, high=10.0,
+                                doc="initial pitch rate q(0)", source=AUVLAB)
+    yaw_rate: float = setting(0.0, unit="rad/s", low=-10.0, high=10.0,
+                              doc="initial yaw rate r(0)", source=AUVLAB)
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if v is not None:
-                check_finite(f"initial.{f.name}", v)
-        check_range("initial.theta", self.theta, -math.pi / 2, math.pi / 2, low_open=True,
-                    high_open=True)
-        enforce(self, "initial")
+        validate(self, "initial")
 
     def pose(self) -> tuple[float, float, float, float, float]:
         return (self.xi, self.eta, self.zeta, self.theta, self.psi)
 
 
-# --------------------------------------------------------------------------------------
-# Controllers
-# --------------------------------------------------------------------------------------
+def _gain(default: float, doc: str) -> Any:
+    return setting(default, low=TINY, high=1000.0, doc=doc, source=PAPER)
+
+
 @dataclass(frozen=True)
 class ControllerGains:
     """Virtual target (26)-(29) and ADSMC (44)-(55) gains; defaults are Sec. 5.2's.
@@ -201,26 +124,29 @@ class ControllerGains:
     k2 and k3 shape every adaptive switching gain eps = k2 (1 - exp(-k3 |s|)).
     """
 
-    k_xp: float = 1.1  # observer gain (26)
-    k1: float = 0.6  # along-track gain (29)
-    k2: float = 0.2  # switching-gain ceiling
-    k3: float = 30.0  # switching-gain shape
-    k4: float = 0.1  # surge adaptation (46)
-    k5: float = 0.1  # surge reaching gain (46)
-    k6: float = 0.1  # pitch kinematic gain (q_d)
-    k7: float = 0.1  # pitch adaptation (51)
-    k8: float = 0.1  # pitch reaching gain (51)
-    k9: float = 0.1  # yaw kinematic gain (r_d)
-    k10: float = 0.1  # yaw adaptation (55)
-    k11: float = 0.1  # yaw reaching gain (55)
-    c1: float = 2.0  # surge sliding surface (44)
-    c2: float = 0.3  # pitch sliding surface (49)
-    c3: float = 0.3  # yaw sliding surface (53)
+    k_xp: float = _gain(1.1, "observer gain (26)")
+    k1: float = _gain(0.6, "along-track gain (29)")
+    k2: float = _gain(0.2, "switching-gain ceiling")
+    k3: float = _gain(30.0, "switching-gain shape")
+    k4: float = _gain(0.1, "surge adaptation (46)")
+    k5: float = _gain(0.1, "surge reaching gain (46)")
+    k6: float = _gain(0.1, "pitch kinematic gain (q_d)")
+    k7: float = _gain(0.1, "pitch adaptation (51)")
+    k8: float = _gain(0.1, "pitch reaching gain (51)")
+    k9: float = _gain(0.1, "yaw kinematic gain (r_d)")
+    k10: float = _gain(0.1, "yaw adaptation (55)")
+    k11: float = _gain(0.1, "yaw reaching gain (55)")
+    c1: float = _gain(2.0, "surge sliding surface (44)")
+    c2: float = _gain(0.3, "pitch sliding surface (49)")
+    c3: float = _gain(0.3, "yaw sliding surface (53)")
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            check_range(f"gains.{f.name}", getattr(self, f.name), 0.0, 1000.0, low_open=True)
-        enforce(self, "gains")
+        validate(self, "gains")
+
+
+def _weight(default: float, doc: str, positive: bool = False) -> Any:
+    return setting(default, low=TINY if positive else 0.0, high=1e9, doc=doc,
+                   source=PAPER)
 
 
 @dataclass(frozen=True)
@@ -232,45 +158,40 @@ class MPCSettings:
     after the control horizon instead of the paper's zero moves (35).
     """
 
-    T1: float = 1.0  # s, pitch-loop time constant (31)
-    T2: float = 1.0  # s, yaw-loop time constant (31)
-    Nc: int = 3
-    Np: int = 6
-    Q_max: float = 1.0
-    Q_min: float = 0.02
-    Q33: float = 2.0
-    Q44: float = 1.0
-    R11: float = 1.0
-    R22: float = 1.0
-    Delta_L: float = 0.0  # m, boundary layer (42)
-    theta_ed_max: float = math.pi / 4  # rad, (36)
-    psi_ed_max: float = math.pi / 2  # rad, (36)
-    stability_constraints: bool = True  # (40)
-    hold_last_move: bool = False
-    backend: str = "daqp"
+    T1: float = setting(1.0, unit="s", low=1e-3, high=1e4,
+                        doc="pitch-loop time constant (31); > run.guidance_period", source=PAPER)
+    T2: float = setting(1.0, unit="s", low=1e-3, high=1e4,
+                        doc="yaw-loop time constant (31); > run.guidance_period", source=PAPER)
+    Nc: int = setting(3, low=1, high=50, fmu_range=(1, MAX_NC),
+                      doc=f"control horizon N_c; <= Np (the FMU: <= {MAX_NC})", source=PAPER)
+    Np: int = setting(6, low=1, high=MAX_NP, doc="prediction horizon N_p", source=PAPER)
+    Q_max: float = _weight(1.0, "Q11/Q22 outside the boundary layer (42)", positive=True)
+    Q_min: float = _weight(0.02, "Q11/Q22 inside the boundary layer (42); <= Q_max")
+    Q33: float = _weight(2.0, "weight of theta_e (41)")
+    Q44: float = _weight(1.0, "weight of psi_e (41)")
+    R11: float = _weight(1.0, "weight of theta_ed moves (41)", positive=True)
+    R22: float = _weight(1.0, "weight of psi_ed moves (41)", positive=True)
+    Delta_L: float = setting(0.0, unit="m", low=0.0, high=1e4, doc="boundary layer (42)",
+                             source="paper Sec. 5.2 (0.5 m in waves)")
+    theta_ed_max: float = setting(math.pi / 4, unit="rad", low=TINY, high=HALF_PI_OPEN,
+                                  doc="bound on theta_ed (36)", source=PAPER)
+    psi_ed_max: float = setting(math.pi / 2, unit="rad", low=TINY, high=math.pi,
+                                doc="bound on psi_ed (36)", source=PAPER)
+    stability_constraints: bool = setting(True, doc="impose the stability conditions (40) "
+                                          "on the first move", source="paper (40)")
+    hold_last_move: bool = setting(False, doc="hold the last move after N_c instead of the "
+                                   "paper's zero moves (35)", source="auvlab option")
+    backend: str = setting("daqp", choices=("daqp", "cvxpy"), fmu="",
+                           doc="QP back end: 'daqp' (exact box QP) or 'cvxpy' (reference)",
+                           source="auvlab option")
 
     def __post_init__(self) -> None:
-        check_positive("guidance.mpc.T1", self.T1)
-        check_positive("guidance.mpc.T2", self.T2)
-        check_int("guidance.mpc.Nc", self.Nc, 1, 50)
-        check_int("guidance.mpc.Np", self.Np, 1, 200)
+        validate(self, "guidance.mpc")
         if self.Nc > self.Np:
             raise ParameterError("guidance.mpc.Nc", self.Nc, f"an integer in [1, Np = {self.Np}]")
-        check_positive("guidance.mpc.Q_max", self.Q_max)
-        check_nonnegative("guidance.mpc.Q_min", self.Q_min)
         if self.Q_min > self.Q_max:
             raise ParameterError("guidance.mpc.Q_min", self.Q_min,
                                  f"a number in [0, Q_max = {self.Q_max}]")
-        check_nonnegative("guidance.mpc.Q33", self.Q33)
-        check_nonnegative("guidance.mpc.Q44", self.Q44)
-        check_positive("guidance.mpc.R11", self.R11)
-        check_positive("guidance.mpc.R22", self.R22)
-        check_nonnegative("guidance.mpc.Delta_L", self.Delta_L)
-        check_range("guidance.mpc.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
-                    high_open=True)
-        check_range("guidance.mpc.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
-        check_choice("guidance.mpc.backend", self.backend, ("daqp", "cvxpy"))
-        enforce(self, "mpc", "guidance.mpc")
 
 
 @dataclass(frozen=True)
@@ -278,33 +199,31 @@ class LOSSettings:
     """Line-of-sight guidance in the Serret-Frenet frame: psi_ed = -atan(y_e / Delta),
     theta_ed = atan(z_e / Delta). The paper's LOS-1 and LOS-2 use Delta = 5 m and 15 m."""
 
-    lookahead: float = 5.0  # m
-    theta_ed_max: float = math.pi / 4
-    psi_ed_max: float = math.pi / 2
+    lookahead: float = setting(5.0, unit="m", low=1e-3, high=1e4,
+                               doc="lookahead distance Delta",
+                               source="paper Sec. 5.2 (LOS-1 = 5 m, LOS-2 = 15 m)")
+    theta_ed_max: float = setting(math.pi / 4, unit="rad", low=TINY, high=HALF_PI_OPEN,
+                                  doc="command limit on theta_ed, as (36)", source=AUVLAB)
+    psi_ed_max: float = setting(math.pi / 2, unit="rad", low=TINY, high=math.pi,
+                                doc="command limit on psi_ed, as (36)", source=AUVLAB)
 
     def __post_init__(self) -> None:
-        check_range("guidance.los.lookahead", self.lookahead, 0.0, 1e4, low_open=True)
-        check_range("guidance.los.theta_ed_max", self.theta_ed_max, 0.0, math.pi / 2, low_open=True,
-                    high_open=True)
-        check_range("guidance.los.psi_ed_max", self.psi_ed_max, 0.0, math.pi, low_open=True)
-        enforce(self, "los", "guidance.los")
+        validate(self, "guidance.los")
 
 
 @dataclass(frozen=True)
 class GuidanceSettings:
     """Which guidance law produces the desired approach angles (theta_ed, psi_ed)."""
 
-    law: str = "mpc"
-    mpc: MPCSettings = field(default_factory=MPCSettings)
-    los: LOSSettings = field(default_factory=LOSSettings)
+    law: str = setting("mpc", choices=("mpc", "los"), fmu="guidance.law",
+                       doc="guidance law: 'mpc' (31)-(43) or 'los'", source="paper Sec. 5")
+    mpc: MPCSettings = section(MPCSettings, doc="LTV-MPC settings")
+    los: LOSSettings = section(LOSSettings, doc="LOS settings")
 
     def __post_init__(self) -> None:
-        check_choice("guidance.law", self.law, ("mpc", "los"))
+        validate(self, "guidance")
 
 
-# --------------------------------------------------------------------------------------
-# Environment
-# --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class WaveSettings:
     """Wave orbital velocity at the vehicle's depth, deep-water linear (Airy) theory.
@@ -317,35 +236,68 @@ class WaveSettings:
     (beam-on to the mean course of the default path) are this package's choices.
     """
 
-    kind: str = "none"
-    height: float = 1.0  # m
-    period: float = 6.0  # s
-    direction: float = 45.0 * DEG  # rad
-    phase: float = 0.0  # rad, regular wave only
-    spectrum: str = "pierson-moskowitz"
-    components: int = 40
-    peak_enhancement: float = 3.3  # JONSWAP gamma
-    seed: int = 0
-    water_depth: float = math.inf  # m; finite -> finite-depth dispersion
+    kind: str = setting("none", choices=("none", "regular", "irregular"), fmu="",
+                        doc="'none', 'regular' or 'irregular'", source="paper: a 1 m wave")
+    height: float = setting(1.0, unit="m", low=0.0, high=20.0, fmu="",
+                            doc="wave height (irregular: significant height)",
+                            source="paper Sec. 5.3")
+    period: float = setting(6.0, unit="s", low=0.5, high=60.0, fmu="",
+                            doc="wave period (irregular: peak period)", source=AUVLAB)
+    direction: float = setting(45.0 * DEG, unit="rad", low=-1e3, high=1e3,
+                               doc="direction the waves travel to, from the xi axis",
+                               source=AUVLAB)
+    phase: float = setting(0.0, unit="rad", low=-1e4, high=1e4,
+                           doc="phase of the regular wave", source=AUVLAB)
+    spectrum: str = setting("pierson-moskowitz", choices=("pierson-moskowitz", "jonswap"),
+                            fmu="", doc="spectrum of irregular waves", source=AUVLAB)
+    components: int = setting(40, low=1, high=2000, fmu="",
+                              doc="number of sinusoids of irregular waves", source=AUVLAB)
+    peak_enhancement: float = setting(3.3, low=1.0, high=10.0, fmu="",
+                                      doc="JONSWAP peak enhancement gamma",
+                                      source="JONSWAP standard value")
+    seed: int = setting(0, low=0, fmu="", doc="seed of the random phases (irregular)",
+                        source=AUVLAB)
+    water_depth: float = setting(math.inf, unit="m", low=MIN_WATER_DEPTH, high=1e5,
+                                 allow_inf=True, fmu_range=(0.0, 1e5),
+                                 doc="water depth h; inf: deep water (the FMU writes 0)",
+                                 source=AUVLAB)
 
     def __post_init__(self) -> None:
-        check_choice("waves.kind", self.kind, ("none", "regular", "irregular"))
-        check_range("waves.height", self.height, 0.0, 20.0)
-        check_range("waves.period", self.period, 0.5, 60.0)
-        check_finite("waves.direction", self.direction)
-        check_finite("waves.phase", self.phase)
-        check_choice("waves.spectrum", self.spectrum, ("pierson-moskowitz", "jonswap"))
-        check_int("waves.components", self.components, 1, 2000)
-        check_range("waves.peak_enhancement", self.peak_enhancement, 1.0, 10.0)
-        check_int("waves.seed", self.seed, 0)
-        if not (self.water_depth == math.inf or MIN_WATER_DEPTH <= self.water_depth <= 1e5):
-            raise ParameterError("waves.water_depth", self.water_depth,
-                                 f"a number in [{MIN_WATER_DEPTH}, 1e5] or inf")
+        validate(self, "waves")
+
+    @property
+    def n_components(self) -> int:
+        """Number of sinusoids evaluated per step (0 without waves)."""
+        return {"none": 0, "regular": 1}.get(self.kind, self.components)
 
 
-# --------------------------------------------------------------------------------------
-# Path and run
-# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WaveComponentLimits:
+    """Ranges of the FMU's wave-component arrays (``waves.amplitude[i]``, ...), derived
+    from the wave settings by auvlab.model.waves.wave_components(); not settings."""
+
+    amplitude: float = setting(0.5, unit="m", low=0.0, high=20.0,
+                               doc="wave component amplitude a_i", source="derived")
+    omega: float = setting(1.0, unit="rad/s", low=1e-3, high=100.0,
+                           doc="wave component angular frequency omega_i", source="derived")
+    wavenumber: float = setting(0.1, unit="1/m", low=1e-6, high=1e3,
+                                doc="wave component wavenumber k_i", source="derived")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One waypoint's coordinates (the FMU's ``path.xi[i]``, ``path.eta[i]``,
+    ``path.zeta[i]``); the path must lie in the water (zeta positive down, >= 0)."""
+
+    xi: float = setting(0.0, unit="m", low=-MAX_HORIZONTAL, high=MAX_HORIZONTAL,
+                        fmu="path.xi", doc="waypoint xi", source=AUVLAB)
+    eta: float = setting(0.0, unit="m", low=-MAX_HORIZONTAL, high=MAX_HORIZONTAL,
+                         fmu="path.eta", doc="waypoint eta", source=AUVLAB)
+    zeta: float = setting(5.0, unit="m", low=DEPTH_RANGE[0], high=DEPTH_RANGE[1],
+                          fmu="path.zeta", doc="waypoint depth (positive down)",
+                          source=AUVLAB)
+
+
 # A fixed 6-waypoint path near the paper's path 1 (Fig. 2), used until a path is planned:
 # from (0, -10, 5) to (100, -100, 5) at 5 m depth, threading between the hills of (58)
 # with >= 0.8 m clearance, length 137.1 m, peak curvature 0.027 1/m (checked in tests).
@@ -363,13 +315,21 @@ DEFAULT_WAYPOINTS: tuple[tuple[float, float, float], ...] = (
 class PathSettings:
     """Waypoints (xi, eta, zeta) joined by the natural cubic spline (1)-(8)."""
 
-    waypoints: tuple[tuple[float, float, float], ...] = DEFAULT_WAYPOINTS
+    waypoints: tuple[tuple[float, float, float], ...] = setting(
+        DEFAULT_WAYPOINTS, kind="points", item=Waypoint, fmu="",
+        doc=f"waypoints [xi, eta, zeta] (m), 2 to {MAX_WAYPOINTS}, each distinct from the "
+        "one before", source="auvlab fixed path near the paper's path 1 (Fig. 2)")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "waypoints", check_waypoints("path.waypoints", self.waypoints))
-        for i, point in enumerate(self.waypoints):
-            for axis, value in zip(("xi", "eta", "zeta"), point, strict=True):
-                check_in_range(f"path.waypoints[{i}]", value, f"path.{axis}")
+        validate(self, "path")
+        pts = self.waypoints
+        if not 2 <= len(pts) <= MAX_WAYPOINTS:
+            raise ParameterError("path.waypoints", len(pts),
+                                 f"2 to {MAX_WAYPOINTS} waypoints")
+        for i in range(1, len(pts)):
+            if math.dist(pts[i], pts[i - 1]) < MIN_WAYPOINT_GAP:
+                raise ParameterError(f"path.waypoints[{i}]", pts[i],
+                                     "a point distinct from the previous waypoint")
 
 
 @dataclass(frozen=True)
@@ -378,39 +338,53 @@ class RunSettings:
     T = 0.1 s) and held; plant, virtual target and ADSMC integrated by classical RK4 with
     ``substeps`` steps per guidance period."""
 
-    u_rd: float = 1.0  # m/s, desired relative surge speed
-    duration: float = 200.0  # s, upper bound on the run
-    guidance_period: float = 0.1  # s, T
-    substeps: int = 10
-    stop_at_path_end: bool = True
+    u_rd: float = setting(1.0, unit="m/s", low=0.01, high=2.5,
+                          doc="desired relative surge speed u_rd", source=AUVLAB)
+    duration: float = setting(200.0, unit="s", low=0.0, high=1e5, low_open=True, fmu="",
+                              doc="upper bound on the run; >= guidance_period",
+                              source=AUVLAB)
+    guidance_period: float = setting(0.1, unit="s", low=1e-3, high=10.0, fmu="run.T",
+                                     doc="guidance period T", source=PAPER)
+    substeps: int = setting(10, low=1, high=1000, doc="RK4 steps per guidance period",
+                            source=AUVLAB)
+    stop_at_path_end: bool = setting(True, doc="end the run when the virtual target "
+                                     "reaches the path end", source=AUVLAB)
 
     def __post_init__(self) -> None:
-        check_range("run.u_rd", self.u_rd, 0.0, 2.5, low_open=True)
-        check_range("run.duration", self.duration, 0.0, 1e5, low_open=True)
-        check_range("run.guidance_period", self.guidance_period, 1e-3, 10.0)
-        check_int("run.substeps", self.substeps, 1, 1000)
-        check_in_range("run.u_rd", self.u_rd, "run.u_rd")
+        validate(self, "run")
+        if self.duration < self.guidance_period:
+            raise ParameterError("run.duration", self.duration, "at least one guidance "
+                                 f"period, run.guidance_period = {self.guidance_period:g} s")
+        check_run_work("run.duration", self.duration, samples=self.samples,
+                       steps=self.samples * self.substeps)
 
     @property
     def dt(self) -> float:
         return self.guidance_period / self.substeps
+
+    @property
+    def samples(self) -> int:
+        """Guidance samples of a run that lasts the whole duration."""
+        return int(self.duration / self.guidance_period) + 1
 
 
 @dataclass(frozen=True)
 class Scenario:
     """One closed-loop experiment: vehicle, plant, gains, guidance, waves, path, run."""
 
-    name: str = "scenario"
-    vehicle: Remus100 = field(default_factory=Remus100)
-    plant: PlantSettings = field(default_factory=PlantSettings)
-    initial: InitialState = field(default_factory=InitialState)
-    gains: ControllerGains = field(default_factory=ControllerGains)
-    guidance: GuidanceSettings = field(default_factory=GuidanceSettings)
-    waves: WaveSettings = field(default_factory=WaveSettings)
-    path: PathSettings = field(default_factory=PathSettings)
-    run: RunSettings = field(default_factory=RunSettings)
+    name: str = setting("scenario", max_length=200, fmu="", doc="the scenario's name",
+                        source=AUVLAB)
+    vehicle: Remus100 = section(Remus100, doc="REMUS 100 coefficients")
+    plant: PlantSettings = section(PlantSettings, doc="the simulated vehicle")
+    initial: InitialState = section(InitialState, doc="initial state")
+    gains: ControllerGains = section(ControllerGains, doc="controller gains")
+    guidance: GuidanceSettings = section(GuidanceSettings, doc="guidance law")
+    waves: WaveSettings = section(WaveSettings, doc="waves")
+    path: PathSettings = section(PathSettings, doc="the path")
+    run: RunSettings = section(RunSettings, doc="time base")
 
     def __post_init__(self) -> None:
+        validate(self, "")
         T = self.run.guidance_period
         mpc = self.guidance.mpc
         for name in ("T1", "T2"):
@@ -418,64 +392,25 @@ class Scenario:
                 raise ParameterError(f"guidance.mpc.{name}", getattr(mpc, name),
                                      f"a time constant > run.guidance_period = {T:g} s "
                                      "(else 1 - T/T_i <= 0 in A_k of (34))")
+        n = self.waves.n_components
+        if n:  # wave work scales with steps x components
+            irregular = self.waves.kind == "irregular"
+            check_run_work("waves.components" if irregular else "run.duration",
+                           self.waves.components if irregular else self.run.duration,
+                           samples=self.run.samples,
+                           steps=self.run.samples * self.run.substeps, wave_components=n)
 
     def with_changes(self, **sections: Mapping[str, Any] | Any) -> Scenario:
         """A copy with whole sections replaced or fields of sections updated.
 
         ``sc.with_changes(waves={"kind": "regular"}, guidance={"law": "los"})``
         """
-        return _apply_overrides(self, sections, prefix="")
-
-
-# --------------------------------------------------------------------------------------
-# TOML
-# --------------------------------------------------------------------------------------
-T = TypeVar("T")
-
-
-def _apply_overrides(obj: T, values: Mapping[str, Any], prefix: str) -> T:
-    """Return ``obj`` with ``values`` applied; nested mappings recurse into sub-dataclasses.
-    Unknown keys raise ParameterError naming the key and the known ones."""
-    if not dataclasses.is_dataclass(obj):
-        raise TypeError(obj)
-    known = _field_names(obj)
-    changes: dict[str, Any] = {}
-    for key, value in values.items():
-        name = f"{prefix}{key}"
-        if key not in known:
-            raise ParameterError(name, value, "a known key: " + ", ".join(sorted(known)))
-        current = getattr(obj, key)
-        section = _is_section(current)
-        if section and isinstance(value, type(current)):
-            changes[key] = value  # a whole section replaced
-        elif section:
-            if not isinstance(value, Mapping):
-                raise ParameterError(name, value, f"a table of {type(current).__name__} "
-                                     "fields, e.g. [" + name + "]")
-            changes[key] = _apply_overrides(current, value, prefix=f"{name}.")
-        else:
-            changes[key] = _coerce(name, current, value)
-    return replace(obj, **changes)
-
-
-def _coerce(name: str, current: Any, value: Any) -> Any:
-    """Light type coercion for TOML values: ints for floats, lists for tuples."""
-    if isinstance(current, bool):
-        if not isinstance(value, bool):
-            raise ParameterError(name, value, "true or false")
-        return value
-    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if isinstance(current, tuple) and isinstance(value, list):
-        return tuple(tuple(v) if isinstance(v, list) else v for v in value)
-    if current is None and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    return value
+        return from_mapping(self, sections)
 
 
 def scenario_from_mapping(data: Mapping[str, Any], base: Scenario | None = None) -> Scenario:
     """Build a Scenario from nested mappings (TOML tables), starting from ``base``."""
-    return _apply_overrides(base or Scenario(), data, prefix="")
+    return from_mapping(base or Scenario(), data)
 
 
 def load_scenario(path: str | Path, base: Scenario | None = None) -> Scenario:
@@ -483,92 +418,10 @@ def load_scenario(path: str | Path, base: Scenario | None = None) -> Scenario:
     return scenario_from_mapping(read_toml(path, "--config"), base)
 
 
-def read_toml(path: str | Path, field_name: str = "config") -> dict[str, Any]:
-    """The tables of a TOML file; an unreadable or malformed file is a ParameterError
-    naming ``field_name`` (the option that gave the path)."""
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except OSError as exc:
-        raise ParameterError(field_name, str(path),
-                             f"a readable TOML file ({exc.strerror or exc})") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(field_name, str(path), f"valid TOML ({exc})") from exc
-
-
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, tuple | list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {v!r} to TOML")
-
-
-#: TOML lines of section objects already written, keyed by identity (frozen dataclasses
-#: are immutable, and the sections a sweep's cases share are shared objects); the object
-#: is kept in the value so its id cannot be reused while the entry lives.
-_TOML_SECTIONS: dict[tuple[str, int], tuple[Any, tuple[str, ...]]] = {}
-_TOML_SECTIONS_MAX = 4096
-#: Per dataclass type: its field names (field order).
-_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
-
-
-def _is_section(v: Any) -> bool:
-    """dataclasses.is_dataclass(v) for an instance (a dataclass *class* is not a value
-    here), without its extra checks."""
-    return hasattr(type(v), "__dataclass_fields__")
-
-
-def _field_names(obj: Any) -> tuple[str, ...]:
-    cls = type(obj)
-    names = _FIELD_NAMES.get(cls)
-    if names is None:
-        names = _FIELD_NAMES[cls] = tuple(f.name for f in fields(obj))
-    return names
-
-
-def _toml_section(prefix: str, obj: Any) -> tuple[str, ...]:
-    """The lines of table ``[prefix]`` (and its sub-tables) for one section object."""
-    key = (prefix, id(obj))
-    hit = _TOML_SECTIONS.get(key)
-    if hit is not None and hit[0] is obj:
-        return hit[1]
-    scalars, subs = [], []
-    for name in _field_names(obj):
-        v = getattr(obj, name)
-        (subs if _is_section(v) else scalars).append((name, v))
-    lines = ["", f"[{prefix}]"]
-    for k, v in scalars:
-        if v is not None:
-            lines.append(f"{k} = {_toml_value(v)}")
-    for k, v in subs:
-        lines.extend(_toml_section(f"{prefix}.{k}", v))
-    out = tuple(lines)
-    if len(_TOML_SECTIONS) >= _TOML_SECTIONS_MAX:
-        _TOML_SECTIONS.clear()
-    _TOML_SECTIONS[key] = (obj, out)
-    return out
-
-
 def scenario_to_toml(scenario: Scenario) -> str:
-    """Every field of ``scenario`` as TOML that
-    [`load_scenario()`][auvlab.settings.scenario.load_scenario]
-    reads back.
+    """Every field of ``scenario`` as TOML (units as comments) that
+    [`load_scenario()`][auvlab.settings.scenario.load_scenario] reads back.
 
     Each section's text is remembered for that (immutable) section object, so the many
-    scenarios of a sweep, which share most of their sections, are written cheaply; the
-    text is the same as writing every field afresh."""
-    lines = [f"name = {_toml_value(scenario.name)}"]
-    for name in _field_names(scenario):
-        v = getattr(scenario, name)
-        if _is_section(v):
-            lines.extend(_toml_section(name, v))
-    return "\n".join(lines) + "\n"
+    scenarios of a sweep, which share most of their sections, are written cheaply."""
+    return dumps(scenario)
