@@ -13,7 +13,7 @@ For each case, median wall time of
 * ``C core``: one instance, initialised and advanced over the whole run in a single
   communication step (the FMU's own cost: instantiate + initialise + integrate).
 
-Speed-ups are Python / FMU. The goal of issue 4 is >= 20x for the co-simulation. One
+Speed-ups are Python / FMU. The co-simulation's goal is >= 20x. One
 invocation, one machine (shared and noisy: compare ratios, not absolutes).
 """
 
@@ -23,17 +23,22 @@ import argparse
 import contextlib
 import platform
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 from auvlab.fmu import build_fmu
 from auvlab.fmu.closed_loop import closed_loop_spec
 from auvlab.fmu.cosim import start_values
-from auvlab.fmu.slave import LoggedSlave
 from auvlab.model.loop import simulate
 from auvlab.results.trajectory import SIGNALS
 from auvlab.studies.experiments import paper_scenario
+
+# the test fixture LoggedSlave (tests/fixtures/fmu_slave.py) steps the FMU by hand
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from fixtures.fmu_slave import LoggedSlave  # noqa: E402
 
 
 def _median(f: Callable[[], object], repeats: int) -> float:

@@ -1,4 +1,4 @@
-"""Fuzz the closed-loop FMU (issue 10, item 3): 10,000 random parameter sets and 10,000
+"""Fuzz the closed-loop FMU: 10,000 random parameter sets and 10,000
 random FMI call sequences under AddressSanitizer + UndefinedBehaviorSanitizer, each case
 in its own child process (tests/fmu_fuzz/fuzz.c), and print the table.
 

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fixtures.fmu_slave import LoggedSlave  # noqa: E402
 from fmpy import extract  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import fmi2Terminated  # noqa: E402
@@ -29,7 +30,6 @@ from auvlab.fmu.cosim import (  # noqa: E402
     run_fmu,
     start_values,
 )
-from auvlab.fmu.slave import LoggedSlave  # noqa: E402
 from auvlab.model.loop import simulate  # noqa: E402
 from auvlab.settings.scenario import Scenario  # noqa: E402
 from auvlab.studies.experiments import PAPER_CASES, paper_scenario  # noqa: E402

@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fixtures.oscillator import build_oscillator  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi3 import FMU3Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from auvlab.fmu import build_fmu, oscillator_spec  # noqa: E402
+from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 from auvlab.fmu.cosim import cosim_case, start_values  # noqa: E402
 from auvlab.studies.experiments import paper_scenario  # noqa: E402
@@ -77,7 +78,7 @@ class Slave3:
 
 def test_fmi3_builds_validate(cl3: Path, tmp_path: Path) -> None:
     assert validate_fmu(str(cl3)) == []
-    osc = build_fmu(oscillator_spec(), tmp_path, werror=True, fmi_version="3.0")
+    osc = build_oscillator(tmp_path, werror=True, fmi_version="3.0")
     assert validate_fmu(str(osc)) == []
     md = read_model_description(str(cl3))
     assert md.fmiVersion == "3.0"
@@ -88,8 +89,8 @@ def test_fmi3_builds_validate(cl3: Path, tmp_path: Path) -> None:
 
 
 def test_fmi3_oscillator_equals_fmi2(tmp_path: Path) -> None:
-    f2 = build_fmu(oscillator_spec(), tmp_path)
-    f3 = build_fmu(oscillator_spec(), tmp_path, fmi_version="3.0")
+    f2 = build_oscillator(tmp_path)
+    f3 = build_oscillator(tmp_path, fmi_version="3.0")
     r2 = fmpy.simulate_fmu(str(f2), output_interval=0.01, stop_time=2.0)
     r3 = fmpy.simulate_fmu(str(f3), output_interval=0.01, stop_time=2.0)
     np.testing.assert_array_equal(r2["x"], r3["x"])

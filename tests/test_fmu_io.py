@@ -1,4 +1,4 @@
-"""auvlab.results.io.atomic_open (issue 10): files, the .fmu included, get the user's umask."""
+"""auvlab.results.io.atomic_open: files, the .fmu included, get the user's umask."""
 
 from __future__ import annotations
 
@@ -36,11 +36,11 @@ def test_a_failed_write_leaves_the_old_file(tmp_path: Path) -> None:
 
 def test_the_fmu_gets_mode_0644(tmp_path: Path) -> None:
     pytest.importorskip("fmpy")
-    from auvlab.fmu import build_fmu, oscillator_spec
+    from fixtures.oscillator import build_oscillator
 
     old = os.umask(0o022)
     try:
-        path = build_fmu(oscillator_spec(), tmp_path)
+        path = build_oscillator(tmp_path)
     finally:
         os.umask(old)
     assert stat.S_IMODE(path.stat().st_mode) == 0o644

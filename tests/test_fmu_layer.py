@@ -14,88 +14,32 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fixtures.fmu_slave import LoggedSlave  # noqa: E402
+from fixtures.oscillator import build_oscillator, oscillator_spec  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.fmi2 import (  # noqa: E402
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2Terminated,
-)
+from fmpy.fmi2 import fmi2Terminated  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from auvlab.errors import ParameterError  # noqa: E402
-from auvlab.fmu import build_fmu, expand, model_description, oscillator_spec  # noqa: E402
+from auvlab.fmu import build_fmu, expand, model_description, sources_dir  # noqa: E402
+from auvlab.fmu.build import internal_step  # noqa: E402
+from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 from auvlab.fmu.spec import ModelSpec, Variable  # noqa: E402
 
 H = 0.01
+XV = ("x", "v")
 
 
 @pytest.fixture(scope="module")
 def fmu_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
     # werror: the C sources must compile without a single -Wall -Wextra warning
-    return build_fmu(oscillator_spec(h=H, stop_time=5.0), tmp_path_factory.mktemp("osc"),
-                     werror=True)
+    return build_oscillator(tmp_path_factory.mktemp("osc"), h=H, stop_time=5.0, werror=True)
 
 
 @pytest.fixture(scope="module")
 def unzipped(fmu_path: Path, tmp_path_factory: pytest.TempPathFactory) -> str:
     return extract(str(fmu_path), str(tmp_path_factory.mktemp("osc_unzip")))
-
-
-class Slave:
-    """An FMU2Slave with a logger that collects the messages."""
-
-    def __init__(self, unzipdir: str, name: str = "inst", guid: str | None = None) -> None:
-        md = read_model_description(unzipdir)
-        self.md = md
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.messages: list[tuple[int, str, str]] = []
-
-        def log(env, instance, status, category, message):  # noqa: ANN001
-            text = message.decode().replace("%%", "%")
-            self.messages.append((status, category.decode(), text))
-
-        self._logger = fmi2CallbackLoggerTYPE(log)
-        cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        self._cb = cb
-        self.fmu = FMU2Slave(guid=guid or md.guid, unzipDirectory=unzipdir,
-                             modelIdentifier=md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.fmu.instantiate(callbacks=cb)
-
-    def init(self, **params: float) -> None:
-        for k, v in params.items():
-            if isinstance(v, bool):
-                self.fmu.setBoolean([self.vr[k]], [v])
-            elif isinstance(v, int):
-                self.fmu.setInteger([self.vr[k]], [v])
-            else:
-                self.fmu.setReal([self.vr[k]], [v])
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def run(self, n: int, h: float = H, t0: float = 0.0) -> np.ndarray:
-        rows = []
-        t = t0
-        for k in range(n):
-            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            t = t0 + (k + 1) * h
-            rows.append(self.get("x", "v"))
-        return np.array(rows)
-
-    def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
 
 
 def python_oscillator(n: int, h: float = H, m: float = 1.0, c: float = 0.4, k: float = 4.0,
@@ -163,7 +107,7 @@ def test_model_description_content(fmu_path: Path) -> None:
 
 
 def test_rebuild_is_reproducible(fmu_path: Path, tmp_path: Path) -> None:
-    again = build_fmu(oscillator_spec(h=H, stop_time=5.0), tmp_path)
+    again = build_oscillator(tmp_path, h=H, stop_time=5.0)
     assert read_model_description(str(again)).guid == read_model_description(str(fmu_path)).guid
 
 
@@ -175,6 +119,65 @@ def test_table_errors_name_the_field() -> None:
     bad = ModelSpec("x", "", (), (Variable("y", unit="furlong"),))
     with pytest.raises(ParameterError, match="unit"):
         model_description(bad, "{}", [])
+
+
+# what fmpy reads back from the one writer, FMI 2.0 and 3.0: every variable as the table
+# says, checked against the table itself (not against a captured file)
+_FMPY_TYPE = {"2.0": {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean"},
+              "3.0": {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}}
+
+
+@pytest.mark.parametrize("version", ["2.0", "3.0"])
+@pytest.mark.parametrize("make_spec", [oscillator_spec, closed_loop_spec],
+                         ids=["oscillator", "closed_loop"])
+def test_model_description_declares_every_variable_of_the_table(
+        version: str, make_spec: object, tmp_path: Path) -> None:
+    spec = make_spec()  # type: ignore[operator]
+    sources = ["fmu_core.c", "model_api.h", "oscillator.c"]
+    xml = model_description(spec, "{token}", sources, version)
+    (tmp_path / "modelDescription.xml").write_text(xml)
+    md = read_model_description(str(tmp_path), validate=True)  # against the FMI schema
+    assert md.fmiVersion == version and md.guid == "{token}"
+    scalars = expand(spec)
+    byname = {v.name: v for v in md.modelVariables}
+    assert len(byname) == len(scalars) + (version == "3.0")
+    for s in scalars:
+        v = byname[s.name]
+        assert v.valueReference == s.value_reference
+        assert v.type == _FMPY_TYPE[version][s.type]
+        assert (v.causality, v.variability) == (s.causality, s.variability)
+        assert v.description == (s.description or None)
+        assert v.unit == s.unit
+        if s.initial is not None and s.causality != "output":
+            assert v.initial == s.initial
+        if s.start is None:
+            assert v.start is None
+        elif s.type == "Boolean":
+            assert v.start == ("true" if s.start else "false")
+        else:
+            assert float(v.start) == float(s.start)  # exact: repr round-trips
+        for bound in ("min", "max"):
+            want = getattr(s, bound)
+            got = getattr(v, bound)
+            assert (got is None) if want is None else float(got) == float(want)
+    outputs = [s.name for s in scalars if s.causality == "output"]
+    assert [u.variable.name for u in md.outputs] == outputs
+    initial = [s.name for s in scalars if s.causality in ("output", "calculatedParameter")]
+    assert [u.variable.name for u in md.initialUnknowns] == initial
+    if version == "3.0":
+        t = byname["time"]
+        assert (t.causality, t.valueReference) == ("independent", len(scalars))
+        assert float(md.coSimulation.fixedInternalStepSize) == internal_step(spec)
+        assert not md.buildConfigurations  # 3.0: listed in buildDescription.xml
+    else:
+        assert md.coSimulation.canGetAndSetFMUstate
+        files = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
+        assert files == ["fmu_core.c", "oscillator.c"]
+
+
+def test_internal_step_is_run_T_for_the_closed_loop_and_h_for_the_oscillator() -> None:
+    assert internal_step(closed_loop_spec()) == 0.1  # the paper's guidance period T
+    assert internal_step(oscillator_spec(h=0.02)) == 0.02
 
 
 # ------------------------------------------------------------------ simulation ------
@@ -202,9 +205,9 @@ def test_input_and_parameters_through_fmpy(fmu_path: Path) -> None:
 
 
 def test_two_instances_are_independent(unzipped: str) -> None:
-    a, b = Slave(unzipped, "a"), Slave(unzipped, "b")
-    a.init()
-    b.init(k=9.0, x0=2.0)
+    a, b = LoggedSlave(unzipped, "a"), LoggedSlave(unzipped, "b")
+    a.initialize()
+    b.initialize({"k": 9.0, "x0": 2.0})
     rows_a, rows_b = [], []
     for step in range(200):  # interleaved
         t = step * H
@@ -215,38 +218,38 @@ def test_two_instances_are_independent(unzipped: str) -> None:
     np.testing.assert_allclose(rows_a, python_oscillator(200), rtol=0, atol=1e-13)
     np.testing.assert_allclose(rows_b, python_oscillator(200, k=9.0, x0=2.0), rtol=0,
                                atol=1e-13)
-    a.close()
-    b.close()
+    a.close(strict=True)
+    b.close(strict=True)
 
 
 def test_reset_then_rerun_gives_the_same_result(unzipped: str) -> None:
-    s = Slave(unzipped)
-    s.init(c=0.1)
-    first = s.run(150)
+    s = LoggedSlave(unzipped)
+    s.initialize({"c": 0.1})
+    first = s.run(150, H, XV)
     s.fmu.terminate()
     s.fmu.reset()
-    s.init(c=0.1)
-    second = s.run(150)
+    s.initialize({"c": 0.1})
+    second = s.run(150, H, XV)
     np.testing.assert_array_equal(first, second)
     s.fmu.reset()  # parameters back at their start values after a reset
-    s.init()
-    np.testing.assert_allclose(s.run(10), python_oscillator(10), rtol=0, atol=1e-13)
-    s.close()
+    s.initialize()
+    np.testing.assert_allclose(s.run(10, H, XV), python_oscillator(10), rtol=0, atol=1e-13)
+    s.close(strict=True)
 
 
 def test_fmu_state_get_set_and_serialise_round_trip(unzipped: str) -> None:
-    s = Slave(unzipped)
-    s.init()
-    s.run(100)
+    s = LoggedSlave(unzipped)
+    s.initialize()
+    s.run(100, H, XV)
     state = s.fmu.getFMUstate()
     blob = s.fmu.serializeFMUstate(state)
-    after = s.run(100, t0=100 * H)
+    after = s.run(100, H, XV, t0=100 * H)
     s.fmu.setFMUstate(state)
-    np.testing.assert_array_equal(s.run(100, t0=100 * H), after)
+    np.testing.assert_array_equal(s.run(100, H, XV, t0=100 * H), after)
     restored = s.fmu.deSerializeFMUstate(blob)
     s.fmu.setFMUstate(restored)
     assert s.fmu.getReal([s.vr["x"]]) == pytest.approx(python_oscillator(100)[-1, 0], abs=0)
-    np.testing.assert_array_equal(s.run(100, t0=100 * H), after)
+    np.testing.assert_array_equal(s.run(100, H, XV, t0=100 * H), after)
     assert s.fmu.getInteger([s.vr["steps"]]) == [200]
     s.fmu.freeFMUstate(state)
     s.fmu.freeFMUstate(restored)
@@ -256,20 +259,20 @@ def test_fmu_state_get_set_and_serialise_round_trip(unzipped: str) -> None:
     with pytest.raises(FMICallException):
         s.fmu.deSerializeFMUstate(bytes(bad))
     assert any("not a state of this FMU" in m for _, _, m in s.messages)
-    s.close()
+    s.close(strict=True)
 
 
 def test_state_from_another_instance(unzipped: str) -> None:
-    a, b = Slave(unzipped, "a"), Slave(unzipped, "b")
-    a.init()
-    a.run(50)
+    a, b = LoggedSlave(unzipped, "a"), LoggedSlave(unzipped, "b")
+    a.initialize()
+    a.run(50, H, XV)
     st = a.fmu.getFMUstate()
-    b.init(k=100.0)
+    b.initialize({"k": 100.0})
     b.fmu.setFMUstate(st)  # b continues a's run
-    np.testing.assert_array_equal(b.run(20, t0=50 * H), a.run(20, t0=50 * H))
+    np.testing.assert_array_equal(b.run(20, H, XV, t0=50 * H), a.run(20, H, XV, t0=50 * H))
     a.fmu.freeFMUstate(st)
-    a.close()
-    b.close()
+    a.close(strict=True)
+    b.close(strict=True)
 
 
 # ------------------------------------------------------------------ errors ----------
@@ -281,24 +284,24 @@ def test_state_from_another_instance(unzipped: str) -> None:
 ])
 def test_bad_parameter_fails_initialisation_with_a_message(unzipped: str, param: str,
                                                             value: float, text: str) -> None:
-    s = Slave(unzipped)
+    s = LoggedSlave(unzipped)
     with pytest.raises(FMICallException) as exc:
-        s.init(**{param: value})
+        s.initialize({param: value})
     assert exc.value.status == 3  # fmi2Error
     errors = [m for st, cat, m in s.messages if st == 3 and cat == "logStatusError"]
     assert any(text in m for m in errors), s.messages
     s.fmu.reset()  # the instance is usable again after a reset
-    s.init()
-    s.run(2)
-    s.close()
+    s.initialize()
+    s.run(2, H, XV)
+    s.close(strict=True)
 
 
 def test_any_step_size_is_accepted_and_off_grid_points_are_partial_rk4(unzipped: str) -> None:
     # 0.0125 is a multiple neither of h = 0.01 nor of the RK4 substep 0.005: the point
     # 0.0425 is reached by a partial RK4 step (committed: the oscillator has an input)
-    s = Slave(unzipped)
-    s.init()
-    s.run(3)
+    s = LoggedSlave(unzipped)
+    s.initialize()
+    s.run(3, H, XV)
     s.fmu.doStep(currentCommunicationPoint=3 * H, communicationStepSize=0.0125)
     x = s.fmu.getReal([s.vr["x"]])[0]
     fine = python_oscillator(425, h=1e-4, n_sub=1)[-1, 0]  # t = 0.0425, tiny steps
@@ -313,13 +316,13 @@ def test_any_step_size_is_accepted_and_off_grid_points_are_partial_rk4(unzipped:
 
 @pytest.mark.parametrize("h", [0.0, -0.01, math.nan, math.inf])
 def test_a_step_that_is_not_finite_and_positive_is_refused(unzipped: str, h: float) -> None:
-    s = Slave(unzipped)
-    s.init()
+    s = LoggedSlave(unzipped)
+    s.initialize()
     with pytest.raises(FMICallException) as exc:
         s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
     assert exc.value.status == 3
     assert any("must be a finite number > 0" in m for _, _, m in s.messages)
-    s.run(2)  # nothing changed: the instance steps on
+    s.run(2, H, XV)  # nothing changed: the instance steps on
     s.fmu.freeInstance()
 
 
@@ -330,8 +333,8 @@ def test_simulate_fmu_with_any_output_interval(fmu_path: Path) -> None:
 
 
 def test_step_from_the_wrong_time_is_refused(unzipped: str) -> None:
-    s = Slave(unzipped)
-    s.init()
+    s = LoggedSlave(unzipped)
+    s.initialize()
     with pytest.raises(FMICallException):
         s.fmu.doStep(currentCommunicationPoint=0.5, communicationStepSize=H)
     assert any("is not the FMU's time" in m for _, _, m in s.messages)
@@ -339,10 +342,10 @@ def test_step_from_the_wrong_time_is_refused(unzipped: str) -> None:
 
 
 def test_setting_outputs_and_fixed_parameters_late_is_refused(unzipped: str) -> None:
-    s = Slave(unzipped)
+    s = LoggedSlave(unzipped)
     with pytest.raises(FMICallException):
         s.fmu.setReal([s.vr["x"]], [1.0])
-    s.init()
+    s.initialize()
     with pytest.raises(FMICallException):
         s.fmu.setReal([s.vr["k"]], [1.0])
     s.fmu.setReal([s.vr["F_in"]], [1.0])  # inputs may change between steps
@@ -351,17 +354,17 @@ def test_setting_outputs_and_fixed_parameters_late_is_refused(unzipped: str) -> 
     msgs = " | ".join(m for _, _, m in s.messages)
     assert "'x' cannot be set" in msgs and "'k' cannot be set" in msgs
     assert "9999 is not the value reference" in msgs
-    s.close()
+    s.close(strict=True)
 
 
 def test_wrong_guid_is_refused(unzipped: str) -> None:
     with pytest.raises(Exception, match="Failed to instantiate"):
-        Slave(unzipped, guid="{00000000-0000-0000-0000-000000000000}")
+        LoggedSlave(unzipped, guid="{00000000-0000-0000-0000-000000000000}")
 
 
 def test_unsupported_functions_return_errors_not_crashes(unzipped: str) -> None:
-    s = Slave(unzipped)
-    s.init()
+    s = LoggedSlave(unzipped)
+    s.initialize()
     lib = s.fmu.dll
     comp = s.fmu.component
     vr = (ctypes.c_uint * 1)(s.vr["x"])
@@ -379,26 +382,47 @@ def test_unsupported_functions_return_errors_not_crashes(unzipped: str) -> None:
     assert lib.fmi2GetVersion() == b"2.0"
     lib.fmi2GetTypesPlatform.restype = ctypes.c_char_p
     assert lib.fmi2GetTypesPlatform() == b"default"
-    s.close()
+    s.close(strict=True)
 
 
 def test_debug_logging_traces_calls(unzipped: str) -> None:
-    s = Slave(unzipped)
+    s = LoggedSlave(unzipped)
     s.fmu.setDebugLogging(True, ["logCalls"])
-    s.init()
-    s.run(1)
+    s.initialize()
+    s.run(1, H, XV)
     assert any(cat == "logCalls" and "fmi2DoStep" in m for _, cat, m in s.messages)
     with pytest.raises(FMICallException):
         s.fmu.setDebugLogging(True, ["noSuchCategory"])
-    s.close()
+    s.close(strict=True)
 
 
-def test_cli_builds_the_oscillator(tmp_path: Path) -> None:
+def _exit_code(argv: list[str]) -> object:
+    """main()'s exit code, whether argparse's exit is raised or returned."""
     from auvlab.cli import main
 
-    assert main(["fmu", "build", "--model", "oscillator", "--out", str(tmp_path),
-                 "--validate"]) == 0
-    assert (tmp_path / "auvlab_oscillator.fmu").is_file()
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+def test_cli_offers_the_closed_loop_and_its_parts_only(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    assert _exit_code(["fmu", "build", "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "{closed-loop,plant,controller}" in text
+    assert "--model" not in text and "oscillator" not in text
+    # the test model is no longer offered
+    assert _exit_code(["fmu", "build", "--model", "oscillator"]) == 2
+
+
+def test_model_cores_come_from_the_core_dir_given(tmp_path: Path) -> None:
+    # without core_dir the oscillator core is looked for (and not found) in sources_dir()
+    with pytest.raises(ParameterError, match="oscillator.c") as exc:
+        build_fmu(oscillator_spec(), tmp_path)
+    assert exc.value.field == "fmu.core_sources"
+    assert str(sources_dir()) in exc.value.allowed
+    assert not list(tmp_path.iterdir())
 
 
 def test_sources_in_the_fmu_rebuild_the_binary(fmu_path: Path, tmp_path: Path) -> None:

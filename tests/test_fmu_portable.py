@@ -1,4 +1,4 @@
-"""Portable binaries (issue 10, item 4): the shipped binary needs no glibc symbol version
+"""Portable binaries: the shipped binary needs no glibc symbol version
 newer than 2.17 and exports only the FMI API; a rebuild from the FMU's own sources with
 fmpy.build.build_platform_binary (auvlab.fmu.build.rebuild_binary: fmpy's CMake plus
 -lm) gives the same results and loads in a plain C host that does not link libm; two
@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fixtures.oscillator import build_oscillator  # noqa: E402
 from fmpy import extract  # noqa: E402
 from test_fmu_steps import host, host_spec, run_host  # noqa: E402, F401
 
-from auvlab.fmu import build_fmu, oscillator_spec  # noqa: E402
+from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.build import platform_dir, platform_tuple, rebuild_binary  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 
@@ -86,7 +87,7 @@ def test_two_fmus_coexist_loaded_rtld_global(tmp_path: Path, host: Path) -> None
     # two different FMUs, each with its own fmu_core / model_* internals: loaded
     # RTLD_GLOBAL, a visible internal of the first would be bound by the second
     cl = extract(str(build_fmu(closed_loop_spec(), tmp_path / "a")), str(tmp_path / "ax"))
-    osc = extract(str(build_fmu(oscillator_spec(h=0.05), tmp_path / "b")),
+    osc = extract(str(build_oscillator(tmp_path / "b", h=0.05)),
                   str(tmp_path / "bx"))
     specs = [host_spec(cl), host_spec(osc, names=("x", "v"))]
     together = run_host(host, specs, 0.0, 10.0, 0.1, "--global")

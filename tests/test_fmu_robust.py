@@ -1,4 +1,4 @@
-"""Calls outside the state machine or with bad arguments (issue 10, item 2): each answers
+"""Calls outside the state machine or with bad arguments: each answers
 Error with a logged message and never crashes."""
 
 from __future__ import annotations
@@ -9,12 +9,13 @@ from pathlib import Path
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fixtures.fmu_slave import LoggedSlave  # noqa: E402
+from fixtures.oscillator import build_oscillator  # noqa: E402
 from fmpy import extract  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
-from auvlab.fmu import build_fmu, oscillator_spec  # noqa: E402
+from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
-from auvlab.fmu.slave import LoggedSlave  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -130,7 +131,7 @@ def test_corrupt_serialised_states_are_refused_field_by_field(unzipped: str) -> 
 
 
 def test_non_finite_output_is_an_error_naming_the_variable(tmp_path: Path) -> None:
-    unz = extract(str(build_fmu(oscillator_spec(), tmp_path)), str(tmp_path / "x"))
+    unz = extract(str(build_oscillator(tmp_path)), str(tmp_path / "x"))
     s = LoggedSlave(unz)
     with pytest.raises(FMICallException):
         s.initialize({"x0": 1e200})  # x finite, energy 0.5 k x^2 = inf

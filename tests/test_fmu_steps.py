@@ -1,4 +1,4 @@
-"""Any communication step h > 0 and any stop time (issue 10, item 1): the closed-loop FMU
+"""Any communication step h > 0 and any stop time: the closed-loop FMU
 integrates internally up to each communication point and fires the guidance law at its
 own instants k T, so the samples on a common time grid do not depend on h.
 
@@ -21,7 +21,7 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
 
 from auvlab.fmu import build_fmu  # noqa: E402
-from auvlab.fmu.build import fmi2_header_dir, platform_dir, platform_tuple  # noqa: E402
+from auvlab.fmu.build import fmi_header_dir, platform_dir, platform_tuple  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 from auvlab.studies.experiments import paper_scenario  # noqa: E402
 
@@ -112,7 +112,7 @@ def host(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("host") / "host"
     # deliberately no -lm: the FMU's binary must bring what it needs
     subprocess.run([gcc, "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror",
-                    f"-I{fmi2_header_dir()}", str(HOST), "-o", str(out), "-ldl"],
+                    f"-I{fmi_header_dir()}", str(HOST), "-o", str(out), "-ldl"],
                    check=True, capture_output=True, text=True)
     return out
 

@@ -30,14 +30,14 @@ from pathlib import Path
 import numpy as np
 
 from auvlab.errors import ParameterError
-from auvlab.fmu.build import build_fmu, platform_dir, platform_tuple
+from auvlab.fmu.build import build_fmu, fmi_version_info
 from auvlab.fmu.closed_loop import MODEL_IDENTIFIER, closed_loop_spec, closed_loop_variables
 from auvlab.fmu.spec import ModelSpec, expand
 from auvlab.results.io import atomic_open
 from auvlab.results.trajectory import SIGNALS, Trajectory
 from auvlab.settings.scenario import Scenario
 
-_POS = 1e-6  # m: the target of issue 4
+_POS = 1e-6  # m: the co-simulation's accuracy target
 _ANG = 1e-7  # rad
 _VEL = 1e-7  # m/s, rad/s
 
@@ -193,7 +193,7 @@ def write_cross_check(folder: str | Path, case: str, reference: Trajectory, stop
 def cross_check_folder(root: str | Path, case: str, fmi_version: str = "2.0") -> Path:
     """``<root>/fmus/<fmi_version>/cs/<platform>/auvlab/<version>/<case>`` (platform:
     linux64 style for FMI 2.0, x86_64-linux style for 3.0)."""
-    plat = platform_dir()[0] if fmi_version == "2.0" else platform_tuple()[0]
+    plat = fmi_version_info(fmi_version).platform()[0]
     version = closed_loop_spec().version
     return Path(root) / "fmus" / fmi_version / "cs" / plat / "auvlab" / version / case
 

@@ -1,4 +1,4 @@
-"""Build and run the FMU fuzzing master ``tests/fmu_fuzz/fuzz.c`` (issue 10, item 3).
+"""Build and run the FMU fuzzing master ``tests/fmu_fuzz/fuzz.c``.
 
 [`build_fuzzer()`][auvlab.fmu.fuzz.build_fuzzer] compiles the master together with the
 sources of a freshly built closed-loop FMI 2.0 FMU (``sources/`` of the archive, so
@@ -16,7 +16,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from auvlab.fmu.build import FMUBuildError, build_fmu, find_compiler, fmi2_header_dir
+from auvlab.fmu.build import FMUBuildError, build_fmu, compiler_command, fmi_header_dir
 
 SANITIZER_FLAGS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g", "-O1")
 FIELDS = ("tried", "refused", "ran", "crashed", "nonfinite_ok", "sanitizer", "bad_status")
@@ -43,9 +43,9 @@ def build_fuzzer(out_dir: str | Path, sanitize: bool = True) -> Path:
         sources = src / "sources"
         units = [sources / n for n in ("fmi2_cs.c", "fmu_core.c", "closed_loop.c", "boxqp.c")]
         exe = out_dir / ("fuzz_asan" if sanitize else "fuzz")
-        cmd = [find_compiler(), "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra",
+        cmd = [*compiler_command(), "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra",
                *(SANITIZER_FLAGS if sanitize else ("-O2",)), f"-I{sources}",
-               f"-I{fmi2_header_dir()}", str(fuzz_source()), *map(str, units), "-o",
+               f"-I{fmi_header_dir()}", str(fuzz_source()), *map(str, units), "-o",
                str(exe), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
