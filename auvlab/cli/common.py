@@ -83,6 +83,14 @@ def is_quiet(args: argparse.Namespace) -> bool:
     return verbosity(args) < 0
 
 
+def path_option(text: str) -> Path:
+    """argparse ``type`` of a path option: an empty string is an error (``Path("")`` would
+    silently mean the current folder)."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty path; give a file or folder name")
+    return Path(text)
+
+
 def prepare_output_dir(path: str | Path, option: str = "--out", *,
                        files: Sequence[str] = ()) -> Path:
     """Check, before any work, that ``path`` is (or can become) a writable folder.

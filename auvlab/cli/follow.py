@@ -22,6 +22,7 @@ from auvlab.cli.common import (
     check_input_file,
     choose_engine,
     naming_options,
+    path_option,
     prepare_output_dir,
     reading_settings,
 )
@@ -65,7 +66,7 @@ def add_parser(sub: argparse._SubParsersAction,  # type: ignore[type-arg]
         "scenario, with a TOML file (--config) and options on top. Writes the trajectory "
         "CSV, its metrics (JSON), the scenario (TOML) and a Fig. 3-style figure. Exit "
         "code 3 when the run diverged (its files are still written).")
-    p.add_argument("--config", type=Path, help="TOML of scenario overrides")
+    p.add_argument("--config", type=path_option, help="TOML of scenario overrides")
     p.add_argument("--case", choices=PAPER_CASES, help="start from one of the paper's cases")
     p.add_argument("--law", choices=("mpc", "los"), help="guidance law")
     p.add_argument("--lookahead", type=float, help="LOS lookahead Delta (m)")
@@ -79,7 +80,7 @@ def add_parser(sub: argparse._SubParsersAction,  # type: ignore[type-arg]
     p.add_argument("--plant", choices=("coupled", "nominal"), help="simulated vehicle model")
     p.add_argument("--hydro-scale", type=float, help="plant hydrodynamic coefficient scale")
     p.add_argument("--duration", type=float, help="run length cap (s)")
-    p.add_argument("--out", type=Path, default=Path("results/follow"),
+    p.add_argument("--out", type=path_option, default=Path("results/follow"),
                    help="output folder (default results/follow)")
     add_engine_option(p)
     add_figures_option(p)

@@ -25,6 +25,7 @@ from auvlab.cli.common import (
     EXIT_OK,
     add_figures_option,
     check_input_file,
+    path_option,
     prepare_output_dir,
     reading_settings,
 )
@@ -62,9 +63,9 @@ def add_parser(subparsers: Any,
     p.add_argument("--runs", type=int, default=None,
                    help="number of runs, seeds seed..seed+runs-1 (default 3; 20 with --compare; "
                         f"at most {MAX_RUNS})")
-    p.add_argument("--out", type=Path, default=Path("results/plan"),
+    p.add_argument("--out", type=path_option, default=Path("results/plan"),
                    help="output folder (default results/plan)")
-    p.add_argument("--config", type=Path, default=None,
+    p.add_argument("--config", type=path_option, default=None,
                    help="TOML file of PlannerSettings overrides")
     p.add_argument("--compare", action="store_true",
                    help="statistics report: PSO and IPSO for every initialisation")
