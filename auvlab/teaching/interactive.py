@@ -53,9 +53,11 @@ def live_front_end() -> bool:
         return False
     try:
         import ipywidgets  # noqa: F401
-        from IPython import get_ipython
+        from IPython.core.getipython import get_ipython as _get_ipython
     except ImportError:
         return False
+    # IPython's get_ipython() has no annotations: the running shell, or None.
+    get_ipython: Callable[[], object | None] = _get_ipython
     shell = get_ipython()
     return shell is not None and hasattr(shell, "kernel")
 
@@ -76,7 +78,10 @@ def explore(draw: Callable[..., Figure], *controls: Control) -> Figure:
     if not live_front_end():
         return fig
     import ipywidgets as widgets
-    from IPython.display import display
+    from IPython.display import display as _display
+
+    # IPython's display() has no annotations; this is the one signature used here.
+    display: Callable[[object], None] = _display
 
     def widget(c: Control) -> Any:
         desc = c.label or c.name

@@ -10,7 +10,8 @@
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,12 +45,15 @@ def _tangent_system(xi: FloatArray, end_diag: float = 2.0, rhs: str = "paper",
     for k in range(1, n):
         M[k, k - 1 : k + 2] = (1.0, 4.0, 1.0)
         b[k] = factor * ((xi[k + 1] - xi[k - 1]) if rhs == "paper" else (xi[k + 1] - xi[k]))
-    return np.linalg.solve(M, b)
+    # float64 in, float64 out; numpy's stubs only promise some floating type.
+    return cast(FloatArray, np.linalg.solve(M, b))
 
 
 def _scipy_slopes(xi: FloatArray) -> FloatArray:
     """D_k from scipy's natural spline on the knots 0, 1, ..., N_s (independent reference)."""
-    return CubicSpline(np.arange(xi.size), xi, bc_type="natural")(np.arange(xi.size), 1)
+    slopes: FloatArray = CubicSpline(np.arange(xi.size), xi, bc_type="natural")(
+        np.arange(xi.size), 1)
+    return slopes
 
 
 def _close(a: FloatArray, b: FloatArray) -> bool:
@@ -117,7 +121,7 @@ def _check_tangents(answer: Any) -> Outcome:
                           _scipy_slopes, _tangent_system)
     if lib:
         return lib
-    variants = {
+    variants: dict[str, Callable[[FloatArray], FloatArray]] = {
         "not_natural": lambda xi: _tangent_system(xi, end_diag=4.0),
         "rhs_neighbours": lambda xi: _tangent_system(xi, rhs="neighbours"),
         "missing_factor": lambda xi: _tangent_system(xi, factor=1.0),

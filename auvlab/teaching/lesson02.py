@@ -279,7 +279,7 @@ def _check_roulette(answer: Any) -> Outcome:
                           _lib_pso.roulette_pick)
     if lib:
         return lib
-    variants = {
+    variants: dict[str, Callable[[FloatArray], FloatArray]] = {
         "rewards_worse": lambda f: f / f.sum(),
         "not_normalised": lambda f: 1.0 - f / f.sum(),
         "divide_by_n": lambda f: (1.0 - f / f.sum()) / f.size,

@@ -18,6 +18,7 @@ import functools
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -47,15 +48,17 @@ def _xml_parameters(fmu_path: str) -> dict[str, Any]:
     """Parameters and typed start values straight from the XML in the zip."""
     with zipfile.ZipFile(fmu_path) as zf:
         root = ET.fromstring(zf.read("modelDescription.xml"))
+    converters: tuple[tuple[str, Callable[[str], float | int | bool]], ...] = (
+        ("Real", float), ("Integer", int),
+        ("Boolean", lambda s: s.strip().lower() in ("true", "1")))
     out: dict[str, Any] = {}
     for sv in root.iter("ScalarVariable"):
         if sv.get("causality") != "parameter":
             continue
-        for kind, convert in (("Real", float), ("Integer", int),
-                              ("Boolean", lambda s: s.strip().lower() in ("true", "1"))):
+        for kind, convert in converters:
             el = sv.find(kind)
             if el is not None:
-                out[sv.get("name", "")] = convert(el.get("start", ""))  # type: ignore[operator]
+                out[sv.get("name", "")] = convert(el.get("start", ""))
     return out
 
 

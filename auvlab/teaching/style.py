@@ -11,11 +11,14 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib as mpl
 
-LESSON_RC: dict[str, Any] = {
+if TYPE_CHECKING:  # the Literal of valid rcParams keys in matplotlib's stubs
+    from matplotlib.typing import RcKeyType
+
+LESSON_RC: dict[RcKeyType, Any] = {
     "figure.figsize": (8.0, 4.5),
     "figure.dpi": 100,
     "savefig.dpi": 130,
