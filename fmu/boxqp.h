@@ -6,9 +6,10 @@
  *
  * E symmetric positive definite (n <= BOXQP_MAX_N). Primal active-set method with dense
  * Cholesky solves of the free block; it ends at the KKT point, i.e. the unique minimiser
- * to round-off. It mirrors auvlab.model.guidance.qp.active_set_box_qp operation for operation
- * (same start, same pivoting rules, same tolerances, same iteration count), so the C FMU
- * and the Python reference take the same steps. No allocation, no globals, only libm.
+ * to round-off (Nocedal & Wright, Numerical Optimization, Alg. 16.3, specialised to
+ * bounds). The Python engine solves the same QP with DAQP, a different exact method;
+ * tests/test_boxqp_c.py checks both agree to round-off. No allocation, no globals, only
+ * libm.
  */
 #ifndef AUVLAB_BOXQP_H
 #define AUVLAB_BOXQP_H

@@ -7,7 +7,8 @@
  *   waves (Airy)                   auvlab/model/waves.py     (components as parameters)
  *   Frenet errors (20), (25)       auvlab/model/frenet.py
  *   virtual target (26)-(30)       auvlab/model/virtual_target.py
- *   LTV-MPC (31)-(43), fast path   auvlab/model/guidance/mpc.py + boxqp.c (= guidance/qp.py)
+ *   LTV-MPC (31)-(43)              auvlab/model/guidance/mpc.py (split in two channels, below)
+ *                                  + boxqp.c (exact box QP; Python: DAQP, guidance/qp.py)
  *   LOS                            auvlab/model/guidance/los.py
  *   ADSMC (44)-(55)                auvlab/model/control/adsmc.py
  *   cascade, RK4, sample/hold      auvlab/model/loop.py
@@ -832,7 +833,31 @@ static void rk4_step(const CL *cl, ModelValues *v, double t, double *x, double d
 
 /* ---------------------------------------------------------------- guidance --------- */
 
-/* mpc.ChannelFactors.__init__ */
+/*
+ * The MPC (43) in two channels. A_k couples z_e only to theta_e and y_e only to psi_e, and
+ * Q, R are diagonal, so E of (43) has no theta/psi cross terms and the QP splits exactly
+ * into two Nc-variable box QPs (the Python guidance solves the whole QP; the minimiser
+ * is the same). A channel is the 2-state system read off (34)
+ *
+ *     s_{k+1} = [[1, g], [0, c]] s_k + [0, d]^T u_k,   s = [position error, angle error],
+ *
+ * with c = 1 - T/T_i, d = T/T_i constant and g = -T u_rd k_z (vertical) or T u_rd k_y
+ * (lateral) the only entry that changes with the state. Powers of A give
+ *
+ *     A^m B   = [g sigma_m, c^m d],        sigma_m = d (1 + c + ... + c^{m-1}),
+ *     A^i s_0 = [pos + g C_i ang, c^i ang], C_i     = 1 + c + ... + c^{i-1},
+ *
+ * so every Theta entry of (35) is g times a constant (position row) or a constant (angle
+ * row). With S_ij, A_ij those constants (S_ij = sigma_{i-1-j}, A_ij = c^{i-1-j} d for
+ * j < min(i, Nc), zero otherwise; with hold_last_move the last column holds the running
+ * sums over m = 0..i-Nc), the channel's E and F are
+ *
+ *     E = q_pos g^2 Mpp + q_ang Maa + r I,          Mpp = S^T S,  Maa = A^T A,
+ *     F = q_pos g (pos Gp + g ang Gpa) + q_ang ang Ga,
+ *                      Gp = S^T 1,  Gpa = S^T C,  Ga = A^T [c^i]_i,
+ *
+ * O(Nc^2) per step once channel_init has stored the constants.
+ */
 static void channel_init(Channel *ch, double c, double d, int Np, int Nc, int hold)
 {
     double sigma[MAX_NP], alpha[MAX_NP], sum_s[MAX_NP], sum_a[MAX_NP];
@@ -880,7 +905,9 @@ static void channel_init(Channel *ch, double c, double d, int Np, int Nc, int ho
     }
 }
 
-/* mpc.ChannelFactors.qp followed by qp.active_set_box_qp; returns the BOXQP status. */
+/* The channel's E, F and bounds at this step (|u| <= limit on every move, the first
+ * also within [first_lo, first_hi]: the stability condition (40)), solved by boxqp_solve;
+ * returns the BOXQP status. */
 static int channel_solve(const Channel *ch, double pos, double ang, double g, double q_pos,
                          double q_ang, double r, double limit, double first_lo,
                          double first_hi, double *u, int *iterations)

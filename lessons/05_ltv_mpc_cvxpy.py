@@ -295,8 +295,9 @@ _ = save(fig, "05_first_move")
 #
 # ## 7. Back ends: how close is "the same answer"?
 #
-# The library solves (43) two ways: `backend="daqp"` splits it into its two decoupled
-# channels and solves each exactly by an active-set method; `backend="cvxpy"` uses a
+# The library solves (43) two ways: `backend="daqp"` hands it to DAQP, a maintained
+# dual active-set solver that ends exactly at the vertex of the active set (`solve_box_qp`);
+# `backend="cvxpy"` uses a
 # cvxpy problem built once with Parameters (`CvxpyBoxQP`), solved by the interior-point
 # solver CLARABEL. An interior-point answer is only *near* the vertex of the active
 # set: `CvxpyBoxQP` therefore clips it to the box and **polishes** it — fixes the bounds

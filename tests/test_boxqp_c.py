@@ -3,8 +3,9 @@ box-constrained QPs, minimise U^T E U + 2 U^T F s.t. lb <= U <= ub.
 
 Independent answers: brute force over every active set (3^n linear systems, numpy) for
 n <= 6, an independent numpy KKT check for every case, and cvxpy (CLARABEL) for a sample.
-The Python fast back end (auvlab.model.guidance.qp.active_set_box_qp, the same algorithm) must
-give the same numbers and the same iteration counts.
+The Python engine's solver (DAQP, a different algorithm: dual active set) and scipy's BVLS
+must give the same minimiser to round-off, and the C core's MPC channels the same first
+moves as the Python guidance on the whole QP (43).
 """
 
 from __future__ import annotations
@@ -153,22 +154,30 @@ def test_thousands_of_small_qps_match_brute_force(lib: ctypes.CDLL) -> None:
     assert n_active > 0.6 * cases and n_none > 0.1 * cases and n_all_active > 0.1 * cases
 
 
-def test_larger_qps_pass_the_kkt_check_and_match_the_python_back_end(lib: ctypes.CDLL) -> None:
-    qp = pytest.importorskip("auvlab.model.guidance.qp")
+def test_larger_qps_pass_the_kkt_check_and_match_daqp_and_bvls(lib: ctypes.CDLL) -> None:
+    from scipy.optimize import lsq_linear
+
+    from auvlab.model.guidance.qp import solve_box_qp
+
     rng = np.random.default_rng(7)
-    for _ in range(1000):
+    for k in range(1000):
         n = int(rng.integers(6, 13))
         E, F, lb, ub = random_qp(rng, n)
         U, st, it, kkt = solve_c(lib, E, F, lb, ub)
         assert st == OK
         assert kkt_violation(E, F, lb, ub, U) < 1e-10
-        x, status, iterations, res = qp.active_set_box_qp(E.tolist(), F.tolist(), lb.tolist(),
-                                                          ub.tolist())
-        assert status == "optimal"
-        # same algorithm, same operation order: same numbers and iterations
-        np.testing.assert_array_equal(U, np.array(x))
-        assert it == iterations
-        assert kkt == res
+        d = solve_box_qp(E, F, lb, ub)
+        assert d.status == "optimal"
+        scale = 1.0 + float(np.max(np.abs(U)))
+        assert np.max(np.abs(U - np.array(d.x))) < 1e-9 * scale
+        # both exact: the same active set, bounds hit exactly
+        assert np.array_equal(lb == U, np.array(d.x) == lb)
+        assert np.array_equal(ub == U, np.array(d.x) == ub)
+        if k % 10 == 0 and np.all(lb < ub):  # BVLS wants lb < ub
+            L = np.linalg.cholesky(E)  # U'EU + 2F'U = ||L'U + L^-1 F||^2 + const
+            ref = lsq_linear(L.T, -np.linalg.solve(L, F), bounds=(lb, ub), method="bvls",
+                             tol=1e-14, lsmr_tol=None)
+            assert np.max(np.abs(U - ref.x)) < 1e-8 * scale
 
 
 def test_matches_cvxpy_clarabel(lib: ctypes.CDLL) -> None:
@@ -191,23 +200,26 @@ def test_matches_cvxpy_clarabel(lib: ctypes.CDLL) -> None:
 
 
 def test_mpc_channel_qps_match_the_python_guidance(lib: ctypes.CDLL) -> None:
-    mpc = pytest.importorskip("auvlab.model.guidance.mpc")
-    qp = pytest.importorskip("auvlab.model.guidance.qp")
+    """The C core solves (43) as two Nc-variable channel QPs (theta moves at even, psi
+    moves at odd places of U); their minimisers, side by side, are the DAQP minimiser of
+    the whole QP built by the readable numpy construction."""
+    from auvlab.model.guidance.mpc import build_qp
+    from auvlab.model.guidance.qp import solve_box_qp
     from auvlab.settings.scenario import MPCSettings
 
     rng = np.random.default_rng(11)
-    builder = mpc.FastQPBuilder(MPCSettings(Delta_L=0.5), 1.0, 0.1)
+    s = MPCSettings(Delta_L=0.5)
     for _ in range(500):
         y_e, z_e = rng.normal(0, 5, 2)
         theta_e, psi_e = rng.normal(0, 0.5, 2)
-        for ch in builder.build(y_e, z_e, theta_e, psi_e):
-            E, F = np.array(ch.E), np.array(ch.F)
-            lb, ub = np.array(ch.lo), np.array(ch.hi)
-            U, st, it, _ = solve_c(lib, E, F, lb, ub)
-            x, status, iterations, _ = qp.active_set_box_qp(ch.E, ch.F, ch.lo, ch.hi)
-            assert st == OK and status == "optimal"
-            np.testing.assert_array_equal(U, np.array(x))
-            assert it == iterations
+        qp = build_qp(s, 1.0, 0.1, y_e, z_e, theta_e, psi_e)
+        whole = solve_box_qp(qp.E, qp.F, qp.lo, qp.hi)
+        assert whole.status == "optimal"
+        for ch in (slice(0, None, 2), slice(1, None, 2)):
+            E = np.ascontiguousarray(qp.E[ch, ch])
+            U, st, _, _ = solve_c(lib, E, qp.F[ch].copy(), qp.lo[ch].copy(), qp.hi[ch].copy())
+            assert st == OK
+            np.testing.assert_allclose(U, np.array(whole.x)[ch], rtol=0, atol=1e-12)
 
 
 def test_warm_start_reaches_the_same_minimiser(lib: ctypes.CDLL) -> None:

@@ -33,13 +33,16 @@ needs_c = pytest.mark.skipif(not engine.engine_status()[0],
 
 
 def assert_same_trajectory(ref, traj) -> None:  # noqa: ANN001
-    """Same grid, every signal within its tolerance, positions within 1e-6 m, same meta."""
+    """Same grid, every signal within its tolerance (but the QP iteration counts, which
+    belong to each engine's solver), positions within 1e-6 m, same meta."""
     assert traj.names == ref.names == SIGNALS
     assert len(traj) == len(ref), (len(traj), len(ref))
     np.testing.assert_array_equal(traj.t, ref.t)
     for name in SIGNALS:
         tol = TOLERANCES[name]
         if tol is None:  # qp_time: CPU time in C, wall time in Python
+            continue
+        if name == "qp_iterations":  # each engine's own solver (C active set, DAQP)
             continue
         worst = float(np.max(np.abs(traj[name] - ref[name]))) if len(ref) else 0.0
         assert worst <= tol, (name, worst, tol)

@@ -12,11 +12,9 @@ import pytest
 import auvlab.model.guidance.mpc as mpc
 from auvlab.errors import ParameterError, SolverError
 from auvlab.model.guidance.mpc import (
-    FastQPBuilder,
     MPCGuidance,
     build_qp,
     coupling_gains,
-    decoupled_qp,
     model_matrices,
     move_bounds,
     prediction_matrices,
@@ -206,29 +204,32 @@ def test_cost_41_equals_qp_form_plus_constant():
 
 
 @pytest.mark.parametrize("hold", [False, True])
-def test_fast_builder_matches_numpy_construction(hold):
+def test_qp_splits_into_two_channels_with_the_same_minimiser(hold):
+    """E of (43) has no theta/psi cross terms (A_k couples z_e only to theta_e, y_e only to
+    psi_e; Q, R diagonal), so the minimiser of the whole QP is the two channels' minimisers
+    side by side; each channel solved here independently by scipy's BVLS. (This is the
+    split the C core makes.)"""
+    from scipy.optimize import lsq_linear
+
     rng = np.random.default_rng(6)
     for Np, Nc in [(6, 3), (5, 5), (8, 1), (1, 1)]:
         s = MPCSettings(Np=Np, Nc=Nc, Delta_L=1.0, T1=0.7, T2=1.9, Q33=0.5, Q44=3.0,
                         R11=0.3, R22=2.0, hold_last_move=hold)
-        b = FastQPBuilder(s, 1.4, 0.2)
-        for _ in range(20):
+        g = MPCGuidance(s, 1.4, 0.2)
+        for _ in range(10):
             x = [rng.normal() * 2, rng.normal() * 2, rng.uniform(-1.2, 1.2),
                  rng.uniform(-3, 3)]
             ref = build_qp(s, 1.4, 0.2, *x)
-            vert, lat = b.build(*x)
-            n = 2 * Nc
-            E, F = np.zeros((n, n)), np.zeros(n)
-            E[0::2, 0::2], E[1::2, 1::2] = vert.E, lat.E
-            F[0::2], F[1::2] = vert.F, lat.F
-            assert np.allclose(E, ref.E, rtol=1e-13, atol=1e-14)
-            assert np.allclose(F, ref.F, rtol=1e-13, atol=1e-14)
-            assert np.array_equal(ref.lo, np.ravel(np.column_stack([vert.lo, lat.lo])))
-            assert np.array_equal(ref.hi, np.ravel(np.column_stack([vert.hi, lat.hi])))
-    # E has no theta/psi cross terms: the decoupling the fast path relies on
-    assert np.array_equal(ref.E[0::2, 1::2], np.zeros((Nc, Nc)))
-    v2, l2 = decoupled_qp(s, 1.4, 0.2, *x)
-    assert v2.E == vert.E and l2.F == lat.F
+            assert np.array_equal(ref.E[0::2, 1::2], np.zeros((Nc, Nc)))
+            U = np.empty(2 * Nc)
+            for ch in (slice(0, None, 2), slice(1, None, 2)):
+                E, F = ref.E[ch, ch], ref.F[ch]
+                L = np.linalg.cholesky(E)  # x'Ex + 2F'x = ||L'x + L^-1 F||^2 + const
+                U[ch] = lsq_linear(L.T, -np.linalg.solve(L, F), bounds=(ref.lo[ch],
+                                   ref.hi[ch]), method="bvls", tol=1e-14, lsmr_tol=None).x
+            got, status, _ = g.solve(*x)
+            assert status == "optimal"
+            assert np.max(np.abs(np.subtract(got, U))) < 1e-9
 
 
 def test_back_ends_agree_on_500_random_states_with_active_bounds():
@@ -331,7 +332,7 @@ def test_failure_mid_run_holds_previous_command(monkeypatch, caplog):
     def boom(*args, **kwargs):
         raise SolverError("injected")
 
-    monkeypatch.setattr(mpc, "active_set_box_qp", boom)
+    monkeypatch.setattr(mpc, "solve_box_qp", boom)
     with caplog.at_level(logging.WARNING, logger="auvlab.model.guidance.mpc"):
         c = g.command(-5.0, 3.0, -0.2, 0.4)
     assert c.status == "failed"
@@ -342,8 +343,10 @@ def test_failure_mid_run_holds_previous_command(monkeypatch, caplog):
     assert all(math.isfinite(v) for v in (c.theta_ed, c.psi_ed, c.k_theta, c.k_psi))
 
     # a solver that "succeeds" with NaN is a failure too
-    monkeypatch.setattr(mpc, "active_set_box_qp",
-                        lambda E, F, lo, hi: ([math.nan] * len(F), "optimal", 1, 0.0))
+    from auvlab.model.guidance.qp import QPResult
+
+    monkeypatch.setattr(mpc, "solve_box_qp",
+                        lambda E, F, lo, hi: QPResult((math.nan,) * len(F), "optimal", 1, 0.0))
     c = g.command(1.0, 1.0, 0.0, 0.0)
     assert c.status == "failed" and g.failures == 2 and c.theta_ed == first.theta_ed
     monkeypatch.undo()

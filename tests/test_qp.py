@@ -1,5 +1,6 @@
-"""Box-QP back ends (auvlab.model.guidance.qp) against independent solvers and the KKT
-conditions."""
+"""Box-QP back ends (auvlab.model.guidance.qp: DAQP and the cvxpy reference) against
+independent solvers (scipy BVLS, brute-force enumeration of active sets) and the KKT
+conditions checked by hand."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import pytest
 from scipy.optimize import lsq_linear
 
 from auvlab.errors import SolverError
-from auvlab.model.guidance.qp import CvxpyBoxQP, active_set_box_qp, kkt_residual, solve_box_qp
+from auvlab.model.guidance.qp import CvxpyBoxQP, kkt_residual, solve_box_qp
 
 
 def random_box_qp(rng: np.random.Generator, n: int, *, cond: float = 1e3, fixed_share=0.1):
@@ -107,14 +108,14 @@ def test_interior_minimiser_and_infinite_bounds():
     expected = -np.linalg.solve(E, F)  # (-1/11, -7/11), well inside
     for lo, hi in [([-1, -1], [1, 1]), ([-math.inf] * 2, [math.inf] * 2)]:
         r = solve_box_qp(E, F, lo, hi)
-        assert r.status == "optimal" and r.iterations == 1
+        assert r.status == "optimal"
         assert np.allclose(r.x, expected, atol=1e-15)
 
 
 def test_hand_solved_active_case():
     # min (x1^2 + x2^2) + 2 (-3 x1 + 0.5 x2) on [-1,1]^2 -> x1 = 1 (upper), x2 = -0.5
     r = solve_box_qp(np.eye(2), [-3.0, 0.5], [-1, -1], [1, 1])
-    assert r.x == (1.0, -0.5)
+    assert r.x[0] == 1.0 and r.x[1] == pytest.approx(-0.5, abs=1e-15)  # bound exact
     # coupled: E = [[2,1],[1,2]], F = [-4, 0], box [0, 1]^2: x1 = 1 at upper,
     # then 2 x2 + 1 = 0 -> x2 = -0.5 < 0 -> x2 = 0 at lower; check multipliers by hand:
     # g = E x + F = [2 - 4, 1] = [-2, 1]: -2 <= 0 at upper, 1 >= 0 at lower -> optimal.
@@ -141,8 +142,14 @@ def test_bad_data_gives_status_not_nan_answer():
     assert r.status == "infeasible_bounds"
     with pytest.raises(SolverError):
         solve_box_qp(np.eye(2), [1.0], [0], [1])
-    x, status, iters, _ = active_set_box_qp([[1.0]], [5.0], [-1.0], [1.0], max_iter=1)
-    assert status == "max_iter" and iters == 1
+
+def test_iteration_limit_is_a_status_not_an_answer():
+    rng = np.random.default_rng(4)
+    E, F, lo, hi = random_box_qp(rng, 6, cond=100.0, fixed_share=0.0)
+    assert solve_box_qp(E, F, lo, hi).optimal
+    r = solve_box_qp(E, F, lo, hi, max_iter=1)
+    assert r.status == "daqp_iteration_limit" and not r.optimal
+    assert all(math.isnan(v) for v in r.x)
 
 
 def test_kkt_residual_flags_a_wrong_point():

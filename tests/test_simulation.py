@@ -84,16 +84,16 @@ def test_same_scenario_gives_the_same_numbers():
 
 
 def test_a_qp_failure_mid_run_is_held_logged_and_counted(monkeypatch, caplog):
-    real = mpc_module.active_set_box_qp
+    real = mpc_module.solve_box_qp
     calls = {"n": 0}
 
     def flaky(*args, **kwargs):
         calls["n"] += 1
-        if 100 <= calls["n"] < 120:  # a failing step stops at its first channel QP
+        if 100 <= calls["n"] < 120:  # steps 100..119 fail
             raise FloatingPointError("injected")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(mpc_module, "active_set_box_qp", flaky)
+    monkeypatch.setattr(mpc_module, "solve_box_qp", flaky)
     tr = simulate(paper_scenario("still_mpc").with_changes(run=SHORT))
     failed = tr["qp_status"] == 1.0
     assert tr.meta["qp_failures"] == int(failed.sum()) == 20

@@ -499,10 +499,10 @@ def _check_first_move(answer: Any) -> Outcome:
     from auvlab.model.guidance import mpc as _lib
     from auvlab.model.guidance import qp as _qp
 
-    lib = library_mistake(answer, "mpc_first_move", _lib.build_qp, _lib.decoupled_qp,
-                          _lib.FastQPBuilder, _lib.MPCGuidance, _lib.qp_matrices,
-                          _lib.move_bounds, _lib.unconstrained_solution, _qp.solve_box_qp,
-                          _qp.CvxpyBoxQP, reference_qp, exact_box_qp, _variant_move)
+    lib = library_mistake(answer, "mpc_first_move", _lib.build_qp, _lib.MPCGuidance,
+                          _lib.qp_matrices, _lib.move_bounds, _lib.unconstrained_solution,
+                          _qp.solve_box_qp, _qp.CvxpyBoxQP, reference_qp, exact_box_qp,
+                          _variant_move)
     if lib:
         return lib
     moves: list[Array] = []

@@ -17,26 +17,23 @@ fix the sign of the *first* move's theta_ed and psi_ed. Both are therefore bound
 box-constrained
 QP.
 
-Two paths build and solve it:
+The QP is built once per step with numpy as the lesson derives it
+([`model_matrices()`][auvlab.model.guidance.mpc.model_matrices],
+[`prediction_matrices()`][auvlab.model.guidance.mpc.prediction_matrices],
+[`weight_matrices()`][auvlab.model.guidance.mpc.weight_matrices],
+[`qp_matrices()`][auvlab.model.guidance.mpc.qp_matrices],
+[`move_bounds()`][auvlab.model.guidance.mpc.move_bounds], collected by
+[`build_qp()`][auvlab.model.guidance.mpc.build_qp]) and solved by one of two exact back ends:
 
-* the reference path
-(numpy matrices: [`model_matrices()`][auvlab.model.guidance.mpc.model_matrices],
-  [`prediction_matrices()`][auvlab.model.guidance.mpc.prediction_matrices],
-  [`weight_matrices()`][auvlab.model.guidance.mpc.weight_matrices],
-  [`qp_matrices()`][auvlab.model.guidance.mpc.qp_matrices],
-  [`move_bounds()`][auvlab.model.guidance.mpc.move_bounds], collected by
-  [`build_qp()`][auvlab.model.guidance.mpc.build_qp]), solved by cvxpy (``backend="cvxpy"``);
-* the fast path (``backend="daqp"``, [`decoupled_qp()`][auvlab.model.guidance.mpc.decoupled_qp]):
-  A_k,
-B_k, Q and R are such that
-  the vertical pair (z_e, theta_e; input theta_ed) and the lateral pair (y_e, psi_e; input
-  psi_ed) never interact - A_k is block-diagonal after reordering and Q, R are diagonal -
-  so E has no theta/psi cross terms and (43) splits exactly into two Nc-variable box QPs.
-  Each is built from the impulse and free responses of a 2-state system with plain float
-  loops and solved by
-  [`auvlab.model.guidance.qp.solve_box_qp()`][auvlab.model.guidance.qp.solve_box_qp]. Same
-  minimiser, ~100x
-  faster than cvxpy, and the loops map one-to-one onto C.
+* ``backend="daqp"`` (default): the maintained DAQP dual active-set solver
+  ([`auvlab.model.guidance.qp.solve_box_qp()`][auvlab.model.guidance.qp.solve_box_qp]);
+* ``backend="cvxpy"``: the readable reference
+  ([`auvlab.model.guidance.qp.CvxpyBoxQP`][auvlab.model.guidance.qp.CvxpyBoxQP]).
+
+Both solve the whole (43) in U. Because A_k couples z_e only to theta_e and y_e only to
+psi_e, and Q, R are diagonal, E has no theta/psi cross terms: (43) is two independent
+Nc-variable QPs side by side, which is how the C core (``fmu/closed_loop.c``, the fast
+path behind ``--engine c`` and the FMU) builds and solves it. The minimiser is the same.
 """
 
 from __future__ import annotations
@@ -46,14 +43,13 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from auvlab.errors import ParameterError, SolverError
 from auvlab.model.control.sliding import sign
 from auvlab.model.guidance.command import GuidanceCommand
-from auvlab.model.guidance.qp import CvxpyBoxQP, QPResult, active_set_box_qp
+from auvlab.model.guidance.qp import CvxpyBoxQP, QPResult, solve_box_qp
 from auvlab.settings.scenario import MPCSettings
 
 __all__ = [
@@ -67,10 +63,6 @@ __all__ = [
     "move_bounds",
     "QPData",
     "build_qp",
-    "ChannelQP",
-    "ChannelFactors",
-    "FastQPBuilder",
-    "decoupled_qp",
     "unconstrained_solution",
     "unconstrained_feedback_gain",
     "MPCGuidance",
@@ -240,170 +232,6 @@ def build_qp(settings: MPCSettings, u_rd: float, T: float, y_e: float, z_e: floa
 
 
 # --------------------------------------------------------------------------------------
-# Fast path: the two decoupled channels with plain loops
-# --------------------------------------------------------------------------------------
-class ChannelQP(NamedTuple):
-    """One channel's Nc-variable share of (43): min u^T E u + 2 F^T u, lo <= u <= hi."""
-
-    E: list[list[float]]
-    F: list[float]
-    lo: list[float]
-    hi: list[float]
-
-
-class ChannelFactors:
-    """The state-independent parts of one channel's QP, computed once.
-
-    A channel is the 2-state system (the vertical pair z_e, theta_e with input theta_ed,
-    or the lateral pair y_e, psi_e with input psi_ed, read off (34)):
-
-        s_{k+1} = [[1, g], [0, c]] s_k + [0, d]^T u_k,   s = [position error, angle error],
-
-    with c = 1 - T/T_i, d = T/T_i constant and g = -T u_rd k_z or T u_rd k_y the only
-    entry that changes with the state (the "LTV" part). Powers of A give
-
-        A^m B   = [g sigma_m, c^m d],        sigma_m = d (1 + c + ... + c^{m-1}),
-        A^i s_0 = [pos + g C_i ang, c^i ang], C_i     = 1 + c + ... + c^{i-1},
-
-    so every Theta entry of (35) is g times a constant (position row) or a constant
-    (angle row). With S_ij, A_ij those constants (S_ij = sigma_{i-1-j}, A_ij = c^{i-1-j} d
-    for j < min(i, Nc), zero otherwise; with ``hold`` the last column holds the running
-    sums over m = 0..i-Nc), E and F of (43) for the channel are
-
-        E = q_pos g^2 Mpp + q_ang Maa + r I,          Mpp = S^T S,  Maa = A^T A,
-        F = q_pos g (pos Gp + g ang Gpa) + q_ang ang Ga,
-                         Gp = S^T 1,  Gpa = S^T C,  Ga = A^T [c^i]_i,
-
-    which costs O(Nc^2) per step once these constants are stored.
-    """
-
-    def __init__(self, c: float, d: float, Np: int, Nc: int, hold: bool) -> None:
-        self.Nc = Nc
-        sigma = [0.0] * Np  # position part of A^m B per unit g
-        alpha = [0.0] * Np  # angle part of A^m B
-        s_m, a_m = 0.0, d
-        for m in range(Np):
-            sigma[m] = s_m
-            alpha[m] = a_m
-            s_m += a_m
-            a_m *= c
-        sum_s = [0.0] * Np  # running sums for the held last move
-        sum_a = [0.0] * Np
-        acc_s = acc_a = 0.0
-        for m in range(Np):
-            acc_s += sigma[m]
-            acc_a += alpha[m]
-            sum_s[m] = acc_s
-            sum_a[m] = acc_a
-        self.Mpp = [[0.0] * Nc for _ in range(Nc)]
-        self.Maa = [[0.0] * Nc for _ in range(Nc)]
-        self.Gp = [0.0] * Nc
-        self.Gpa = [0.0] * Nc
-        self.Ga = [0.0] * Nc
-        Sij = [0.0] * Nc
-        Aij = [0.0] * Nc
-        C_i, c_i = 0.0, 1.0
-        for i in range(1, Np + 1):
-            C_i += c_i  # 1 + c + ... + c^{i-1}
-            c_i *= c  # c^i
-            for j in range(Nc):
-                if j < i:
-                    Sij[j] = sigma[i - 1 - j]
-                    Aij[j] = alpha[i - 1 - j]
-                else:
-                    Sij[j] = Aij[j] = 0.0
-            if hold and i > Nc:
-                Sij[Nc - 1] = sum_s[i - Nc]
-                Aij[Nc - 1] = sum_a[i - Nc]
-            for j in range(Nc):
-                self.Gp[j] += Sij[j]
-                self.Gpa[j] += Sij[j] * C_i
-                self.Ga[j] += Aij[j] * c_i
-                for k in range(Nc):
-                    self.Mpp[j][k] += Sij[j] * Sij[k]
-                    self.Maa[j][k] += Aij[j] * Aij[k]
-
-    def qp(self, pos: float, ang: float, g: float, q_pos: float, q_ang: float, r: float,
-           limit: float, first_lo: float, first_hi: float) -> ChannelQP:
-        """E, F and bounds of the channel at this step: |u| <= limit on every move, the
-        first also within [first_lo, first_hi] (the stability condition (40))."""
-        Nc = self.Nc
-        wpp = q_pos * g * g
-        fp = q_pos * g * pos
-        fpa = wpp * ang
-        fa = q_ang * ang
-        Gp, Gpa, Ga = self.Gp, self.Gpa, self.Ga
-        E = []
-        F = [0.0] * Nc
-        for j in range(Nc):
-            Mj = self.Mpp[j]
-            Aj = self.Maa[j]
-            Ej = [wpp * Mj[k] + q_ang * Aj[k] for k in range(Nc)]
-            Ej[j] += r
-            E.append(Ej)
-            F[j] = fp * Gp[j] + fpa * Gpa[j] + fa * Ga[j]
-        lo = [-limit] * Nc
-        hi = [limit] * Nc
-        if first_lo > lo[0]:
-            lo[0] = first_lo
-        if first_hi < hi[0]:
-            hi[0] = first_hi
-        return ChannelQP(E, F, lo, hi)
-
-
-class FastQPBuilder:
-    """Builds the two decoupled channel QPs of (43) per step from stored constants.
-
-    Vertical: state (z_e, theta_e), input theta_ed, g = -T u_rd k_z, c = 1 - T/T1,
-    d = T/T1, weights (Q22, Q33, R11), |theta_ed| <= theta_ed_max. Lateral: state
-    (y_e, psi_e), input psi_ed, g = T u_rd k_y, c = 1 - T/T2, d = T/T2, weights
-    (Q11, Q44, R22), |psi_ed| <= psi_ed_max. The full E and F of (43) are these
-    interleaved (theta moves at even, psi moves at odd indices of U) with zero cross
-    terms, because A_k couples z_e only to theta_e and y_e only to psi_e and Q, R are
-    diagonal; the bounds are those of [`move_bounds()`][auvlab.model.guidance.mpc.move_bounds].
-    """
-
-    def __init__(self, settings: MPCSettings, u_rd: float, T: float) -> None:
-        s = settings
-        self.settings = s
-        self.Tu = T * u_rd
-        self.vert = ChannelFactors(1.0 - T / s.T1, T / s.T1, s.Np, s.Nc, s.hold_last_move)
-        self.lat = ChannelFactors(1.0 - T / s.T2, T / s.T2, s.Np, s.Nc, s.hold_last_move)
-
-    def build(self, y_e: float, z_e: float, theta_e: float, psi_e: float,
-              ) -> tuple[ChannelQP, ChannelQP]:
-        """(vertical, lateral) channel QPs at this state; see the class docstring."""
-        s = self.settings
-        k_y, k_z = coupling_gains(theta_e, psi_e)
-        q11 = s.Q_max if abs(y_e) >= s.Delta_L else s.Q_min  # (42)
-        q22 = s.Q_max if abs(z_e) >= s.Delta_L else s.Q_min
-        inf = math.inf
-        t_lo, t_hi, p_lo, p_hi = -inf, inf, -inf, inf
-        if s.stability_constraints:  # (40) on the first move
-            if z_e > 0.0:
-                t_lo = 0.0
-            elif z_e < 0.0:
-                t_hi = 0.0
-            if y_e > 0.0:
-                p_hi = 0.0
-            elif y_e < 0.0:
-                p_lo = 0.0
-        vert = self.vert.qp(z_e, theta_e, -self.Tu * k_z, q22, s.Q33, s.R11,
-                            s.theta_ed_max, t_lo, t_hi)
-        lat = self.lat.qp(y_e, psi_e, self.Tu * k_y, q11, s.Q44, s.R22,
-                          s.psi_ed_max, p_lo, p_hi)
-        return vert, lat
-
-
-def decoupled_qp(settings: MPCSettings, u_rd: float, T: float, y_e: float, z_e: float,
-                 theta_e: float, psi_e: float) -> tuple[ChannelQP, ChannelQP]:
-    """(vertical, lateral) channel QPs whose minimisers, interleaved, minimise (43).
-    One-off convenience around [`FastQPBuilder`][auvlab.model.guidance.mpc.FastQPBuilder]
-    (which stores the constants)."""
-    return FastQPBuilder(settings, u_rd, T).build(y_e, z_e, theta_e, psi_e)
-
-
-# --------------------------------------------------------------------------------------
 # Analysis helpers
 # --------------------------------------------------------------------------------------
 def unconstrained_solution(E: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -456,7 +284,7 @@ class MPCGuidance:
             constructed with ``keep_history=True``; empty otherwise (the simulator records
             the same numbers in its Trajectory, and long sweeps need not grow a list).
         last_solution: the full U of the last successful step (None before one).
-        last_qp: the QPResult(s) of the last step (one per channel for "daqp").
+        last_qp: the QPResult of the last step (a 1-tuple; empty before one).
     """
 
     def __init__(self, settings: MPCSettings, u_rd: float, T: float, *,
@@ -472,7 +300,6 @@ class MPCGuidance:
         self.u_rd = float(u_rd)
         self.T = float(T)
         self.backend = settings.backend
-        self._builder = FastQPBuilder(settings, self.u_rd, self.T)
         self._cvx: CvxpyBoxQP | None = None
         if self.backend == "cvxpy":
             self._cvx = CvxpyBoxQP(2 * settings.Nc)
@@ -487,23 +314,12 @@ class MPCGuidance:
         self._held = (0.0, 0.0)
 
     # -- solving -------------------------------------------------------------------------
-    def _solve_fast(self, y_e: float, z_e: float, theta_e: float, psi_e: float,
+    def _solve_daqp(self, y_e: float, z_e: float, theta_e: float, psi_e: float,
                     ) -> tuple[tuple[float, ...], str, int]:
-        clock = time.perf_counter
-        vert, lat = self._builder.build(y_e, z_e, theta_e, psi_e)
-        t0 = clock()
-        xv, sv, iv, rv = active_set_box_qp(vert.E, vert.F, vert.lo, vert.hi)
-        t1 = clock()
-        xl, sl, il, rl = active_set_box_qp(lat.E, lat.F, lat.lo, lat.hi)
-        t2 = clock()
-        self.last_qp = (QPResult(tuple(xv), sv, iv, t1 - t0, rv),
-                        QPResult(tuple(xl), sl, il, t2 - t1, rl))
-        U: list[float] = []
-        for j in range(self.settings.Nc):
-            U.append(xv[j])
-            U.append(xl[j])
-        status = "optimal" if sv == "optimal" and sl == "optimal" else f"{sv}/{sl}"
-        return tuple(U), status, iv + il
+        qp = build_qp(self.settings, self.u_rd, self.T, y_e, z_e, theta_e, psi_e)
+        r = solve_box_qp(qp.E, qp.F, qp.lo, qp.hi)
+        self.last_qp = (r,)
+        return r.x, r.status, r.iterations
 
     def _solve_cvxpy(self, y_e: float, z_e: float, theta_e: float, psi_e: float,
                      ) -> tuple[tuple[float, ...], str, int]:
@@ -522,7 +338,7 @@ class MPCGuidance:
         if not all(math.isfinite(v) for v in (y_e, z_e, theta_e, psi_e)):
             raise SolverError(f"non-finite MPC state {(y_e, z_e, theta_e, psi_e)}")
         if self.backend == "daqp":
-            return self._solve_fast(y_e, z_e, theta_e, psi_e)
+            return self._solve_daqp(y_e, z_e, theta_e, psi_e)
         return self._solve_cvxpy(y_e, z_e, theta_e, psi_e)
 
     def command(self, y_e: float, z_e: float, theta_e: float, psi_e: float,

@@ -10,41 +10,41 @@ with E symmetric positive definite (E = Theta^T Qbar Theta + Rbar, Rbar > 0). It
 strictly convex, so it has exactly one minimiser, and two exact solvers must agree on it to
 round-off. Two back ends are offered:
 
-* [`solve_box_qp()`][auvlab.model.guidance.qp.solve_box_qp] - a primal active-set method written
-  with
-plain loops over Python
-  floats (no numpy), so that it ports line by line to C. It terminates exactly at the KKT
-  point (the last iterate is the solution of a linear system on the final active set) and
-  checks the KKT residual before it reports ``"optimal"``.
-* [`CvxpyBoxQP`][auvlab.model.guidance.qp.CvxpyBoxQP] - the readable reference: a cvxpy problem
-  built once
-with
-  ``cp.Parameter``s (DPP-compliant), re-solved with new data every step.
+* [`solve_box_qp()`][auvlab.model.guidance.qp.solve_box_qp] - the maintained DAQP solver
+  (a dual active-set method, Arnstrom, Bemporad and Axehill, IEEE TAC 2022), exact: its
+  answer solves a linear system on the optimal active set. The KKT residual is checked
+  before ``"optimal"`` is reported.
+* [`CvxpyBoxQP`][auvlab.model.guidance.qp.CvxpyBoxQP] - the readable reference: a cvxpy
+  problem built once with ``cp.Parameter``s (DPP-compliant), re-solved with new data
+  every step.
 
-Both return a [`QPResult`][auvlab.model.guidance.qp.QPResult] carrying the solution, status,
-iteration
-count and the
-wall time of the solve.
+Both return a [`QPResult`][auvlab.model.guidance.qp.QPResult] carrying the solution,
+status, iteration count and the wall time of the solve. The C core of the FMU and of
+``--engine c`` has its own exact solver (``fmu/boxqp.c``), tested against these.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import daqp
 import numpy as np
 
 from auvlab.errors import SolverError
 
-__all__ = ["QPResult", "solve_box_qp", "active_set_box_qp", "kkt_residual", "CvxpyBoxQP"]
+__all__ = ["QPResult", "solve_box_qp", "kkt_residual", "KKT_TOLERANCE", "CvxpyBoxQP"]
 
-# Variable states in the working set of the active-set method.
-FREE = 0
-AT_LOWER = -1
-AT_UPPER = 1
+#: An answer counts as optimal when its scaled KKT residual
+#: ([`kkt_residual()`][auvlab.model.guidance.qp.kkt_residual]) is at most this.
+KKT_TOLERANCE = 1e-7
+
+#: DAQP exit flags (its documentation, "parameters"); 1 is the only success for (43).
+DAQP_EXIT_FLAGS = {1: "optimal", 2: "soft_optimal", -1: "infeasible", -2: "cycling",
+                   -3: "unbounded", -4: "iteration_limit", -5: "nonconvex",
+                   -6: "initial_overdetermined"}
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,9 @@ class QPResult:
     Attributes:
         x: the minimiser U (tuple of floats; NaNs only if the solve failed).
         status: "optimal" when the KKT conditions hold to tolerance; otherwise a short
-            reason ("max_iter", "kkt_check_failed", "not_positive_definite",
-            "infeasible_bounds", "non_finite_data", or the solver's own status).
-        iterations: active-set iterations (one per linear solve on a working set) for the
-            fast solver; the solver's iteration count for cvxpy.
+            reason ("kkt_check_failed", "not_positive_definite", "infeasible_bounds",
+            "non_finite_data", or the solver's own status, e.g. "daqp_iteration_limit").
+        iterations: the solver's iteration count (DAQP: active-set changes).
         solve_time: wall time of the solve in seconds.
         kkt_residual: scaled KKT residual of ``x``
             (see [`kkt_residual()`][auvlab.model.guidance.qp.kkt_residual]).
@@ -74,67 +73,6 @@ class QPResult:
         return self.status == "optimal"
 
 
-# --------------------------------------------------------------------------------------
-# Small dense linear algebra on lists of floats (mirrors the C port)
-# --------------------------------------------------------------------------------------
-def _cholesky_solve_sub(E: Sequence[Sequence[float]], idx: list[int],
-                        rhs: list[float]) -> list[float] | None:
-    """Solve E[idx, idx] z = rhs by Cholesky (E[idx, idx] = L L^T); None if not SPD."""
-    m = len(idx)
-    L = [[0.0] * m for _ in range(m)]
-    for r in range(m):
-        Er = E[idx[r]]
-        Lr = L[r]
-        for c in range(r + 1):
-            Lc = L[c]
-            s = Er[idx[c]]
-            for k in range(c):
-                s -= Lr[k] * Lc[k]
-            if r == c:
-                if not s > 0.0:  # also catches NaN
-                    return None
-                Lr[r] = math.sqrt(s)
-            else:
-                Lr[c] = s / Lc[c]
-    # forward substitution L w = rhs
-    w = [0.0] * m
-    for r in range(m):
-        s = rhs[r]
-        Lr = L[r]
-        for k in range(r):
-            s -= Lr[k] * w[k]
-        w[r] = s / Lr[r]
-    # back substitution L^T z = w
-    z = [0.0] * m
-    for r in range(m - 1, -1, -1):
-        s = w[r]
-        for k in range(r + 1, m):
-            s -= L[k][r] * z[k]
-        z[r] = s / L[r][r]
-    return z
-
-
-def _gradient_and_scale(E: Sequence[Sequence[float]], F: Sequence[float],
-                        x: Sequence[float]) -> tuple[list[float], float]:
-    """g = E x + F (half the gradient of U^T E U + 2 F^T U) and the scale
-    max(1, max_i sum_j |E_ij x_j| + |F_i|) that makes tolerances relative."""
-    n = len(x)
-    g = [0.0] * n
-    scale = 1.0
-    for i in range(n):
-        Ei = E[i]
-        s = F[i]
-        t = abs(s)
-        for j in range(n):
-            v = Ei[j] * x[j]
-            s += v
-            t += abs(v)
-        g[i] = s
-        if t > scale:
-            scale = t
-    return g, scale
-
-
 def kkt_residual(E: Any, F: Any, lo: Any, hi: Any, x: Any) -> float:
     """Scaled KKT residual of ``x`` for min U^T E U + 2 F^T U s.t. lo <= U <= hi.
 
@@ -142,207 +80,93 @@ def kkt_residual(E: Any, F: Any, lo: Any, hi: Any, x: Any) -> float:
     the box QP are: lo <= x <= hi; g_i = 0 where lo_i < x_i < hi_i; g_i >= 0 where
     x_i = lo_i; g_i <= 0 where x_i = hi_i. The residual is the largest violation of these,
     the stationarity terms divided by max(1, max_i sum_j |E_ij x_j| + |F_i|). A bound
-    counts as active within 1e-12 (1 + |x_i|) of x_i.
+    counts as active within 1e-12 (1 + |x_i|) of x_i; inf if anything is not finite.
     """
-    Ef = np.asarray(E, dtype=float).tolist()
-    Ff = np.asarray(F, dtype=float).tolist()
-    lof = np.asarray(lo, dtype=float).tolist()
-    hif = np.asarray(hi, dtype=float).tolist()
-    xf = np.asarray(x, dtype=float).tolist()
-    return _kkt_residual(Ef, Ff, lof, hif, xf)
-
-
-def _kkt_residual(E: Sequence[Sequence[float]], F: Sequence[float], lo: Sequence[float],
-                  hi: Sequence[float], x: Sequence[float]) -> float:
-    g, scale = _gradient_and_scale(E, F, x)
-    return _kkt_from_gradient(g, scale, lo, hi, x)
-
-
-def _kkt_from_gradient(g: Sequence[float], scale: float, lo: Sequence[float],
-                       hi: Sequence[float], x: Sequence[float]) -> float:
-    """The KKT residual of [`kkt_residual()`][auvlab.model.guidance.qp.kkt_residual] given g = E x
-    + F and
-    its scale."""
-    worst = 0.0
-    for i in range(len(x)):
-        xi = x[i]
-        band = 1e-12 * (1.0 + abs(xi))
-        v = max(lo[i] - xi, xi - hi[i])  # primal feasibility (absolute)
-        if v > worst:
-            worst = v
-        at_lo = xi - lo[i] <= band
-        at_hi = hi[i] - xi <= band
-        if at_lo and at_hi:
-            v = 0.0  # fixed variable: any multiplier sign is fine
-        elif at_lo:
-            v = -g[i]
-        elif at_hi:
-            v = g[i]
-        else:
-            v = abs(g[i])
-        v /= scale
-        if v > worst:
-            worst = v
-    if not math.isfinite(worst):
+    E = np.asarray(E, dtype=float)
+    F = np.asarray(F, dtype=float)
+    lo = np.asarray(lo, dtype=float)
+    hi = np.asarray(hi, dtype=float)
+    x = np.asarray(x, dtype=float)
+    with np.errstate(all="ignore"):
+        g = E @ x + F
+        scale = max(1.0, float(np.max(np.abs(E * x).sum(axis=1) + np.abs(F), initial=0.0)))
+        band = 1e-12 * (1.0 + np.abs(x))
+        primal = np.maximum(lo - x, x - hi)  # absolute
+        at_lo = x - lo <= band
+        at_hi = hi - x <= band
+        dual = np.where(at_lo & at_hi, 0.0,
+                        np.where(at_lo, -g, np.where(at_hi, g, np.abs(g)))) / scale
+        worst = float(np.max(np.concatenate(([0.0], primal, dual))))
+    if not math.isfinite(worst) or np.isnan(primal).any() or np.isnan(dual).any():
         return math.inf
     return worst
 
 
 # --------------------------------------------------------------------------------------
-# Fast exact solver: primal active set
+# Exact solver: DAQP
 # --------------------------------------------------------------------------------------
 def solve_box_qp(E: Any, F: Any, lo: Any, hi: Any, *, x0: Any = None,
-                 max_iter: int | None = None, tol: float = 1e-9) -> QPResult:
-    """Exact minimiser of U^T E U + 2 F^T U subject to lo <= U <= hi (E SPD), eq. (43).
+                 max_iter: int | None = None) -> QPResult:
+    """Exact minimiser of U^T E U + 2 F^T U subject to lo <= U <= hi (E SPD), eq. (43),
+    by DAQP; variables at an active bound are exactly at it.
 
-    Converts the data to lists of floats, runs
-    [`active_set_box_qp()`][auvlab.model.guidance.qp.active_set_box_qp] and times it.
-    See there for the algorithm.
+    DAQP minimises 0.5 x^T H x + f^T x with simple bounds blower <= x <= bupper; with
+    H = 2 E and f = 2 F that is (43). Bounds lo_i = hi_i fix variable i; +-inf bounds are
+    allowed.
 
     Args:
         E: n x n symmetric positive-definite matrix (sequence of rows or ndarray).
         F: length-n vector.
-        lo: length-n lower bounds, lo <= hi (lo_i = hi_i fixes variable i; -inf allowed).
-        hi: length-n upper bounds (+inf allowed).
-        x0: optional start (any point; it is clipped to the box).
-        max_iter: iteration limit, default 10 n + 20.
-        tol: relative tolerance of the multiplier test; the final KKT check allows 100 tol.
+        lo: length-n lower bounds, lo <= hi.
+        hi: length-n upper bounds.
+        x0: optional warm start (DAQP starts from the bounds active at x0).
+        max_iter: DAQP's iteration limit (its default, 10000, when None).
 
     Returns:
         QPResult with x as a tuple of floats. Bad numbers give a non-optimal status with
         NaN x rather than an exception (inconsistent sizes raise SolverError).
     """
     t0 = time.perf_counter()
-    Ef = np.asarray(E, dtype=float).tolist()
-    Ff = np.asarray(F, dtype=float).tolist()
-    lof = np.asarray(lo, dtype=float).tolist()
-    hif = np.asarray(hi, dtype=float).tolist()
-    x0f = None if x0 is None else np.asarray(x0, dtype=float).tolist()
-    x, status, iterations, res = active_set_box_qp(Ef, Ff, lof, hif, x0f, max_iter, tol)
-    return QPResult(tuple(x), status, iterations, time.perf_counter() - t0, res)
+    Ea = np.asarray(E, dtype=float)
+    Fa = np.asarray(F, dtype=float).reshape(-1)
+    la = np.asarray(lo, dtype=float).reshape(-1)
+    ha = np.asarray(hi, dtype=float).reshape(-1)
+    n = Fa.size
+    if Ea.shape != (n, n) or la.size != n or ha.size != n:
+        raise SolverError(f"box QP: inconsistent sizes (E {Ea.shape}, F {n}, lo {la.size}, "
+                          f"hi {ha.size})")
+    nan = (math.nan,) * n
 
+    def failed(status: str, iterations: int = 0) -> QPResult:
+        return QPResult(nan, status, iterations, time.perf_counter() - t0, math.inf)
 
-def active_set_box_qp(E: list[list[float]], F: list[float], lo: list[float],
-                      hi: list[float], x0: list[float] | None = None,
-                      max_iter: int | None = None,
-                      tol: float = 1e-9) -> tuple[list[float], str, int, float]:
-    """Primal active-set solver of the box QP (43) on plain lists of floats.
-
-    minimise U^T E U + 2 F^T U  s.t.  lo <= U <= hi,  E symmetric positive definite.
-    Returns (x, status, iterations, kkt_residual); status "optimal" means the KKT check
-    passed. This is the routine the C port mirrors: loops over floats only.
-
-    Algorithm (Nocedal & Wright, Numerical Optimization, Alg. 16.3, specialised to
-    bounds). Each variable is FREE, AT_LOWER or AT_UPPER (the working set).
-
-    1. Start from x = clip(x0) if given, else from the unconstrained minimiser -E^{-1} F
-       clipped to the box; the clipped variables start in the working set. (If nothing
-       is clipped, that is the answer.)
-    2. Solve the equality-constrained problem on the working set: with the fixed
-       variables at their bounds, E_FF z = -(F_F + E_FB x_B) for the free ones
-       (Cholesky of E_FF).
-    3. If z is inside the box, set x_F = z and go to 4. Otherwise move along p = z - x_F
-       by the largest step alpha in [0, 1) that keeps the box, fix the variable that
-       blocks (exactly at its bound) and go to 2.
-    4. At the working-set minimiser the multipliers are lambda_i = g_i for variables at
-       their lower bound and -g_i at their upper bound, g = E x + F. If all are
-       >= -tol * scale, stop: x is the KKT point. Otherwise free the variable with the
-       most negative multiplier and go to 2.
-
-    The objective strictly decreases between working sets, so none repeats and the
-    method ends after finitely many steps (one to three for the MPC's 3-variable
-    channels). The final x solves a linear system on the optimal active set, so it is
-    exact to round-off; the KKT residual is checked before "optimal" is reported.
-    One iteration = one linear solve.
-    """
-    n = len(F)
-    if len(E) != n or len(lo) != n or len(hi) != n or any(len(r) != n for r in E):
-        raise SolverError(f"box QP: inconsistent sizes (E {len(E)}, F {n}, lo {len(lo)}, "
-                          f"hi {len(hi)})")
-    nan = [math.nan] * n
-    total = 0.0  # a single non-finite entry makes this sum non-finite
-    for i in range(n):
-        total += F[i]
-        for v in E[i]:
-            total += v
-    if not math.isfinite(total):
-        return nan, "non_finite_data", 0, math.inf
-    for i in range(n):
-        if not lo[i] <= hi[i]:  # also catches NaN bounds
-            return nan, "infeasible_bounds", 0, math.inf
-    if max_iter is None:
-        max_iter = 10 * n + 20
-
-    # 1. starting point and working set
-    iterations = 0
-    if x0 is None:
-        x0 = _cholesky_solve_sub(E, list(range(n)), [-f for f in F])
-        iterations = 1
-        if x0 is None:
-            return nan, "not_positive_definite", iterations, math.inf
-    x = [0.0] * n
-    state = [FREE] * n
-    clipped = False
-    for i in range(n):
-        v = x0[i]
-        if v <= lo[i]:
-            x[i], state[i], clipped = lo[i], AT_LOWER, True
-        elif v >= hi[i]:
-            x[i], state[i], clipped = hi[i], AT_UPPER, True
-        else:
-            x[i] = v
-    if iterations == 1 and not clipped:
-        res = _kkt_residual(E, F, lo, hi, x)
-        return x, ("optimal" if res <= 100.0 * tol else "kkt_check_failed"), iterations, res
-
-    while iterations < max_iter:
-        iterations += 1
-        # 2. minimiser on the working set
-        free = [i for i in range(n) if state[i] == FREE]
-        if free:
-            rhs = []
-            for i in free:
-                s = -F[i]
-                Ei = E[i]
-                for j in range(n):
-                    if state[j] != FREE:
-                        s -= Ei[j] * x[j]
-                rhs.append(s)
-            z = _cholesky_solve_sub(E, free, rhs)
-            if z is None:
-                return nan, "not_positive_definite", iterations, math.inf
-            # 3. step towards z, stopping at the first bound met
-            alpha = 1.0
-            block, side = -1, FREE
-            for k, i in enumerate(free):
-                p = z[k] - x[i]
-                if p < 0.0 and lo[i] - x[i] > alpha * p:
-                    alpha, block, side = (lo[i] - x[i]) / p, i, AT_LOWER
-                elif p > 0.0 and hi[i] - x[i] < alpha * p:
-                    alpha, block, side = (hi[i] - x[i]) / p, i, AT_UPPER
-            if block >= 0:
-                for k, i in enumerate(free):
-                    x[i] += alpha * (z[k] - x[i])
-                x[block] = lo[block] if side == AT_LOWER else hi[block]
-                state[block] = side
-                continue
-            for k, i in enumerate(free):
-                x[i] = z[k]
-        # 4. multipliers of the working set
-        g, scale = _gradient_and_scale(E, F, x)
-        worst, release = -tol * scale, -1
-        for i in range(n):
-            if state[i] == FREE or lo[i] == hi[i]:
-                continue
-            lam = g[i] if state[i] == AT_LOWER else -g[i]
-            if lam < worst:
-                worst, release = lam, i
-        if release < 0:
-            res = _kkt_from_gradient(g, scale, lo, hi, x)
-            status = "optimal" if res <= 100.0 * tol else "kkt_check_failed"
-            return x, status, iterations, res
-        state[release] = FREE
-    return x, "max_iter", iterations, _kkt_residual(E, F, lo, hi, x)
+    if not (np.isfinite(Ea).all() and np.isfinite(Fa).all()):
+        return failed("non_finite_data")
+    if not np.all(la <= ha):  # also catches NaN bounds
+        return failed("infeasible_bounds")
+    settings: dict[str, Any] = {}
+    if max_iter is not None:
+        settings["iter_limit"] = int(max_iter)
+    if x0 is not None:
+        settings["primal_start"] = np.asarray(x0, dtype=float).reshape(-1)
+    H = Ea + Ea.T  # 2 E, symmetrised
+    x, _, flag, info = daqp.solve(H, 2.0 * Fa, np.zeros((0, n)), ha, la, **settings)
+    iterations = int(info["iterations"])
+    if flag != 1:
+        reason = DAQP_EXIT_FLAGS.get(int(flag), f"exit_flag_{int(flag)}")
+        if reason == "nonconvex":
+            return failed("not_positive_definite", iterations)
+        return failed(f"daqp_{reason}", iterations)
+    # DAQP forms x = -H^{-1} (f + lam) and so leaves an active bound's variable ~1e-13
+    # off it; a nonzero multiplier marks the bound (lam > 0: upper, lam < 0: lower), and
+    # the variable is set exactly to it (the stability bound theta_ed >= 0 of (40) must
+    # hold exactly, not to -1e-13).
+    x = np.array(x, dtype=float)  # a copy: DAQP returns a view of its workspace
+    lam = np.asarray(info["lam"], dtype=float)[:n]
+    x = np.where(lam > 0.0, ha, np.where(lam < 0.0, la, np.clip(x, la, ha)))
+    res = kkt_residual(Ea, Fa, la, ha, x)
+    status = "optimal" if res <= KKT_TOLERANCE else "kkt_check_failed"
+    return QPResult(tuple(x.tolist()), status, iterations, time.perf_counter() - t0, res)
 
 
 # --------------------------------------------------------------------------------------
@@ -434,8 +258,8 @@ class CvxpyBoxQP:
 
 
 # The cvxpy answer counts as optimal when its polished KKT residual is below this (the
-# fast solver accepts 100 tol = 1e-7 with its default tol).
-CVXPY_KKT_TOLERANCE = 1e-7
+# same bound as the DAQP back end's).
+CVXPY_KKT_TOLERANCE = KKT_TOLERANCE
 
 
 def polish_on_active_set(E: np.ndarray, F: np.ndarray, lo: np.ndarray, hi: np.ndarray,
