@@ -3,7 +3,7 @@
 A setting that scales memory or run time (planner sampling density, sweep grid sizes,
 substeps, wave components, duration / step) is refused before any work when the job it
 asks for would exceed one of these budgets; the message names the field and the budget.
-Each per-item cost below was measured on the reference machine (2 cores) and rounded up.
+The per-item costs were measured on the reference machine (2 cores) where noted.
 docs/parameters.md lists these numbers (generated from this module).
 """
 
@@ -19,7 +19,7 @@ TIME_BUDGET = 8 * 3600.0
 #: Bytes per sample of one path in the planner's fitness (position and first and second
 #: derivatives, 3 coordinates, float64, and four temporaries of the same size).
 BYTES_PER_PATH_SAMPLE = 8 * 3 * 3 * 4
-#: Path samples per second the planner's vectorised fitness evaluates (measured ~2e7).
+#: Path samples per second the planner's vectorised fitness evaluates (an estimate).
 PATH_SAMPLES_PER_SECOND = 1e7
 #: Bytes per logged sample of a closed-loop run (about 60 signals held as Python floats).
 BYTES_PER_RUN_SAMPLE = 2048
@@ -36,12 +36,18 @@ MAX_TOML_DEPTH = 16
 #: Most waypoints of a path (the spline's tridiagonal system and the FMU's arrays).
 MAX_WAYPOINTS = 10_000
 
-#: Derived bounds (what the checks below compare against).
+# Derived bounds (what the checks below compare against).
+#: Path samples the planner may hold at once (memory).
 MAX_PATH_SAMPLES = MEMORY_BUDGET // BYTES_PER_PATH_SAMPLE
+#: Path samples one planning run may evaluate (time).
 MAX_PATH_SAMPLE_EVALUATIONS = int(TIME_BUDGET * PATH_SAMPLES_PER_SECOND)
+#: Logged samples of one closed-loop run, duration / guidance_period + 1 (memory).
 MAX_RUN_SAMPLES = MEMORY_BUDGET // BYTES_PER_RUN_SAMPLE
+#: RK4 steps of one run, samples x substeps (time).
 MAX_RK4_STEPS = int(TIME_BUDGET * RK4_STEPS_PER_SECOND)
+#: Wave-component evaluations of one run, RK4 steps x components (time).
 MAX_WAVE_TERMS = int(TIME_BUDGET * WAVE_TERMS_PER_SECOND)
+#: Cases of one sweep, grid points (or samples) x guidance variants (memory).
 MAX_SWEEP_CASES = MEMORY_BUDGET // BYTES_PER_SWEEP_CASE
 
 _MEMORY = f"the memory budget of {MEMORY_BUDGET / 1024**3:g} GiB"

@@ -29,8 +29,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from auvlab.errors import ParameterError, check_choice, check_int, check_range
+from auvlab.errors import ParameterError, check_choice, check_int
+from auvlab.settings.budgets import MAX_SWEEP_CASES, check_sweep_size
 from auvlab.settings.scenario import Scenario, load_scenario, read_toml
+from auvlab.settings.schema import from_mapping, setting, validate
 from auvlab.studies.experiments import LOS1_LOOKAHEAD, LOS2_LOOKAHEAD, WAVE_BOUNDARY_LAYER
 
 #: Scenario sections whose scalar fields can be swept.
@@ -39,6 +41,23 @@ DESIGNS: tuple[str, ...] = ("random", "grid")
 #: Largest wave seed drawn automatically for random samples.
 MAX_WAVE_SEED = 2**31 - 1
 _LABEL = re.compile(r"^[A-Za-z0-9_.+-]{1,40}$")
+
+
+@dataclass(frozen=True)
+class SweepHeader:
+    """The ``[sweep]`` table: design, size, seed and base scenario of a sweep."""
+
+    design: str = setting("random", choices=DESIGNS, doc="'random' samples or a 'grid'",
+                          source="auvlab")
+    samples: int = setting(8, low=1, high=MAX_SWEEP_CASES, doc="environments drawn "
+                           "(random design)", source="auvlab")
+    seed: int = setting(0, low=0, doc="seed of the random draws", source="auvlab")
+    base: str | None = setting(None, kind="str", optional=True, max_length=4096,
+                               doc="scenario TOML file the cases start from (relative to "
+                               "the sweep file)", source="auvlab")
+
+    def __post_init__(self) -> None:
+        validate(self, "sweep")
 
 
 @dataclass(frozen=True)
@@ -102,27 +121,33 @@ class MetricSettings:
     used for every
     case."""
 
-    window: tuple[float, float] | None = (20.0, math.inf)  # s; None = whole run
-    band: float = 0.1  # m
-    angle_band: float | None = None  # rad; None = band
-    Delta_L: float = WAVE_BOUNDARY_LAYER  # m, boundary-layer share (42)
+    window: tuple[float, float] | None = setting(
+        (20.0, math.inf), kind="any", optional=True, unit="s",
+        doc="[t_start, t_end] of the judged part of each run (t_end may be inf); none: the "
+        "whole run", source="auvlab choice")
+    band: float = setting(0.1, unit="m", low=0.0, low_open=True,
+                          doc="error band of the settling metrics", source="auvlab choice")
+    angle_band: float | None = setting(None, kind="float", optional=True, unit="rad", low=0.0,
+                                       low_open=True, doc="angle band; none: band",
+                                       source="auvlab choice")
+    Delta_L: float = setting(WAVE_BOUNDARY_LAYER, unit="m", low=0.0, low_open=True,
+                             doc="boundary-layer share (42)", source="paper Sec. 5.3")
 
     def __post_init__(self) -> None:
+        validate(self, "metrics")
         if self.window is not None:
-            try:
-                t0, t1 = (float(w) for w in self.window)
-            except (TypeError, ValueError):
+            w = self.window
+            if isinstance(w, str | bytes | Mapping) or not isinstance(w, Sequence) \
+                    or len(w) != 2 or not all(isinstance(x, int | float) and
+                                              not isinstance(x, bool) for x in w):
                 raise ParameterError("metrics.window", self.window,
-                                     "a pair [t_start, t_end] of seconds (t_end may be inf)"
-                                     ) from None
-            check_range("metrics.window[0]", t0, 0.0, 1e5)
+                                     "a pair [t_start, t_end] of seconds (t_end may be inf)")
+            t0, t1 = float(w[0]), float(w[1])
+            if not 0.0 <= t0 <= 1e5:
+                raise ParameterError("metrics.window[0]", t0, "a number in [0, 1e5] (s)")
             if not t1 > t0:
                 raise ParameterError("metrics.window", self.window, "t_start < t_end")
             object.__setattr__(self, "window", (t0, t1))
-        check_range("metrics.band", self.band, 0.0, math.inf, low_open=True)
-        if self.angle_band is not None:
-            check_range("metrics.angle_band", self.angle_band, 0.0, math.inf, low_open=True)
-        check_range("metrics.Delta_L", self.Delta_L, 0.0, math.inf, low_open=True)
 
     def to_dict(self) -> dict[str, Any]:
         return {"window": None if self.window is None else [repr(w) for w in self.window],
@@ -154,7 +179,7 @@ class SweepSpec:
 
     def __post_init__(self) -> None:
         check_choice("sweep.design", self.design, DESIGNS)
-        check_int("sweep.samples", self.samples, 1, 1_000_000)
+        check_int("sweep.samples", self.samples, 1, MAX_SWEEP_CASES)
         check_int("sweep.seed", self.seed, 0)
         if not self.variants:
             raise ParameterError("guidance", [], "at least one [[guidance]] variant")
@@ -171,6 +196,14 @@ class SweepSpec:
         if self.metrics.window is not None and self.metrics.window[0] >= duration:
             raise ParameterError("metrics.window", list(self.metrics.window),
                                  f"t_start < run.duration = {duration:g} s")
+        if self.design == "grid":  # sizes multiply: bound the product, before expanding
+            sizes = [len(a.values) if a.kind != "range" else int(a.num or 1)
+                     for a in self.axes]
+            largest = max(range(len(sizes)), key=sizes.__getitem__) if sizes else None
+            field = "sweep" if largest is None else f"{self.axes[largest].name}.num"
+            check_sweep_size(field, sizes, math.prod(sizes) * len(self.variants))
+        else:
+            check_sweep_size("sweep.samples", self.samples, self.samples * len(self.variants))
 
     @property
     def varied(self) -> tuple[Axis, ...]:
@@ -285,22 +318,21 @@ def _make_variant(base: Scenario, data: Any, index: int) -> GuidanceVariant:
     where = f"guidance[{index}]"
     if not isinstance(data, Mapping):
         raise ParameterError(where, data, "a table with law = \"mpc\" or \"los\"")
-    law = data.get("law")
-    check_choice(f"{where}.law", law, ("mpc", "los"))
+    raw_law: Any = data.get("law")
+    law = check_choice(f"{where}.law", raw_law, ("mpc", "los"))
     settings = tuple((k, v) for k, v in data.items() if k not in ("law", "label"))
+    try:  # validate the settings first, so a bad value is named before it is used
+        GuidanceVariant("check", law, settings).apply(base)
+    except ParameterError as exc:  # name the variant, keep the allowed range
+        field = exc.field.removeprefix("guidance.")
+        raise ParameterError(f"{where}.{field}", exc.value, exc.allowed) from None
     default_label = law if law == "mpc" else "los"
     if law == "los" and "lookahead" in data:
-        default_label = f"los{data['lookahead']:g}"
+        default_label = f"los{float(data['lookahead']):g}"
     label = data.get("label", default_label)
     if not isinstance(label, str) or not _LABEL.match(label):
         raise ParameterError(f"{where}.label", label, "1-40 letters, digits or _ . + -")
-    variant = GuidanceVariant(label, law, settings)
-    try:
-        variant.apply(base)
-    except ParameterError as exc:  # name the variant, keep the allowed range
-        raise ParameterError(f"{where}.{exc.field.removeprefix('guidance.')}", exc.value,
-                             exc.allowed) from None
-    return variant
+    return GuidanceVariant(label, law, settings)
 
 
 def _default_axes(design: str) -> dict[str, dict[str, Any]]:
@@ -316,47 +348,36 @@ def spec_from_mapping(data: Mapping[str, Any], *, root: Path | None = None) -> S
 
     ``root`` resolves a relative ``sweep.base`` scenario file.
     """
+    if not isinstance(data, Mapping):
+        raise ParameterError("the document", data, "tables of a sweep definition")
     known_top = {"sweep", "metrics", "guidance", *SECTIONS}
     for key in data:
         if key not in known_top:
             raise ParameterError(key, data[key], "a known table: " + ", ".join(sorted(known_top)))
-    head = dict(data.get("sweep", {}))
-    known_head = {"design", "samples", "seed", "base"}
-    for key in head:
-        if key not in known_head:
-            raise ParameterError(f"sweep.{key}", head[key],
-                                 "a known key: " + ", ".join(sorted(known_head)))
-    design = head.get("design", "random")
-    check_choice("sweep.design", design, DESIGNS)
+    head_data = data.get("sweep", {})
+    head = from_mapping(SweepHeader(), head_data, "sweep")
+    design = head.design
     base = Scenario(name="sweep")
-    if "base" in head:
-        path = Path(head["base"])
+    if head.base is not None:
+        path = Path(head.base)
         if root is not None and not path.is_absolute():
             path = root / path
         if not path.is_file():
             raise ParameterError("sweep.base", str(path), "an existing scenario TOML file")
         base = load_scenario(path)
 
+    for section in SECTIONS:
+        if not isinstance(data.get(section, {}), Mapping):
+            raise ParameterError(section, data[section], f"a table [{section}] of parameters")
     sections: dict[str, dict[str, Any]] = {}
     for section, defaults in _default_axes(design).items():
         given = data.get(section, {})
         sections[section] = {k: v for k, v in defaults.items() if k not in given}
     for section in SECTIONS:
-        table = data.get(section, {})
-        if not isinstance(table, Mapping):
-            raise ParameterError(section, table, "a table of parameters")
-        sections.setdefault(section, {}).update(table)
+        sections.setdefault(section, {}).update(data.get(section, {}))
     axes = tuple(_make_axis(base, s, k, v) for s in SECTIONS for k, v in sections[s].items())
 
-    metrics_data = dict(data.get("metrics", {}))
-    known_m = {f.name for f in fields(MetricSettings)}
-    for key in metrics_data:
-        if key not in known_m:
-            raise ParameterError(f"metrics.{key}", metrics_data[key],
-                                 "a known key: " + ", ".join(sorted(known_m)))
-    if "window" in metrics_data and isinstance(metrics_data["window"], list):
-        metrics_data["window"] = tuple(metrics_data["window"])
-    metrics = MetricSettings(**metrics_data)
+    metrics = from_mapping(MetricSettings(), data.get("metrics", {}), "metrics")
 
     variants_data = data.get("guidance")
     if variants_data is None:
@@ -366,12 +387,9 @@ def spec_from_mapping(data: Mapping[str, Any], *, root: Path | None = None) -> S
     else:
         raise ParameterError("guidance", variants_data, "an array of [[guidance]] tables")
 
-    kwargs: dict[str, Any] = {}
-    for key in ("samples", "seed"):
-        if key in head:
-            kwargs[key] = head[key]
-    if design == "grid" and "samples" in head:
-        raise ParameterError("sweep.samples", head["samples"],
+    kwargs: dict[str, Any] = {"samples": head.samples, "seed": head.seed}
+    if design == "grid" and "samples" in head_data:
+        raise ParameterError("sweep.samples", head.samples,
                              "no value: a grid sweep's size follows from its axes")
     if design == "grid":
         for a in axes:
