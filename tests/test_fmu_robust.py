@@ -1,9 +1,11 @@
 """Calls outside the state machine or with bad arguments: each answers
-Error with a logged message and never crashes."""
+Error with a logged message and never crashes. And bad input to ``auvlab fmu``: each a
+named error with exit code 2 before anything is built."""
 
 from __future__ import annotations
 
 import ctypes
+import shutil
 from pathlib import Path
 
 import pytest
@@ -137,3 +139,104 @@ def test_non_finite_output_is_an_error_naming_the_variable(tmp_path: Path) -> No
         s.initialize({"x0": 1e200})  # x finite, energy 0.5 k x^2 = inf
     assert any("output energy = inf is not finite" in m for m in s.errors()), s.messages
     s.fmu.freeInstance()
+
+
+# ------------------------------------------------------- bad command-line input ------
+# Each is refused with exit code 2 and an `auvlab: error:` line on stderr naming the
+# option, before anything is compiled: nothing on stdout, no traceback, no .fmu.
+def _refused(argv: list[str], capsys: pytest.CaptureFixture[str], named: str) -> str:
+    from auvlab.cli import main
+
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code == 2, (out, err)
+    assert out == ""
+    assert "Traceback" not in err
+    assert named in err, err
+    return err
+
+
+@pytest.mark.parametrize("command", [["build"], ["cosim", "--case", "still_los1"],
+                                     ["cosim", "--parts", "--duration", "5"]])
+def test_an_out_that_is_a_file_is_refused_before_any_build(
+        command: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    target = tmp_path / "a_file"
+    target.write_text("")
+    _refused(["fmu", *command, "--out", str(target)], capsys, "--out")
+    assert not list(tmp_path.rglob("*.fmu"))
+
+
+@pytest.mark.parametrize("content", [None, "x = [\n", "[no_such_section]\nk = 1\n"],
+                         ids=["missing", "bad TOML", "unknown key"])
+def test_scenario_errors_name_the_scenario_option(
+        content: str | None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "sc.toml"
+    if content is not None:
+        path.write_text(content)
+    err = _refused(["fmu", "build", "--scenario", str(path), "--out", str(tmp_path)], capsys,
+                   "--scenario" if content != "[no_such_section]\nk = 1\n" else "no_such_section")
+    assert "--config" not in err
+    assert not list(tmp_path.rglob("*.fmu"))
+
+
+@pytest.mark.parametrize("cc", ["/nonexistent/cc", "", "no-such-compiler-xyz -O2", 'gcc "'])
+@pytest.mark.parametrize("command", [["build"], ["cosim", "--case", "still_los1"]])
+def test_a_bad_cc_is_an_error_naming_cc(cc: str, command: list[str], tmp_path: Path,
+                                        monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setenv("CC", cc)
+    err = _refused(["fmu", *command, "--out", str(tmp_path)], capsys, "CC = ")
+    assert repr(cc) in err
+    assert not list(tmp_path.rglob("*.fmu"))
+
+
+def test_cc_is_split_into_words_like_make_does(tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from auvlab.fmu.build import compile_shared, compiler_command
+
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    assert gcc is not None
+    src = tmp_path / "probe.c"
+    # compiles only if the words after the compiler in $CC reach the command line
+    src.write_text("#ifndef AUVLAB_CC_WORDS\n#error CC flags dropped\n#endif\n"
+                   "int auvlab_probe(void) { return AUVLAB_CC_WORDS; }\n")
+    monkeypatch.setenv("CC", f"'{gcc}' -DAUVLAB_CC_WORDS=42")
+    assert compiler_command() == [gcc, "-DAUVLAB_CC_WORDS=42"]
+    lib = compile_shared([src], tmp_path / "probe.so", hide_symbols=False)
+    assert ctypes.CDLL(str(lib)).auvlab_probe() == 42
+    monkeypatch.delenv("CC")
+    assert compiler_command()[0] in ("gcc", "cc")
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["fmu", "build", "--case", "no_such_case"], "--case"),
+    (["fmu", "cosim", "--case", "no_such_case"], "--case"),
+    (["fmu", "cosim", "--parts", "--case", "no_such_case"], "--case"),
+    (["fmu", "cosim", "--scheme", "jacobi"], "--scheme"),  # no effect without --parts
+    (["fmu", "cosim", "--step", "0.1"], "--step"),
+    (["fmu", "cosim", "--duration", "5"], "--duration"),
+    (["fmu", "cosim", "--parts", "--all-signals"], "--all-signals"),  # no effect there
+    (["fmu", "build", "--model", "oscillator"], "--model"),  # the test model is gone
+])
+def test_options_without_effect_or_unknown_values_are_refused(
+        argv: list[str], named: str, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    _refused([*argv, "--out", str(tmp_path)], capsys, named)
+    assert not list(tmp_path.rglob("*.fmu"))
+
+
+def test_every_part_takes_the_scenario_of_case() -> None:
+    # --case reaches every --part: the start values differ between two paper cases
+    from auvlab.fmu.models import MODELS
+    from auvlab.studies.experiments import paper_scenario
+
+    still, wave = paper_scenario("still_mpc"), paper_scenario("wave_mpc")
+    assert set(MODELS) == {"closed-loop", "plant", "controller"}
+    for part, make in MODELS.items():
+        a, b = make(still), make(wave)
+        starts_a = {v.name: v.start for v in a.variables}
+        starts_b = {v.name: v.start for v in b.variables}
+        assert starts_a != starts_b, part
