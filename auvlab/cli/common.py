@@ -25,8 +25,10 @@ EXIT_FAILED = 1
 EXIT_USAGE = 2
 #: A run left the physical envelope (``stop_reason == "diverged"``); results were written.
 EXIT_DIVERGED = 3
-#: Interrupted by the user (Ctrl-C); finished work is kept.
+#: Interrupted by the user (Ctrl-C, SIGINT); finished work is kept.
 EXIT_INTERRUPTED = 130
+#: Stopped by SIGTERM (128 + 15, the shell's convention); finished work is kept.
+EXIT_TERMINATED = 143
 
 #: Largest settings file read (bytes). A file of overrides is a few kB; the bound keeps a
 #: wrong path (a log, a device) from being read whole into memory.
