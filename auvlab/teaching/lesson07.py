@@ -164,7 +164,8 @@ def _random_stable(n: int, seed: int, discrete: bool) -> FloatArray:
     else:
         T += np.diag(-rng.uniform(0.3, 2.0, n))
     del M
-    return Q @ T @ Q.T
+    A: FloatArray = Q @ T @ Q.T
+    return A
 
 
 def _spd(n: int, seed: int) -> FloatArray:
@@ -559,7 +560,7 @@ def _check_cascade_margins(answer: Any, **_: Any) -> Outcome:
             return wrong("the margins are not numbers.", "not_numeric")
         if math.isnan(gm) or math.isnan(pm):
             return wrong("a margin is NaN.", "nan")
-        gm_ref, pm_ref, _, _ = sweep_margins(G, Kv)
+        gm_ref, pm_ref = sweep_margins(G, Kv)[:2]
 
         def close(a: float, b: float, tol: float = 0.01) -> bool:
             if math.isinf(a) or math.isinf(b):
@@ -576,13 +577,13 @@ def _check_cascade_margins(answer: Any, **_: Any) -> Outcome:
             return wrong(msg, "decibels")
         if close(gm, gm_ref) and close(pm, math.radians(pm_ref)):
             return wrong(msg, "radians")
-        gm_n, pm_n, _, _ = sweep_margins(G, -Kv)
+        gm_n, pm_n = sweep_margins(G, -Kv)[:2]
         if close(gm, gm_n) and close(pm, pm_n):
             return wrong(msg, "sign")
         for j in range(2):
             Kj = np.zeros_like(Kv)
             Kj[0, j] = Kv[0, j]
-            gm_j, pm_j, _, _ = sweep_margins(G, Kj)
+            gm_j, pm_j = sweep_margins(G, Kj)[:2]
             if close(gm, gm_j) and close(pm, pm_j):
                 return wrong(msg, "one_output")
         return wrong(msg, "wrong_margins")

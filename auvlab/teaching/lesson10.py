@@ -29,18 +29,21 @@ Helpers (used by the lesson; not part of the library):
 from __future__ import annotations
 
 import cmath
+import contextlib
 import dataclasses
 import math
+import unittest.mock
 from collections.abc import Callable
 from types import TracebackType
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import NDArray
 
 from auvlab.model.control.adsmc import LoopOutput, pitch_law
+from auvlab.model.vehicle import NominalModel
 from auvlab.settings.limits import TINY
-from auvlab.settings.scenario import Scenario
+from auvlab.settings.scenario import ControllerGains, Scenario
 from auvlab.teaching.answers import as_float, as_floats, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
@@ -70,35 +73,44 @@ def harmonic_balance(f: Callable[[NDArray[np.float64]], Any], a: float,
 class _PatchedPitchLaw:
     """Within the ``with`` block the simulator calls ``self.law`` where it calls the pitch
     law (51), [`pitch_law()`][auvlab.model.control.adsmc.pitch_law]; the readable derivative
-    of auvlab.model.loop is the one place it is called from."""
+    of auvlab.model.loop is the one place it is called from. A subclass changes the gains
+    the law sees (``patched_gains``) and what it returns (``patched_output``)."""
 
     def __init__(self) -> None:
-        self._saved: Callable[..., LoopOutput] | None = None
-        self._gains: dict[tuple[int, float], tuple[Any, Any]] = {}
+        self._patched = contextlib.ExitStack()  # holds the patch while the block runs
+        self._gains: dict[tuple[int, float], tuple[ControllerGains, ControllerGains]] = {}
 
-    def gains_with_k2(self, gains: Any, k2: float) -> Any:
+    def gains_with_k2(self, gains: ControllerGains, k2: float) -> ControllerGains:
         """``gains`` with another k2, built once per (gains, k2) during the block."""
         key = (id(gains), k2)
         if key not in self._gains:  # keep ``gains`` alive so its id is not reused
             self._gains[key] = (gains, dataclasses.replace(gains, k2=k2))
         return self._gains[key][1]
 
-    def law(self, *args: Any) -> LoopOutput:
-        raise NotImplementedError
+    def patched_gains(self, gains: ControllerGains) -> ControllerGains:
+        return gains
 
-    def __enter__(self) -> Any:
+    def patched_output(self, out: LoopOutput, model: NominalModel, u_r: float) -> LoopOutput:
+        return out
+
+    def law(self, theta: float, theta_e: float, theta_ed: float, q: float, q_dot: float,
+            q_F: float, delta_s: float, d_hat_q: float, u_r: float, u_dot: float,
+            model: NominalModel, gains: ControllerGains) -> LoopOutput:
+        """pitch_law (51) with this patch's gains and output (same arguments)."""
+        out = pitch_law(theta, theta_e, theta_ed, q, q_dot, q_F, delta_s, d_hat_q, u_r, u_dot,
+                        model, self.patched_gains(gains))
+        return self.patched_output(out, model, u_r)
+
+    def __enter__(self) -> Self:
         import auvlab.model.loop as sim
 
-        self._saved = sim.pitch_law
-        sim.pitch_law = self.law
+        # patch.object: loop's ``pitch_law`` is an imported name, not part of its API.
+        self._patched.enter_context(unittest.mock.patch.object(sim, "pitch_law", self.law))
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        import auvlab.model.loop as sim
-
-        assert self._saved is not None
-        sim.pitch_law = self._saved
+        self._patched.close()
         self._gains.clear()
 
 
@@ -114,10 +126,8 @@ class PitchSwitchScale(_PatchedPitchLaw):
         super().__init__()
         self.factor = float(factor)
 
-    def law(self, *args: Any) -> LoopOutput:
-        gains = args[-1]
-        return pitch_law(*args[:-1], self.gains_with_k2(gains, max(gains.k2 * self.factor,
-                                                                     TINY)))
+    def patched_gains(self, gains: ControllerGains) -> ControllerGains:
+        return self.gains_with_k2(gains, max(gains.k2 * self.factor, TINY))
 
 
 class SmoothCoupling:
@@ -482,9 +492,10 @@ class _SwitchInput(_PatchedPitchLaw):
         super().__init__()
         self.w = 0.0
 
-    def law(self, *args: Any) -> LoopOutput:
-        gains, model, u_r = args[-1], args[-2], args[8]
-        out = pitch_law(*args[:-1], self.gains_with_k2(gains, TINY))
+    def patched_gains(self, gains: ControllerGains) -> ControllerGains:
+        return self.gains_with_k2(gains, TINY)
+
+    def patched_output(self, out: LoopOutput, model: NominalModel, u_r: float) -> LoopOutput:
         extra = -self.w / (model.F_M * model.fin_gain_pitch(u_r))
         return out._replace(actuator_rate=out.actuator_rate + extra)
 
