@@ -5,6 +5,7 @@ diverged run writes its files and exits 3."""
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import os
@@ -13,6 +14,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from auvlab import __version__
 from auvlab.cli import THIRD_PARTY_LOGGERS, build_parser, configure_logging, main
@@ -291,3 +294,44 @@ def test_console_entry_point_exit_code(tmp_path):
                            str(tmp_path / "x")], capture_output=True, text=True, timeout=60)
     assert proc.returncode == EXIT_USAGE
     assert proc.stdout == "" and "--runs" in proc.stderr
+
+
+@functools.cache
+def _parser():
+    return build_parser()
+
+
+FLOAT_OPTIONS = ("--wave-height", "--wave-period", "--wave-direction", "--lookahead",
+                 "--boundary-layer", "--hydro-scale", "--duration")
+
+
+@settings(max_examples=150, deadline=None)
+@given(option=st.sampled_from(FLOAT_OPTIONS),
+       value=st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from(
+           [0.0, -0.0, 1e-320, 1e308, -1e308, 0.5, 20.0, 60.0, 1e5, 1e5 + 1]))
+def test_any_float_option_gives_a_scenario_or_an_error_naming_it(option, value):
+    """Property: every number given to a float option of ``follow`` either becomes a
+    valid Scenario or is refused by a CLIError naming that option (never anything else)."""
+    from auvlab.cli.follow import scenario_from_args
+
+    args = _parser().parse_args(["follow", f"{option}={value!r}"])
+    try:
+        sc = scenario_from_args(args)
+    except CLIError as exc:
+        assert str(exc).startswith(f"{option} = "), exc
+    else:
+        assert sc.run.duration > 0 and 0 <= sc.waves.height <= 20
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(min_value=-(2**70), max_value=2**70))
+def test_any_wave_seed_gives_a_scenario_or_an_error_naming_it(seed):
+    from auvlab.cli.follow import scenario_from_args
+
+    args = _parser().parse_args(["follow", "--waves", "irregular", f"--wave-seed={seed}"])
+    try:
+        sc = scenario_from_args(args)
+    except CLIError as exc:
+        assert str(exc).startswith("--wave-seed = "), exc
+    else:
+        assert sc.waves.seed == seed

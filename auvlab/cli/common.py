@@ -188,11 +188,12 @@ def reading_settings(path: str | Path, option: str = "--config") -> Iterator[Non
 
 
 @contextmanager
-def naming_options(options: Mapping[str, str], values: Mapping[str, object]
-                   ) -> Iterator[None]:
+def naming_options(options: Mapping[str, str], values: Mapping[str, object],
+                   notes: Mapping[str, str] | None = None) -> Iterator[None]:
     """Turn a ParameterError about a settings field set by an option into a CLIError
     naming the option. ``options`` maps field names (``"waves.height"``) to options
-    (``"--wave-height"``); ``values`` maps options to what the user gave."""
+    (``"--wave-height"``); ``values`` maps options to what the user gave; ``notes`` adds
+    a remark per option (say, when the option's unit is not the field's)."""
     try:
         yield
     except ParameterError as exc:
@@ -200,8 +201,9 @@ def naming_options(options: Mapping[str, str], values: Mapping[str, object]
         if option is None:
             raise
         value = values.get(option, exc.value)
+        note = (notes or {}).get(option)
         raise CLIError(f"{option} = {value!r} is not allowed ({exc.field}); expected "
-                       f"{exc.allowed}") from None
+                       f"{exc.allowed}" + (f" ({note})" if note else "")) from None
 
 
 def _option_for(field: str, options: Mapping[str, str]) -> str | None:

@@ -50,6 +50,9 @@ OPTION_FIELDS = {
     "run.duration": "--duration",
 }
 
+#: Options whose unit is not their field's.
+OPTION_NOTES = {"--wave-direction": "the option is in degrees, the field in rad"}
+
 FILES = ("trajectory.csv", "metrics.json", "scenario.toml", "follow.png")
 
 #: Metrics printed as the run's result lines (all of them are in metrics.json).
@@ -142,7 +145,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
             scenario_to_toml(sc)  # what is written after the run must be writable now
     elif args.case:
         sc = paper_scenario(args.case, sc.path.waypoints, sc)
-    with naming_options(OPTION_FIELDS, _option_values(args)):
+    with naming_options(OPTION_FIELDS, _option_values(args), OPTION_NOTES):
         return sc.with_changes(**_option_changes(args))
 
 
