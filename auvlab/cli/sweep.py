@@ -4,20 +4,49 @@
     auvlab sweep --config sweep.toml --out results/sweep --workers 1  # serially
     auvlab sweep --config sweep.toml --out results/sweep --scheduler tcp://host:8786
 
-Re-running into the same folder computes only the missing cases (docs/sweep.md).
+Re-running into the same folder computes only the missing cases (docs/sweep.md). Exit
+codes (docs/guarantees.md): 0 complete (failed cases are recorded in the table), 1 the
+sweep stopped before completing (the output folder could not be written, e.g. a full
+disk; the Dask cluster had no worker), 2 bad input or the folder is in use by another
+sweep or the scheduler did not answer (nothing run), 130 interrupted by SIGINT, 143 by
+SIGTERM (finished cases kept).
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
+import signal
 import sys
 import time
 from typing import TextIO
 
-from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine, is_quiet
-from auvlab.studies.sweep.backends import MissingDependencyError, make_backend
+from auvlab.cli.common import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    CLIError,
+    add_engine_option,
+    add_figures_option,
+    choose_engine,
+    is_quiet,
+    prepare_output_dir,
+)
+from auvlab.studies.sweep.backends import (
+    MissingDependencyError,
+    NoWorkersError,
+    SchedulerUnreachableError,
+    make_backend,
+)
 from auvlab.studies.sweep.engine import SweepProgress, run_sweep
+from auvlab.studies.sweep.folder import FolderLock, OutputWriteError, SweepLockedError
+from auvlab.studies.sweep.lifetime import Terminated, terminate_as_interrupt
 from auvlab.studies.sweep.spec import default_spec, load_sweep
+
+log = logging.getLogger("auvlab.cli.sweep")
+
+#: Exit code after SIGTERM (the shell's 128 + signal number).
+EXIT_TERMINATED = 128 + int(signal.SIGTERM)
 
 
 def add_parser(subparsers: argparse._SubParsersAction,
@@ -44,7 +73,11 @@ def add_parser(subparsers: argparse._SubParsersAction,
     where = p.add_mutually_exclusive_group()
     where.add_argument("--dask", action="store_true", help="run on a local Dask cluster")
     where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run on the Dask cluster whose scheduler is at ADDRESS")
+                       help="run on the Dask cluster whose scheduler is at ADDRESS "
+                            "(tcp://host:port; 10 s to connect)")
+    p.add_argument("--dashboard", metavar="ADDRESS",
+                   help="with --dask: serve Dask's dashboard at ADDRESS (e.g. "
+                        "127.0.0.1:8787); default none")
     p.add_argument("--retry-failed", action="store_true",
                    help="recompute cases recorded as failed")
     p.add_argument("--no-report", action="store_true",
@@ -113,46 +146,60 @@ class ProgressLine:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep the options describe; 0 when it completes (failed cases are
-    recorded in the table and reported), 2 on bad input, 130 when interrupted."""
+    """Run the sweep the options describe; the exit codes are in the module docstring."""
     spec = load_sweep(args.config) if args.config else default_spec(samples=8, seed=0)
     spec = spec.with_overrides(samples=args.samples, seed=args.seed, duration=args.duration)
+    if args.dashboard is not None and not args.dask:
+        raise CLIError("--dashboard needs --dask (a remote cluster has its own)")
+    verbose = int(getattr(args, "verbosity", 0) or 0) > 0
     try:
         backend = make_backend(args.workers, dask=args.dask, scheduler=args.scheduler,
-                               timeout=args.case_timeout, batch_size=args.batch_size)
+                               timeout=args.case_timeout, batch_size=args.batch_size,
+                               dashboard_address=args.dashboard,
+                               log_level=logging.INFO if verbose else logging.ERROR)
     except MissingDependencyError as exc:
-        print(f"auvlab: error: {exc}", file=sys.stderr)
-        return 2
+        raise CLIError(str(exc)) from None
     engine = choose_engine(args)
+    out = prepare_output_dir(args.out)
     from auvlab.studies.sweep.worker import make_evaluator
 
     line = None if is_quiet(args) else ProgressLine()
     start = time.perf_counter()
     try:
-        outcome = run_sweep(spec, args.out, backend=backend, progress=line,
-                            retry_failed=args.retry_failed, evaluate=make_evaluator(engine))
-    except KeyboardInterrupt:
-        print(f"auvlab sweep: interrupted; finished cases are in {args.out}/sweep.csv, "
-              "run the same command again to resume", file=sys.stderr)
-        return 130
-    finally:
-        if line:
-            line.close()
-    if outcome.stale:
-        print(f"auvlab sweep: {outcome.stale} row(s) of a different sweep definition were "
-              f"moved to {args.out}/sweep.stale.csv", file=sys.stderr)
-    paths = []
-    if not args.no_report:
-        from auvlab.studies.sweep.report import write_report
+        with terminate_as_interrupt(), FolderLock(out):
+            try:
+                outcome = run_sweep(spec, out, backend=backend, progress=line,
+                                    retry_failed=args.retry_failed,
+                                    evaluate=make_evaluator(engine))
+            finally:
+                if line:
+                    line.close()
+            paths = []
+            if not args.no_report:
+                from auvlab.studies.sweep.report import write_report
 
-        paths = write_report(args.out, outcome.rows, figures=not args.no_figures)
-    print(f"auvlab sweep: {len(outcome.rows)} cases ({outcome.computed} computed, "
-          f"{outcome.reused} reused, {outcome.errors} failed) in "
-          f"{_clock(time.perf_counter() - start)} on {backend.name}, {engine} engine",
-          file=sys.stderr)
+                paths = write_report(out, outcome.rows, figures=not args.no_figures)
+    except SweepLockedError as exc:
+        raise CLIError(str(exc)) from None
+    except SchedulerUnreachableError as exc:
+        raise CLIError(str(exc)) from None
+    except (OutputWriteError, NoWorkersError) as exc:
+        log.error("auvlab sweep: %s", exc)
+        return EXIT_FAILED
+    except KeyboardInterrupt as exc:
+        how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        log.warning("auvlab sweep: %s; finished cases are in %s, run the same command "
+                    "again to resume", how, out / "sweep.csv")
+        return EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
+    if outcome.stale:
+        log.warning("auvlab sweep: %d row(s) of a different sweep definition were moved to "
+                    "%s", outcome.stale, out / "sweep.stale.csv")
+    log.info("auvlab sweep: %d cases (%d computed, %d reused, %d failed) in %s on %s, %s "
+             "engine", len(outcome.rows), outcome.computed, outcome.reused, outcome.errors,
+             _clock(time.perf_counter() - start), backend.name, engine)
     print(outcome.csv_path)
     if outcome.parquet_path is not None:
         print(outcome.parquet_path)
     for path in paths:
         print(path)
-    return 0
+    return EXIT_OK

@@ -15,24 +15,91 @@ large share. The default batch size is ``ceil(cases / (tasks_per_worker * worker
 capped at 64 (pool) or 256 (Dask), at least 1, with 16 (pool) or 8 (Dask) tasks per
 worker so the load still balances; ``batch_size`` fixes it. An interrupted sweep loses
 at most the batches in flight.
+
+Processes. The worker count is capped at the number of cases and of usable cores (a note
+is logged when it is). Pool workers die with the sweep, whatever signal ends it
+([`auvlab.studies.sweep.lifetime`][auvlab.studies.sweep.lifetime]); an interrupted or
+failed sweep stops its workers at once instead of waiting for their batches. On Dask the
+scheduler address is checked before anything starts, the connection is given
+``connect_timeout`` seconds, and a sweep that has no worker for ``no_worker_timeout``
+seconds stops with [`NoWorkersError`][auvlab.studies.sweep.backends.NoWorkersError]; a local
+cluster starts no dashboard unless ``dashboard_address`` asks for one.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
+import re
+import time
 from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
 from auvlab.errors import ParameterError, check_int
 from auvlab.studies.sweep.cases import Case
+from auvlab.studies.sweep.lifetime import SWEEP_PID_ENV, die_with_parent, init_pool_worker
 from auvlab.studies.sweep.worker import CaseResult, Evaluator, execute_batch, execute_case
+
+log = logging.getLogger("auvlab.studies.sweep")
+
+#: Seconds a Dask client waits for the scheduler before giving up.
+CONNECT_TIMEOUT = 10.0
+#: Seconds a Dask sweep waits with no worker in the cluster before it stops.
+NO_WORKER_TIMEOUT = 60.0
+_POLL = 0.5  # s between two looks at a Dask cluster while waiting for results
 
 
 class MissingDependencyError(RuntimeError):
     """An optional dependency (Dask) is needed for what was asked and is not installed."""
+
+
+class SchedulerUnreachableError(RuntimeError):
+    """The Dask scheduler did not answer within the connection timeout."""
+
+
+class NoWorkersError(RuntimeError):
+    """The Dask cluster had no worker for longer than the sweep's no-worker timeout."""
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the OS tells it)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def capped_workers(requested: int, n_cases: int | None = None) -> int:
+    """``requested`` workers capped at the usable cores and at ``n_cases``; the cap is
+    logged (INFO) when it applies."""
+    limit = usable_cores() if n_cases is None else min(usable_cores(), max(1, n_cases))
+    if requested > limit:
+        why = f"{usable_cores()} usable cores" if n_cases is None or \
+            usable_cores() <= n_cases else f"{n_cases} cases"
+        log.info("--workers %d capped at %d (%s)", requested, limit, why)
+        return limit
+    return requested
+
+
+_ADDRESS = re.compile(r"^(?:(?P<scheme>[a-z][a-z0-9+]*)://)?"
+                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(?::(?P<port>[0-9]+))?$")
+_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a Dask scheduler address (``[tcp|tls|ws|wss|ucx://]host[:port]``,
+    port 1-65535), else ParameterError naming ``--scheduler``."""
+    m = _ADDRESS.match(address.strip()) if isinstance(address, str) else None
+    allowed = ("a scheduler address such as tcp://127.0.0.1:8786 or host:8786 "
+               f"(scheme one of {', '.join(_SCHEMES)}; port 1-65535)")
+    if m is None or (m["scheme"] or "tcp") not in _SCHEMES or \
+            (m["port"] is None and m["scheme"] is None) or \
+            (m["port"] is not None and not 1 <= int(m["port"]) <= 65535):
+        raise ParameterError("--scheduler", address, allowed)
+    return address.strip()
 
 
 class Backend(Protocol):
@@ -77,12 +144,13 @@ class ProcessBackend:
     """A local `concurrent.futures.ProcessPoolExecutor` (default: all cores).
 
     At most ``2 * workers`` batches are in flight, so an interruption loses only those.
+    The pool has at most as many processes as there are cases.
     """
 
     def __init__(self, workers: int | None = None, mp_context: Any = None, *,
                  timeout: float | None = None, batch_size: int | None = None) -> None:
         self.workers = check_int("--workers", workers if workers is not None else
-                                 (os.cpu_count() or 1), 1, 4096)
+                                 usable_cores(), 1, 4096)
         if batch_size is not None:
             check_int("--batch-size", batch_size, 1, 100000)
         self.mp_context = mp_context
@@ -93,22 +161,33 @@ class ProcessBackend:
     def run_batches(self, evaluate: Evaluator, cases: Iterable[Case],
                     ) -> Iterator[list[CaseResult]]:
         cases = list(cases)
-        size = self.batch_size or batch_size_for(len(cases), self.workers, 16, 64)
+        if not cases:
+            return
+        workers = min(self.workers, len(cases))
+        if workers < self.workers:
+            log.info("--workers %d capped at %d (%d cases)", self.workers, workers, len(cases))
+        self.name = f"process:{workers}"
+        size = self.batch_size or batch_size_for(len(cases), workers, 16, 64)
         todo = _chunks(cases, size)
-        pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self.mp_context)
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=self.mp_context,
+                                   initializer=init_pool_worker, initargs=(os.getpid(),))
         pending: set[Future[list[CaseResult]]] = set()
+        finished = False
         try:
             while True:
                 for batch in todo:
                     pending.add(pool.submit(execute_batch, evaluate, batch, self.timeout))
-                    if len(pending) >= 2 * self.workers:
+                    if len(pending) >= 2 * workers:
                         break
                 if not pending:
                     break
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
                     yield fut.result()
+            finished = True
         finally:
+            if not finished:  # interrupted, or the caller stopped: do not wait for batches
+                _stop_workers(pool)
             pool.shutdown(wait=True, cancel_futures=True)
 
     def run(self, evaluate: Evaluator, cases: Iterable[Case]) -> Iterator[CaseResult]:
@@ -116,62 +195,172 @@ class ProcessBackend:
             yield from batch
 
 
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    # concurrent.futures has no public way to stop running tasks; its processes are kept
+    # in ``_processes`` (pid -> Process) in every CPython since 3.2
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        proc.join(5.0)
+
+
+def _quiet_worker(sweep: int, level: int) -> None:
+    """Run on each process of a local Dask cluster: die with the sweep, keep the logs
+    at ``level``."""
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(level)
+    if os.getpid() != sweep:  # a worker process (not a thread of the sweep itself)
+        die_with_parent(sweep)
+
+
+def _close_half_started(clusters: set[Any]) -> None:
+    """Close clusters whose start was interrupted, quietly, and keep distributed's exit
+    hook from trying again (it would print an AssertionError traceback)."""
+    from distributed.deploy.spec import SpecCluster
+
+    for cluster in clusters:
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=5)
+        with contextlib.suppress(Exception):
+            SpecCluster._instances.discard(cluster)
+
+
 class DaskBackend:
     """A Dask distributed cluster: the scheduler at ``address``, or, with ``address=None``,
-    a `distributed.LocalCluster` started for the sweep and closed after it."""
+    a `distributed.LocalCluster` started for the sweep and closed after it.
+
+    ``connect_timeout`` (s) bounds the wait for the scheduler
+    ([`SchedulerUnreachableError`][auvlab.studies.sweep.backends.SchedulerUnreachableError]);
+    ``no_worker_timeout`` (s) bounds the time the cluster may have no worker while cases
+    are left ([`NoWorkersError`][auvlab.studies.sweep.backends.NoWorkersError]). A local
+    cluster logs only at ``log_level`` and above (default: ERROR) and starts its dashboard
+    only at ``dashboard_address`` (default: none).
+    """
 
     def __init__(self, address: str | None = None, n_workers: int | None = None,
                  processes: bool = True, *, timeout: float | None = None,
-                 batch_size: int | None = None) -> None:
+                 batch_size: int | None = None, connect_timeout: float = CONNECT_TIMEOUT,
+                 no_worker_timeout: float = NO_WORKER_TIMEOUT,
+                 dashboard_address: str | None = None,
+                 log_level: int = logging.ERROR) -> None:
+        if address is not None:
+            address = check_scheduler_address(address)
+        if n_workers is not None:
+            check_int("--workers", n_workers, 1, 4096)
+        if batch_size is not None:
+            check_int("--batch-size", batch_size, 1, 100000)
+        for name, value in (("connect_timeout", connect_timeout),
+                            ("no_worker_timeout", no_worker_timeout)):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ParameterError(name, value, "a number of seconds > 0")
         try:
             import distributed  # noqa: F401
         except ImportError as exc:
             raise MissingDependencyError(
                 "running on Dask needs dask[distributed]: pip install 'auvlab[dask]'"
             ) from exc
-        if n_workers is not None:
-            check_int("--workers", n_workers, 1, 4096)
-        if batch_size is not None:
-            check_int("--batch-size", batch_size, 1, 100000)
         self.address = address
         self.n_workers = n_workers
         self.processes = processes
         self.timeout = timeout
         self.batch_size = batch_size
+        self.connect_timeout = float(connect_timeout)
+        self.no_worker_timeout = float(no_worker_timeout)
+        self.dashboard_address = dashboard_address
+        self.log_level = log_level
         self.last_batch_size = 0  # of the last run (for the record)
         self.name = f"dask:{address}" if address else "dask:local"
 
-    def _client(self) -> tuple[Any, Any]:
+    def _client(self, n_cases: int) -> tuple[Any, Any]:
         from distributed import Client, LocalCluster
 
         if self.address:
-            return Client(self.address), None
-        cluster = LocalCluster(n_workers=self.n_workers or os.cpu_count() or 1,
-                               threads_per_worker=1, processes=self.processes,
-                               dashboard_address=None, silence_logs=logging.ERROR)
-        return Client(cluster), cluster
+            try:
+                return Client(self.address, timeout=self.connect_timeout), None
+            except (OSError, TimeoutError) as exc:
+                raise SchedulerUnreachableError(
+                    f"--scheduler {self.address}: no Dask scheduler answered within "
+                    f"{self.connect_timeout:g} s ({type(exc).__name__})") from None
+        n = capped_workers(self.n_workers or usable_cores(), n_cases)
+        # a scheduler always runs an HTTP server; without a dashboard it goes on a free
+        # loopback port instead of the fixed :8787
+        http = self.dashboard_address or "127.0.0.1:0"
+        extra: dict[str, Any] = {}
+        if self.processes:  # worker processes die with the sweep from their first moment
+            extra = {"preload": ["auvlab.studies.sweep.lifetime"],
+                     "env": {SWEEP_PID_ENV: str(os.getpid())}}
+        from distributed.deploy.spec import SpecCluster
+
+        before = set(getattr(SpecCluster, "_instances", ()))
+        try:
+            cluster = LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=self.processes,
+                dashboard_address=None, silence_logs=self.log_level,
+                scheduler_kwargs={"dashboard": self.dashboard_address is not None,
+                                  "dashboard_address": http}, **extra)
+        except BaseException:
+            _close_half_started(set(getattr(SpecCluster, "_instances", ())) - before)
+            raise
+        try:
+            client = Client(cluster, timeout=self.connect_timeout)
+            client.run(_quiet_worker, os.getpid(), self.log_level)
+        except BaseException:
+            _close_half_started({cluster})
+            raise
+        return client, cluster
+
+    def _workers(self, client: Any) -> int:
+        try:
+            return len(client.nthreads())
+        except (OSError, TimeoutError):
+            return 0
 
     def run_batches(self, evaluate: Evaluator, cases: Iterable[Case],
                     ) -> Iterator[list[CaseResult]]:
-        from distributed import as_completed
+        from distributed import wait as dask_wait
 
         cases = list(cases)
-        client, cluster = self._client()
-        futures = []
+        if not cases:
+            return
+        client, cluster = self._client(len(cases))
+        futures: list[Any] = []
         try:
-            workers = len(client.scheduler_info().get("workers", {})) or self.n_workers or 1
+            workers = self._workers(client) or self.n_workers or 1
             size = self.batch_size or batch_size_for(len(cases), workers, 8, 256)
             self.last_batch_size = size
             futures = [client.submit(execute_batch, evaluate, batch, self.timeout, pure=False)
                        for batch in _chunks(cases, size)]
-            for fut in as_completed(futures):
-                yield fut.result()
+            pending = set(futures)
+            alone_since: float | None = None
+            while pending:
+                try:
+                    done = dask_wait(list(pending), timeout=_POLL,
+                                     return_when="FIRST_COMPLETED").done
+                except TimeoutError:
+                    done = set()
+                if not done:
+                    if self._workers(client):
+                        alone_since = None
+                    elif alone_since is None:
+                        alone_since = time.monotonic()
+                    elif time.monotonic() - alone_since > self.no_worker_timeout:
+                        raise NoWorkersError(
+                            f"the Dask cluster ({self.name}) has had no worker for "
+                            f"{self.no_worker_timeout:g} s with {len(pending)} batch(es) "
+                            "left; the finished cases are kept, run again to resume")
+                    continue
+                for fut in done:
+                    pending.discard(fut)
+                    yield fut.result()
         finally:
             for fut in futures:
                 fut.cancel()
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            try:
+                client.close()
+            finally:
+                if cluster is not None:
+                    _close_half_started({cluster})
 
     def run(self, evaluate: Evaluator, cases: Iterable[Case]) -> Iterator[CaseResult]:
         for batch in self.run_batches(evaluate, cases):
@@ -180,17 +369,20 @@ class DaskBackend:
 
 def make_backend(workers: int | None = None, dask: bool = False,
                  scheduler: str | None = None, *, timeout: float | None = None,
-                 batch_size: int | None = None) -> Backend:
+                 batch_size: int | None = None, dashboard_address: str | None = None,
+                 log_level: int = logging.ERROR) -> Backend:
     """The backend the CLI options describe: Dask if asked for, serial for one worker,
-    else a process pool (all cores by default); ``timeout`` (s) per case."""
+    else a process pool (all usable cores by default, at most that many); ``timeout`` (s)
+    per case."""
     if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
         raise ParameterError("--case-timeout", timeout, "a number of seconds > 0")
-    if scheduler or dask:
+    if scheduler is not None or dask:
         return DaskBackend(scheduler, n_workers=workers, timeout=timeout,
-                           batch_size=batch_size)
+                           batch_size=batch_size, dashboard_address=dashboard_address,
+                           log_level=log_level)
     if workers is not None:
         check_int("--workers", workers, 1, 4096)
-    n = workers if workers is not None else (os.cpu_count() or 1)
+    n = capped_workers(workers) if workers is not None else usable_cores()
     if n == 1:
         return SerialBackend(timeout)
     return ProcessBackend(n, timeout=timeout, batch_size=batch_size)

@@ -15,10 +15,20 @@
 * ``out/errors/<case_id>.txt`` -- the traceback of each failed case.
 
 Resuming: rows already in ``sweep.csv`` whose ``case_id`` belongs to the sweep are kept
-and not recomputed (failed ones too, unless ``retry_failed``); a row torn by a kill in the
-middle of a write (the file does not end in a newline, or the row has the wrong number of
-cells) is dropped and its case recomputed, and a case id seen twice is kept once, so no
-row is lost or duplicated. Rows whose id is *not* part of the sweep -- the definition,
+and not recomputed (failed ones too, unless ``retry_failed``). While a sweep runs, each
+appended row carries a last cell ``row_check`` (the CRC-32 of its other cells); the
+complete table, written atomically at the end, has no such column. A row torn or cut
+short by a kill, a full disk or a crash (the file does not end in a newline, the row has
+the wrong number of cells, its check does not match, its status is neither ``ok`` nor
+``error``) is dropped and its case recomputed, and a case id seen twice is kept once, so
+no row is lost or duplicated.
+
+Safety (see docs/guarantees.md): the sweep holds the folder's lock
+([`FolderLock`][auvlab.studies.sweep.folder.FolderLock]) from start to end, so a second
+sweep into it is refused; it deletes the temporary files of killed writes on start and on
+exit; whole-file writes are fsynced before their rename; a failed write (a full disk)
+raises [`OutputWriteError`][auvlab.studies.sweep.folder.OutputWriteError] naming the
+folder. Rows whose id is *not* part of the sweep -- the definition,
 base scenario, metric settings or package version changed -- are never reused: they are
 moved to ``out/sweep.stale.csv`` and counted in
 [`SweepOutcome.stale`][auvlab.studies.sweep.engine.SweepOutcome.stale].
@@ -28,13 +38,16 @@ from __future__ import annotations
 
 import csv
 import time
+import zlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
-from auvlab.results.io import write_json, write_text
+from auvlab.results.io import write_json
 from auvlab.studies.sweep.backends import Backend, SerialBackend
 from auvlab.studies.sweep.cases import Case, build_cases, parameter_columns
+from auvlab.studies.sweep.folder import FolderLock, disk_errors, durable_open, remove_temporaries
 from auvlab.studies.sweep.spec import SweepSpec
 from auvlab.studies.sweep.table import (
     TIMING_COLUMNS,
@@ -52,6 +65,14 @@ PARQUET_NAME = "sweep.parquet"
 STALE_NAME = "sweep.stale.csv"
 TIMING_NAME = "timing.csv"
 SPEC_NAME = "sweep.json"
+#: Last column of a table while it is being appended to (dropped when complete).
+CHECK_COLUMN = "row_check"
+STATUSES = ("ok", "error")
+
+
+def row_check(cells: Sequence[str]) -> str:
+    """The ``row_check`` cell of a row: CRC-32 of its other cells, 8 hex digits."""
+    return f"{zlib.crc32(chr(31).join(cells).encode()):08x}"
 
 
 @dataclass(frozen=True)
@@ -118,8 +139,9 @@ def repair_table(path: Path) -> None:
 
 
 def read_table(path: Path) -> list[dict[str, str]]:
-    """The rows of an appended table: torn rows (wrong cell count) dropped, empty cells
-    left out, the first row of each case id kept."""
+    """The rows of an appended table: torn rows (wrong cell count, a ``row_check`` that
+    does not match, a status other than ok / error) dropped, empty cells left out, the
+    first row of each case id kept; the ``row_check`` column is not returned."""
     repair_table(path)
     if not path.is_file():
         return []
@@ -130,10 +152,16 @@ def read_table(path: Path) -> list[dict[str, str]]:
         header = next(reader, None)
         if not header:
             return []
+        checked = header[-1] == CHECK_COLUMN
+        names = header[:-1] if checked else header
         for cells in reader:
             if len(cells) != len(header):
                 continue
-            row = {k: v for k, v in zip(header, cells, strict=True) if v != ""}
+            if checked and cells[-1] != row_check(cells[:-1]):
+                continue
+            row = {k: v for k, v in zip(names, cells, strict=False) if v != ""}
+            if "status" in names and row.get("status") not in STATUSES:
+                continue
             cid = row.get("case_id", "")
             if cid in seen:
                 continue
@@ -143,7 +171,8 @@ def read_table(path: Path) -> list[dict[str, str]]:
 
 
 class AppendedTable:
-    """A CSV that grows by appending rows under a fixed header (flushed per batch).
+    """A CSV that grows by appending rows under a fixed header (flushed per batch), each
+    row ending in its ``row_check`` cell.
 
     A row with a column the header lacks (e.g. the first batch held only failures)
     rewrites the file once with the wider header.
@@ -153,28 +182,40 @@ class AppendedTable:
         self.path = path
         self.header = list(header)
         self.rows = list(rows)  # every row in the file, in file order
-        write_rows(path, self.rows, self.header)
-        self._fh = open(path, "a", newline="")  # noqa: SIM115 - closed in close()
-        self._writer = csv.DictWriter(self._fh, fieldnames=self.header, restval="",
-                                      lineterminator="\n")
+        self._fh: TextIO | None = None
+        self._rewrite()
+
+    def _cells(self, row: dict[str, str]) -> list[str]:
+        cells = [row.get(k, "") for k in self.header]
+        return [*cells, row_check(cells)]
+
+    def _rewrite(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+        with durable_open(self.path, "w", newline="") as fh:
+            writer = csv.writer(fh, lineterminator="\n")
+            writer.writerow([*self.header, CHECK_COLUMN])
+            writer.writerows(self._cells(r) for r in self.rows)
+        self._fh = open(self.path, "a", newline="")  # noqa: SIM115 - closed in close()
+        self._writer = csv.writer(self._fh, lineterminator="\n")
 
     def append(self, rows: Sequence[dict[str, str]]) -> None:
         known = set(self.header)
         extra = [k for r in rows for k in r if k not in known]
         self.rows.extend(rows)
         if extra:
-            self._fh.close()
             self.header += list(dict.fromkeys(extra))
-            write_rows(self.path, self.rows, self.header)
-            self._fh = open(self.path, "a", newline="")  # noqa: SIM115
-            self._writer = csv.DictWriter(self._fh, fieldnames=self.header, restval="",
-                                          lineterminator="\n")
+            self._rewrite()
         else:
-            self._writer.writerows(rows)
-        self._fh.flush()
+            assert self._fh is not None
+            self._writer.writerows(self._cells(r) for r in rows)
+            self._fh.flush()
 
     def close(self) -> None:
-        self._fh.close()
+        if self._fh is not None:
+            fh, self._fh = self._fh, None
+            fh.close()
 
 
 def _batches(backend: Backend, evaluate: Evaluator, cases: list[Case],
@@ -211,28 +252,52 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
     cases = build_cases(spec)
     backend = backend or SerialBackend()
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with disk_errors(out):
+        lock = FolderLock(out)
+        lock.acquire()
+    try:
+        with disk_errors(out):
+            remove_temporaries(out)
+        return _run_locked(spec, cases, out, backend, evaluate, progress, retry_failed,
+                           parquet)
+    finally:
+        try:
+            remove_temporaries(out)
+        finally:
+            lock.release()
+
+
+def _write_error(out: Path, case: Case, result: CaseResult) -> None:
+    with durable_open(out / "errors" / f"{case.case_id}.txt", "w") as fh:
+        fh.write(f"case {case.index} ({case.scenario.name})\n{result.traceback}")
+
+
+def _run_locked(spec: SweepSpec, cases: list[Case], out: Path, backend: Backend,
+                evaluate: Evaluator, progress: Callable[[SweepProgress], None] | None,
+                retry_failed: bool, parquet: bool) -> SweepOutcome:
     csv_path = out / CSV_NAME
     params = parameter_columns(spec)
     by_id: dict[str, Case] = {c.case_id: c for c in cases}
 
     rows: dict[str, dict[str, str]] = {}
     stale: list[dict[str, str]] = []
-    for row in read_table(csv_path):
-        cid = row.get("case_id", "")
-        if cid in by_id and not (retry_failed and row.get("status") != "ok"):
-            rows[cid] = row
-        elif cid not in by_id:
-            stale.append(row)
-    _move_stale(out, stale)
-    reused = len(rows)
-    timings = {r["case_id"]: r for r in read_table(out / TIMING_NAME) if r.get("case_id") in rows}
+    with disk_errors(out):
+        for row in read_table(csv_path):
+            cid = row.get("case_id", "")
+            if cid in by_id and not (retry_failed and row.get("status") != "ok"):
+                rows[cid] = row
+            elif cid not in by_id:
+                stale.append(row)
+        _move_stale(out, stale)
+        reused = len(rows)
+        timings = {r["case_id"]: r for r in read_table(out / TIMING_NAME)
+                   if r.get("case_id") in rows}
 
-    write_json(out / SPEC_NAME, spec.to_dict())
-    ordered = [rows[c.case_id] for c in cases if c.case_id in rows]
-    table = AppendedTable(csv_path, columns(ordered, params), ordered)
-    timed = [timings[c.case_id] for c in cases if c.case_id in timings]
-    timing_table = AppendedTable(out / TIMING_NAME, TIMING_COLUMNS, timed)
+        write_json(out / SPEC_NAME, spec.to_dict())
+        ordered = [rows[c.case_id] for c in cases if c.case_id in rows]
+        table = AppendedTable(csv_path, columns(ordered, params), ordered)
+        timed = [timings[c.case_id] for c in cases if c.case_id in timings]
+        timing_table = AppendedTable(out / TIMING_NAME, TIMING_COLUMNS, timed)
 
     errors = sum(1 for r in rows.values() if r.get("status") != "ok")
     todo = [c for c in cases if c.case_id not in rows]
@@ -243,34 +308,38 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
     try:
         for batch in _batches(backend, evaluate, todo):
             new_rows, new_timings = [], []
-            for result in batch:
-                case = by_id[result.case_id]
-                row = make_row(case, result)
-                rows[case.case_id] = row
-                new_rows.append(row)
-                new_timings.append(timing_row(case, result, backend.name))
-                if result.status != "ok":
-                    errors += 1
-                    write_text(out / "errors" / f"{case.case_id}.txt",
-                               f"case {case.index} ({case.scenario.name})\n{result.traceback}")
-            table.append(new_rows)
-            timing_table.append(new_timings)
+            with disk_errors(out):
+                for result in batch:
+                    case = by_id[result.case_id]
+                    row = make_row(case, result)
+                    rows[case.case_id] = row
+                    new_rows.append(row)
+                    new_timings.append(timing_row(case, result, backend.name))
+                    if result.status != "ok":
+                        errors += 1
+                        _write_error(out, case, result)
+                table.append(new_rows)
+                timing_table.append(new_timings)
             for result in batch:
                 computed += 1
                 if progress is not None:
                     progress(SweepProgress(reused + computed, len(cases), reused, errors,
                                            time.perf_counter() - start, result))
     finally:
-        table.close()
-        timing_table.close()
+        with disk_errors(out):
+            try:
+                table.close()
+            finally:
+                timing_table.close()
     # complete: the table once more, in case order (byte-identical whatever the history)
     ordered = [rows[c.case_id] for c in cases]
-    write_rows(csv_path, ordered, columns(ordered, params))
-    by_timing = {r["case_id"]: r for r in timing_table.rows}
-    write_rows(out / TIMING_NAME, [by_timing[c.case_id] for c in cases
-                                   if c.case_id in by_timing], TIMING_COLUMNS)
-    parquet_path = None
-    if parquet:
-        parquet_path = write_parquet(out / PARQUET_NAME, ordered, columns(ordered, params))
+    with disk_errors(out):
+        write_rows(csv_path, ordered, columns(ordered, params))
+        by_timing = {r["case_id"]: r for r in timing_table.rows}
+        write_rows(out / TIMING_NAME, [by_timing[c.case_id] for c in cases
+                                       if c.case_id in by_timing], TIMING_COLUMNS)
+        parquet_path = None
+        if parquet:
+            parquet_path = write_parquet(out / PARQUET_NAME, ordered, columns(ordered, params))
     return SweepOutcome(ordered, csv_path, computed, reused, len(stale), errors,
                         time.perf_counter() - start, parquet_path)

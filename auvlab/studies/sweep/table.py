@@ -18,8 +18,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from auvlab.results.io import atomic_open
 from auvlab.studies.sweep.cases import Case
+from auvlab.studies.sweep.folder import durable_open
 from auvlab.studies.sweep.worker import CaseResult
 
 ID_COLUMNS: tuple[str, ...] = ("case_id", "setting_id", "sample", "variant")
@@ -78,8 +78,9 @@ def columns(rows: Iterable[Mapping[str, str]], parameters: Sequence[str]) -> lis
 
 def write_rows(path: str | Path, rows: Sequence[Mapping[str, str]],
                header: Sequence[str]) -> Path:
-    """Atomically write ``rows`` under ``header`` (missing cells empty)."""
-    with atomic_open(path, "w", newline="") as fh:
+    """Atomically and durably (fsync before the rename) write ``rows`` under ``header``
+    (missing cells empty)."""
+    with durable_open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(header), restval="",
                                 lineterminator="\n")
         writer.writeheader()
@@ -138,6 +139,6 @@ def write_parquet(path: str | Path, rows: Sequence[Mapping[str, str]],
                                              "float64": pa.float64(),
                                              "string": pa.string()}[kind]))
         names.append(name)
-    with atomic_open(path, "wb") as fh:
+    with durable_open(path, "wb") as fh:
         pq.write_table(pa.Table.from_arrays(arrays, names=names), fh)
     return Path(path)
