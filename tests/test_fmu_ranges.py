@@ -1,7 +1,6 @@
-"""The parameter ranges of the closed-loop FMU (issue 10, item 2): one table
-(auvlab.fmu.closed_loop.RANGES) gives the min/max of modelDescription.xml and the C range
-checks of closed_loop.c and the Python validation of auvlab.settings.scenario
-(auvlab.settings.limits.enforce);
+"""The parameter ranges of the closed-loop FMU (issue 10, item 2; issue 12): the settings
+schema gives the min/max of modelDescription.xml (auvlab.settings.limits.fmu_ranges), the
+C range checks of closed_loop.c and the Python validation of auvlab.settings.scenario;
 checked here parameter by parameter: every value one side refuses the other refuses too,
 subnormal gains and coordinates far outside the seabed included.
 """
@@ -14,6 +13,7 @@ from pathlib import Path
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fixtures.fmu_slave import LoggedSlave  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 
@@ -21,30 +21,27 @@ from auvlab.errors import ParameterError  # noqa: E402
 from auvlab.fmu import build_fmu  # noqa: E402
 from auvlab.fmu.closed_loop import closed_loop_spec, range_of  # noqa: E402
 from auvlab.fmu.cosim import start_values  # noqa: E402
-from fixtures.fmu_slave import LoggedSlave  # noqa: E402
+from auvlab.settings.limits import fmu_name  # noqa: E402
 from auvlab.settings.scenario import Scenario  # noqa: E402
+from auvlab.settings.schema import iter_settings  # noqa: E402
 
-#: FMU parameter -> (Scenario section path, field); None: no single Python field.
-_SECTIONS = {"gains": ("gains",), "mpc": ("guidance", "mpc"), "los": ("guidance", "los"),
-             "vehicle": ("vehicle",), "plant": ("plant",), "initial": ("initial",)}
-_RUN = {"run.u_rd": "u_rd", "run.T": "guidance_period", "run.substeps": "substeps"}
+#: FMU parameter -> the TOML path of its setting, from the schema (choices excluded: they
+#: are strings in Python, 0/1 in the FMU).
+_PATHS = {fmu_name(path, spec): path for path, spec, _ in iter_settings(Scenario)
+          if spec.choices is None}
+
 
 def python_accepts(name: str, value: float) -> bool | None:
     """Does auvlab.settings.scenario accept ``value`` for FMU parameter ``name``? None: not a
     field."""
-    if name in ("plant.model", "guidance.law"):
-        return None  # choices: strings in Python, 0/1 in the FMU
     sc = Scenario()
     sec, _, field = name.partition(".")
     try:
-        if name in _RUN:
-            sc.with_changes(run={_RUN[name]: value})
-        elif sec in _SECTIONS:
-            path = _SECTIONS[sec]
-            change: dict = {field: value}
-            for part in reversed(path[1:]):
+        if name in _PATHS and _PATHS[name] != "path.waypoints":
+            change: object = value
+            for part in reversed(_PATHS[name].split(".")):
                 change = {part: change}
-            sc.with_changes(**{path[0]: change})
+            sc.with_changes(**change)  # type: ignore[arg-type]
         elif sec == "path" and field.startswith(("xi[", "eta[", "zeta[")):
             axis = ("xi", "eta", "zeta").index(field.split("[")[0])
             pts = [list(p) for p in sc.path.waypoints]
@@ -52,7 +49,7 @@ def python_accepts(name: str, value: float) -> bool | None:
             sc.with_changes(path={"waypoints": pts})
         else:
             return None
-    except (ParameterError, TypeError, ValueError):
+    except ParameterError:
         return False
     return True
 
@@ -142,7 +139,7 @@ def test_python_and_the_fmu_refuse_the_same_values(
             if lo <= value <= hi and py and not _relation_refuses(v.name, value):
                 assert c, (v.name, value)  # inside the declared range the FMU accepts
     assert checked > 500
-    # one table (auvlab.settings.limits): Python refuses exactly what the FMU refuses
+    # one schema: Python refuses exactly what the FMU refuses
     assert not stricter, sorted(stricter)
 
 

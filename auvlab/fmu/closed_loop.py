@@ -29,8 +29,8 @@ time), with the same name, plus ``path_end`` and ``qp_failures``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
+from typing import Any
 
 from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
 from auvlab.fmu.spec import UNITS, ModelSpec, Variable
@@ -45,11 +45,13 @@ from auvlab.settings.limits import (  # noqa: F401 - the FMU's table is auvlab.s
     MIN_FIN_MOMENT,
     MIN_WATER_DEPTH,
     TINY,
+    fmu_name,
     fmu_specs,
     range_of,
     vehicle_range,
 )
 from auvlab.settings.scenario import Scenario
+from auvlab.settings.schema import iter_settings
 
 MODEL_IDENTIFIER = "auvlab_closed_loop"
 MIN_WAYPOINTS = 16
@@ -77,6 +79,19 @@ def _par(name: str, start: float | int | bool, description: str | None = None,
                     min=lo, max=hi)
 
 
+def _setting_par(name: str, spec: Any, value: Any) -> Variable:
+    """The FMU parameter of one setting: choices as their index, ints as Integers."""
+    if spec.choices is not None:
+        codes = ", ".join(f"{i} = {c}" for i, c in enumerate(spec.choices))
+        return _par(name, spec.choices.index(value), f"{spec.doc} ({codes})", "Integer")
+    kind = {"bool": "Boolean", "int": "Integer"}.get(spec.kind, "Real")
+    return _par(name, value, type=kind)
+
+
+#: Scenario sections whose settings are FMU parameters, in the table's order.
+_PARAMETER_SECTIONS = ("run", "guidance", "gains", "vehicle", "plant", "initial")
+
+
 def _arr(name: str, start: tuple[float, ...], size: int,
          description: str | None = None) -> Variable:
     lo, hi = range_of(name) or (None, None)
@@ -101,49 +116,23 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
     The array capacities default to max(16, waypoints) and max(64, wave components).
     """
     sc = scenario
-    run, g, mpc, los = sc.run, sc.gains, sc.guidance.mpc, sc.guidance.los
+    run, mpc, ini = sc.run, sc.guidance.mpc, sc.initial
     if mpc.Nc > MAX_NC:
         raise ParameterError("guidance.mpc.Nc", mpc.Nc, f"<= {MAX_NC} for the FMU")
     if mpc.Np > MAX_NP:
         raise ParameterError("guidance.mpc.Np", mpc.Np, f"<= {MAX_NP} for the FMU")
-    integer, boolean = "Integer", "Boolean"
-    out: list[Variable] = [
-        _par("run.u_rd", run.u_rd),
-        _par("run.T", run.guidance_period,
-             "guidance period T: the guidance law fires at k T (any communication step)"),
-        _par("run.substeps", run.substeps, type=integer),
-        _par("run.stop_at_path_end", run.stop_at_path_end,
-             "end the run (fmi2Terminated) when the target reaches the path end", boolean),
-        _par("guidance.law", 0 if sc.guidance.law == "mpc" else 1,
-             "guidance law: 0 = LTV-MPC (31)-(43), 1 = LOS", integer),
-    ]
-    for name in ("T1", "T2", "Nc", "Np", "Q_max", "Q_min", "Q33", "Q44", "R11", "R22",
-                 "Delta_L", "theta_ed_max", "psi_ed_max", "stability_constraints",
-                 "hold_last_move"):
-        value = getattr(mpc, name)
-        kind = boolean if isinstance(value, bool) else integer if isinstance(value, int) \
-            else "Real"
-        out.append(_par(f"mpc.{name}", value, type=kind))
-    for name in ("lookahead", "theta_ed_max", "psi_ed_max"):
-        out.append(_par(f"los.{name}", getattr(los, name)))
-    for f in dataclasses.fields(g):
-        out.append(_par(f"gains.{f.name}", getattr(g, f.name)))
-    for f in dataclasses.fields(sc.vehicle):
-        out.append(_par(f"vehicle.{f.name}", getattr(sc.vehicle, f.name)))
-    out += [
-        _par("plant.model", 0 if sc.plant.model == "coupled" else 1,
-             "simulated vehicle: 0 = coupled (Prestero), 1 = nominal (18)", integer),
-        _par("plant.hydro_scale", sc.plant.hydro_scale),
-    ]
-    ini = sc.initial
-    u0 = run.u_rd if ini.surge is None else ini.surge
-    out += [_par(f"initial.{name}", getattr(ini, name))
-            for name in ("xi", "eta", "zeta", "theta", "psi")]
-    out.append(_par("initial.surge", u0, "initial surge (used if initial.surge_given)"))
-    out += [_par(f"initial.{name}", getattr(ini, name))
-            for name in ("sway", "heave", "pitch_rate", "yaw_rate")]
-    out.append(_par("initial.surge_given", ini.surge is not None,
-                    "false: u_r(0) = run.u_rd", boolean))
+    out: list[Variable] = []
+    for section in _PARAMETER_SECTIONS:  # in this order: it fixes the value references
+        for path, spec, value in iter_settings(getattr(sc, section), section):
+            name = fmu_name(path, spec)
+            if name is None:
+                continue
+            if name == "initial.surge" and value is None:
+                value = run.u_rd
+            out.append(_setting_par(name, spec, value))
+        if section == "initial":
+            out.append(_par("initial.surge_given", ini.surge is not None,
+                            "false: u_r(0) = run.u_rd", "Boolean"))
     comps = wave_components(sc.waves)
     nw = len(comps)
     cap_w = _capacity("waves.components", nw, wave_capacity, MIN_WAVES)

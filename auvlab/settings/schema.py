@@ -253,19 +253,21 @@ def validate(obj: Any, prefix: str) -> None:
 # --------------------------------------------------------------------------------------
 # the tree
 # --------------------------------------------------------------------------------------
-def iter_settings(cls: type, prefix: str = "") -> Iterator[tuple[str, Spec, Any]]:
-    """(TOML path, spec, default) of every leaf setting under dataclass ``cls``, depth
-    first in field order (``guidance.mpc.T1``, ...)."""
-    defaults = cls()
-    for name, spec in field_specs(cls):
+def iter_settings(tree: Any, prefix: str = "") -> Iterator[tuple[str, Spec, Any]]:
+    """(TOML path, spec, value) of every leaf setting under ``tree`` -- a settings
+    dataclass (values: its defaults) or an instance (values: its own) -- depth first in
+    field order (``guidance.mpc.T1``, ...)."""
+    obj = tree() if isinstance(tree, type) else tree
+    for name, spec in field_specs(type(obj)):
         if spec is None:
             continue
         path = f"{prefix}.{name}" if prefix else name
+        value = getattr(obj, name)
         if spec.kind == "section" and spec.section_type is not None \
                 and any(s is not None for _, s in field_specs(spec.section_type)):
-            yield from iter_settings(spec.section_type, path)
+            yield from iter_settings(value, path)
         else:
-            yield path, spec, getattr(defaults, name)
+            yield path, spec, value
 
 
 def is_section(v: Any) -> bool:
