@@ -187,14 +187,17 @@ def _gain_variant(A: NDArray[np.float64], B: NDArray[np.float64], Q: NDArray[np.
 # --------------------------------------------------------------------------------------
 # Exercise 1: A_k, B_k of (34)
 # --------------------------------------------------------------------------------------
-_AB_CASES: tuple[tuple[float, ...], ...] = (
+#: (theta_e, psi_e, u_rd or u_r, T, T1, T2): an operating point and the model's constants.
+_Case = tuple[float, float, float, float, float, float]
+
+_AB_CASES: tuple[_Case, ...] = (
     (0.5, 0.9, 1.0, 0.05, 2.0, 1.0),      # both angles beyond pi/12
     (0.1, -0.2, 1.2, 0.1, 1.5, 0.8),      # both inside the switch
     (-0.4, -1.2, 0.8, 0.2, 1.0, 3.0),     # beyond, negative
     (0.2, 0.6, 1.0, 0.1, 1.0, 1.0),       # theta inside, psi beyond
     (0.7, -0.1, 1.5, 0.1, 0.7, 1.3),      # theta beyond, psi inside
 )
-_AB_ZERO_CASE = (0.0, 0.0, 1.0, 0.1, 1.0, 1.0)
+_AB_ZERO_CASE: _Case = (0.0, 0.0, 1.0, 0.1, 1.0, 1.0)
 _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
                 "k_y_without_cos", "lag_sign", "continuous", "transpose")
 
@@ -282,14 +285,17 @@ def _check_model_matrices(answer: Any) -> Outcome:
         pair, bad = as_pair(out, "(A, B)")
         if bad:
             return bad
+        assert pair is not None
         A, bad = as_array(pair[0], "A", (4, 4))
         if bad:
             return bad
         B, bad = as_array(pair[1], "B", (4, 2))
         if bad:
             return bad
+        assert A is not None and B is not None
 
-        def same(kind: str, A: Any = A, B: Any = B, case: tuple[float, ...] = case) -> bool:
+        def same(kind: str, A: NDArray[Any] = A, B: NDArray[Any] = B,
+                 case: _Case = case) -> bool:
             Av, Bv = _ab_variant(*case, kind)
             return bool(np.allclose(A, Av, rtol=1e-9, atol=1e-12)
                         and np.allclose(B, Bv, rtol=1e-9, atol=1e-12))
@@ -316,7 +322,7 @@ def _check_model_matrices(answer: Any) -> Outcome:
 # --------------------------------------------------------------------------------------
 # Exercise 2: continuous and exact discrete poles of the linearised (32)
 # --------------------------------------------------------------------------------------
-_POLE_CASES: tuple[tuple[float, ...], ...] = (
+_POLE_CASES: tuple[_Case, ...] = (
     (0.3, 0.8, 1.0, 0.1, 2.0, 0.5),
     (-0.2, 0.4, 1.2, 0.25, 1.0, 1.0),
     (0.0, -0.6, 0.8, 0.5, 0.4, 3.0),
@@ -387,12 +393,14 @@ def _check_poles(answer: Any) -> Outcome:
         pair, bad = as_pair(out, "(continuous poles, discrete poles)")
         if bad:
             return bad
+        assert pair is not None
         pc, bad = as_array(pair[0], "the continuous poles", complex_ok=True)
         if bad:
             return bad
         pd, bad = as_array(pair[1], "the discrete poles", complex_ok=True)
         if bad:
             return bad
+        assert pc is not None and pd is not None
         pc, pd = pc.ravel(), pd.ravel()
         where = f"at theta_e = {th}, psi_e = {ps} (u_r = {u_r}, T = {T}, T1 = {T1}, T2 = {T2})"
         if pc.size != 4 or pd.size != 4:
@@ -427,9 +435,13 @@ def _check_poles(answer: Any) -> Outcome:
 # --------------------------------------------------------------------------------------
 # Exercise 3: the unconstrained MPC gain
 # --------------------------------------------------------------------------------------
-def _gain_cases() -> list[tuple[NDArray[np.float64], ...]]:
+_GainCase = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                  NDArray[np.float64], int, int]
+
+
+def _gain_cases() -> list[_GainCase]:
     """(A, B, Q, R, Np, Nc) cases: the guidance model and a small generic system."""
-    cases: list[tuple[Any, ...]] = []
+    cases: list[_GainCase] = []
     for th, ps, T, Np, Nc, q in ((0.0, 0.0, 0.1, 6, 3, (1.0, 1.0, 2.0, 1.0)),
                                  (0.4, 0.8, 0.2, 10, 4, (1.0, 0.02, 2.0, 1.0)),
                                  (0.1, -0.5, 0.1, 5, 1, (0.5, 1.0, 1.0, 3.0))):
@@ -529,6 +541,7 @@ def _check_gain(answer: Any) -> Outcome:
         K, bad = as_array(out, "K", (nu, nx))
         if bad:
             return bad
+        assert K is not None
         want = cost_41_by_simulation(A, B, Q, R, Np, Nc)
         scale = 1e-7 * (1.0 + np.abs(want).max())
         if np.allclose(K, want, atol=scale, rtol=1e-6):
@@ -577,9 +590,11 @@ def _tau_cases() -> list[tuple[NDArray[np.float64], NDArray[np.float64],
     return cases
 
 
-def _taus(z: NDArray[np.complex128], T: float) -> NDArray[np.float64]:
+def _taus(z: NDArray[np.inexact[Any]], T: float) -> NDArray[np.float64]:
+    """-T / ln|z| for poles z (real or complex, as numpy's eigvals returns them)."""
+    modulus: NDArray[np.float64] = np.abs(z)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return -T / np.log(np.abs(z))
+        return -T / np.log(modulus)
 
 
 def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
