@@ -10,18 +10,21 @@ import pytest
 from auvlab.errors import ParameterError
 from auvlab.results.metrics import (
     ERRORS,
+    METRIC_UNITS,
     RUDDERS,
     boundary_layer_share,
     case_metrics,
     convergence_time,
     integral_of_square,
     mean_square,
+    metric_unit,
     overshoot,
     propulsive_energy,
     reduction_percent,
     rms,
     rudder_activity,
     settling_time,
+    signal_statistics,
     window_mask,
 )
 from auvlab.results.trajectory import SIGNALS, Trajectory
@@ -259,3 +262,43 @@ def test_case_metrics_window_and_bands_validated() -> None:
     m = case_metrics(traj, None, angle_band=2.0)
     assert m["convergence_time_theta_e"] == 0.0
     assert m["convergence_time_y_e"] == pytest.approx(5.0 * math.log(40.0), rel=1e-3)
+
+
+def test_every_metric_has_its_unit_in_one_table() -> None:
+    traj, _ = _trajectory()
+    names = set(case_metrics(traj, None)) | set(signal_statistics(traj, None))
+    assert names <= set(METRIC_UNITS)
+    expected = {"convergence_time_psi_e": "s", "overshoot_y_e": "m", "overshoot_theta_e": "rad",
+                "rms_window_z_e": "m", "max_abs_window_psi_e": "rad", "ms_delta_s": "rad^2",
+                "var_delta_r": "rad^2", "is_delta_r": "rad^2 s",
+                "rudder_activity_delta_s": "rad^2/s", "boundary_layer_share": "",
+                "propulsive_energy": "J", "qp_failures": "", "mpc_step_p95_ms": "ms",
+                "final_time": "s", "median_window_u_F": "m/s", "max_abs_psi_ed": "rad"}
+    assert {k: metric_unit(k) for k in expected} == expected
+    assert metric_unit("is_delta_s_whole_run") == "rad^2 s"
+    with pytest.raises(ParameterError, match="rms_speed"):
+        metric_unit("rms_speed")
+
+
+def test_signal_statistics_of_a_hand_built_run() -> None:
+    traj, _ = _trajectory()
+    sig = dict(traj.signals)
+    t = sig["t"]
+    sig["k_theta"] = np.where(t == 30.0, 0.25, -1.0)  # one positive sample, outside no window
+    sig["k_psi"] = np.full(t.size, -0.5)
+    sig["theta_ed"] = -0.7 * np.cos(t)  # |.| peaks at 0.7 (t = 0)
+    sig["psi_ed"] = np.where(t > 90.0, -1.5, 0.1)
+    sig["u_r"] = np.where(t < 20.0, 0.0, 1.0 + 0.002 * (t - 60.0))  # median at t = 60
+    sig["u_F"] = 0.5 + t / 100.0  # median over [20, 100] = 0.5 + 0.6
+    sig["v_r"] = np.where(t < 20.0, 3.0, 0.02 * np.sin(t))
+    sig["w_r"] = np.where(t == 50.0, -0.04, 0.0)
+    s = signal_statistics(Trajectory(sig), (20.0, math.inf))
+    assert s["max_stability_condition"] == 0.25
+    assert s["max_abs_theta_ed"] == pytest.approx(0.7)
+    assert s["max_abs_psi_ed"] == 1.5
+    assert s["median_window_u_F"] == pytest.approx(1.1)
+    assert s["median_window_u_r"] == pytest.approx(1.0, abs=1e-12)
+    assert s["max_abs_window_v_r"] == pytest.approx(0.02, rel=1e-3)  # the 3.0 is before 20 s
+    assert s["max_abs_window_w_r"] == 0.04
+    sig["k_psi"] = np.where(t == 40.0, np.nan, -0.5)
+    assert math.isnan(signal_statistics(Trajectory(sig), None)["max_stability_condition"])

@@ -1,13 +1,17 @@
 """`auvlab reproduce` and `auvlab follow` end to end on short runs, and bad input."""
 
 import json
+import math
 
+import numpy as np
 import pytest
 
 from auvlab.cli import main
-from auvlab.results.io import write_json
+from auvlab.results.io import read_json, write_json
+from auvlab.studies.claims import CLAIMS, judge
 from auvlab.studies.experiments import PAPER_CASES
-from auvlab.studies.reproduce import judge_claims, reproduce, results_json
+from auvlab.studies.report import results_json
+from auvlab.studies.reproduce import reproduce
 
 
 @pytest.fixture(scope="module")
@@ -32,31 +36,34 @@ def test_reproduce_measures_every_case_and_judges_every_claim(short_reproduction
     def reject(token):
         raise AssertionError(f"non-standard JSON token {token}")
 
-    strict = json.loads(path.read_text(), parse_constant=reject)  # inf/NaN written as null
+    strict = json.loads(path.read_text(), parse_constant=reject)  # inf/NaN as strings
     assert strict["cases"]["still_mpc"]["ms_delta_s"] == doc["cases"]["still_mpc"]["ms_delta_s"]
+    back = read_json(path)
+    for case in PAPER_CASES:  # inf stays inf, NaN stays NaN
+        for key, value in doc["cases"][case].items():
+            assert back["cases"][case][key] == value or (math.isnan(value) and
+                                                        math.isnan(back["cases"][case][key]))
+    assert set(back["units"]["cases"]) == set(doc["cases"]["still_mpc"])
+    assert back["units"]["cases"]["convergence_time_y_e"] == "s"
+    assert back["units"]["measurements"]["still_mpc.overshoot_position"] == "m"
 
 
-def test_claim_verdicts_follow_the_numbers(short_reproduction):
+def test_the_verdicts_are_the_judge_of_the_measurements_in_results_json(short_reproduction,
+                                                                        tmp_path):
+    """results.json holds the numbers every claim was judged on: judging them again gives
+    the same verdicts, and moving one across its threshold flips the claim."""
     r = short_reproduction
-    red = {k: dict(v) for k, v in r.reductions.items()}
-    for los in ("wave_los1", "wave_los2"):
-        red[los]["ms_delta_s"] = 50.0  # paper: 49 %
-    claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
-    ms_s = [c for c in claims if "mean square of the horizontal" in c.statement][0]
-    assert ms_s.verdict == "yes"
-    red["wave_los2"]["ms_delta_s"] = 90.0
-    claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
-    ms_s = [c for c in claims if "mean square of the horizontal" in c.statement][0]
+    doc = read_json(write_json(tmp_path / "r.json", results_json(r)))
+    again = judge(doc["measurements"])
+    assert [v.verdict for v in again] == [c["verdict"] for c in doc["claims"]]
+    assert [c["id"] for c in doc["claims"]] == [c.id for c in CLAIMS]
+    values = dict(doc["measurements"])
+    values["reduction.wave_los1.ms_delta_s"] = 50.0  # paper: 49 %
+    values["reduction.wave_los2.ms_delta_s"] = 90.0
+    ms_s = {v.id: v for v in judge(values)}["ms_delta_s_reduction"]
     assert ms_s.verdict == "yes (vs LOS-1 only)"
-    for los in ("wave_los1", "wave_los2"):
-        red[los]["ms_delta_s"] = 90.0
-    claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
-    ms_s = [c for c in claims if "mean square of the horizontal" in c.statement][0]
-    assert ms_s.verdict == "direction only"
-    for los in ("wave_los1", "wave_los2"):
-        red[los]["ms_delta_s"] = -10.0
-    claims = judge_claims(r.metrics, red, r.mpc_timing, r.trajectories, r.window)
-    assert [c for c in claims if "mean square of the horizontal" in c.statement][0].verdict == "no"
+    values["still_mpc.overshoot_position"] = 0.0501
+    assert {v.id: v.verdict for v in judge(values)}["mpc_no_overshoot"] == "no"
 
 
 def test_cli_reproduce_writes_every_output(tmp_path, capsys):
@@ -148,7 +155,7 @@ def test_figures_drawn_by_a_forked_child_or_here_are_the_same(short_reproduction
                                                               monkeypatch):
     """write_outputs draws Fig. 4 and the rudder figure in a forked child where it can;
     the PNGs equal a serial draw, and a failed child's figures are drawn by the parent."""
-    import auvlab.studies.reproduce as rep
+    import auvlab.studies.report as rep
 
     serial = rep.write_figures(short_reproduction, tmp_path / "serial")
     rep.write_outputs(short_reproduction, tmp_path / "forked")
@@ -166,3 +173,105 @@ def test_figures_drawn_by_a_forked_child_or_here_are_the_same(short_reproduction
     for p in serial:
         assert (tmp_path / "failed" / p.name).read_bytes() == p.read_bytes(), p.name
         assert tmp_path / "failed" / p.name in files
+
+
+# ---------------------------------------------------------------- --out checked first
+def _bad_out_cases(tmp_path):
+    import os
+
+    existing = tmp_path / "f"
+    existing.write_text("")
+    cases = [("file", existing), ("device", "/dev/null")]
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    probe = locked / "probe"
+    try:
+        probe.write_text("")  # root writes anyway: such a folder cannot fail here
+        probe.unlink()
+    except OSError:
+        cases.append(("unwritable", locked / "out"))
+    if os.geteuid() != 0:
+        assert len(cases) == 3
+    return cases
+
+
+@pytest.mark.parametrize("kind", ["file", "device", "unwritable"])
+def test_a_bad_out_is_refused_before_any_case_runs(kind, tmp_path, capsys, monkeypatch):
+    import auvlab.studies.reproduce as rep
+
+    cases = dict(_bad_out_cases(tmp_path))
+    if kind not in cases:
+        pytest.skip("running as root: a chmod 500 folder is writable")
+    ran = []
+    monkeypatch.setattr(rep, "choose_path", lambda *a, **k: ran.append(a))
+    out = cases[kind]
+    code = main(["reproduce", "--out", str(out), "--no-figures"])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert "--out" in captured.err and str(out) in captured.err
+    assert "Traceback" not in captured.err + captured.out
+    assert ran == []  # not even the path was planned
+    assert not list(tmp_path.rglob("results.json")) and not list(tmp_path.rglob("*.csv"))
+
+
+def test_fixed_path_and_the_papers_path_exclude_each_other(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["reproduce", "--fixed-path", "--path", "paper", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--fixed-path" in err and "--path paper" in err and not out.exists()
+
+
+# ---------------------------------------------------------------- the paper's path 1
+def _independent_max_curvature(waypoints):
+    """Max curvature of the natural cubic spline through the waypoints (knots at the
+    integers, eqs. 1-8), from scipy's spline and its derivatives: |r' x r''| / |r'|^3."""
+    from scipy.interpolate import CubicSpline
+
+    w = np.asarray(waypoints, dtype=float)
+    spline = CubicSpline(np.arange(len(w)), w, bc_type="natural")
+    s = np.linspace(0.0, len(w) - 1.0, 20 * 1000 * (len(w) - 1) + 1)
+    d1, d2 = spline(s, 1), spline(s, 2)
+    return float(np.max(np.linalg.norm(np.cross(d1, d2), axis=1)
+                        / np.linalg.norm(d1, axis=1) ** 3))
+
+
+def test_the_papers_path_is_the_feasible_pso_run_of_greatest_curvature():
+    from auvlab.planning.planner import plan_path
+    from auvlab.settings.planner import PlannerSettings
+    from auvlab.studies.paths import PATH_CLEARANCE, paper_path
+
+    # short runs (40 generations) so that the test is fast; seed 2 of these curves most
+    # but clips the seabed, so the choice must also skip an infeasible run
+    settings = PlannerSettings(clearance=PATH_CLEARANCE, generations=40)
+    chosen = paper_path(0, settings=settings)
+    assert [run["seed"] for run in chosen.runs] == [0, 1, 2]  # seed..seed+2, as `plan --runs`
+    plans = {s: plan_path(settings.with_changes(method="pso"), seed=s) for s in (0, 1, 2)}
+    kappa = {s: _independent_max_curvature(p.waypoints) for s, p in plans.items()}
+    feasible = [s for s, p in plans.items() if p.feasible and p.dense.feasible]
+    assert feasible and [run["feasible"] for run in chosen.runs] == [s in feasible
+                                                                     for s in (0, 1, 2)]
+    best = max(feasible, key=kappa.get)
+    others = [kappa[s] for s in feasible if s != best]
+    assert all(kappa[best] - k > 1e-4 for k in others)  # a clear winner at this sampling
+    assert chosen.method == "pso" and chosen.seed == best and chosen.choice == "paper"
+    assert chosen.waypoints == plans[best].waypoints.tolist()
+    assert chosen.max_curvature == pytest.approx(kappa[best], rel=1e-4)
+
+
+def test_cli_reproduce_follows_the_papers_path_and_says_so(tmp_path):
+    from auvlab.engine import engine_status
+
+    engine = "c" if engine_status()[0] else "python"
+    out = tmp_path / "paper"
+    assert main(["reproduce", "--path", "paper", "--out", str(out), "--duration", "4",
+                 "--engine", engine, "--no-figures", "--compare-case", "none"]) == 0
+    doc = read_json(out / "results.json")
+    followed = doc["path"]["followed"]
+    assert followed["choice"] == "paper" and followed["method"] == "pso"
+    feasible = [run for run in followed["runs"] if run["feasible"]]
+    assert followed["seed"] == max(feasible, key=lambda run: run["max_curvature"])["seed"]
+    assert followed["max_curvature"] == pytest.approx(
+        _independent_max_curvature(doc["path"]["waypoints"]), rel=1e-4)
+    md = (out / "results.md").read_text()
+    assert f"Path followed: PSO, seed {followed['seed']}" in md and "--path paper" in md

@@ -70,3 +70,74 @@ def test_a_missing_optional_dependency_names_the_extra(monkeypatch):
 def test_unknown_signals_get_a_question_mark_unit():
     traj = Trajectory({"t": np.zeros(2), "custom": np.ones(2)})
     assert traj.units == {"t": "s", "custom": "?"}
+
+
+# ---------------------------------------------------------------- files (docs/results.md)
+def test_csv_carries_a_units_line_that_pandas_skips_and_from_csv_reads(tmp_path):
+    import pandas as pd
+
+    traj = _trajectory()
+    traj.signals["xi"][2] = np.inf
+    traj.signals["eta"][3] = np.nan
+    path = traj.to_csv(tmp_path / "t.csv")
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0].split(",") == list(SIGNALS)
+    assert lines[1].startswith("# units: s,m,m,m,rad,rad,m/s,")
+    units = lines[1][len("# units: "):].split(",")
+    assert dict(zip(SIGNALS, units, strict=True)) == {n: SIGNAL_INFO[n].unit for n in SIGNALS}
+    df = pd.read_csv(path, comment="#")
+    assert list(df.columns) == list(SIGNALS) and len(df) == len(traj)
+    assert np.array_equal(df["t"].to_numpy(), traj.t)
+    assert df["xi"][2] == np.inf and np.isnan(df["eta"][3])
+    back = Trajectory.from_csv(path)
+    assert back.names == SIGNALS and back.units == traj.units
+    for name in SIGNALS:
+        assert np.array_equal(back[name], traj[name], equal_nan=True), name
+
+
+def test_csv_units_of_unknown_columns_come_back_and_wrong_units_are_named(tmp_path):
+    from auvlab.errors import ParameterError
+
+    f = tmp_path / "c.csv"
+    f.write_text("t,y_e,thrust_kN\n# units: s,m,kN\n0.0,1.0,2.0\n0.1,0.5,2.5\n")
+    back = Trajectory.from_csv(f)
+    assert back.units == {"t": "s", "y_e": "m", "thrust_kN": "kN"}
+    assert np.array_equal(back["thrust_kN"], [2.0, 2.5])
+    f.write_text("t,y_e\n0.0,1.0\n")  # written before the units line existed
+    assert Trajectory.from_csv(f).units == {"t": "s", "y_e": "m"}
+    f.write_text("t,psi\n# units: s,deg\n0.0,90.0\n")
+    with pytest.raises(ParameterError) as info:
+        Trajectory.from_csv(f)
+    assert "unit of psi" in info.value.field and info.value.value == "deg"
+    f.write_text("t,psi\n# units: s\n0.0,1.0\n")
+    with pytest.raises(ParameterError, match="1 units"):
+        Trajectory.from_csv(f)
+
+
+def test_json_keeps_inf_nan_and_none_apart_and_reads_them_back(tmp_path):
+    import json
+    import math
+
+    from auvlab.results.io import read_json, write_json
+
+    data = {"inf": math.inf, "minus_inf": -math.inf, "nan": math.nan, "none": None,
+            "x": 0.1, "tiny": 5e-324, "big": -1.7976931348623157e308, "n": 3,
+            "array": np.array([1.5, np.inf, -np.inf, np.nan]), "np_scalar": np.float64(-np.inf),
+            "nested": [{"t_conv": math.inf}, (2.0, math.nan)], "text": "inf"}
+    path = write_json(tmp_path / "r.json", data)
+
+    def reject(token):
+        raise AssertionError(f"non-standard JSON token {token}")
+
+    raw = json.loads(path.read_text(encoding="utf-8"), parse_constant=reject)  # strict JSON
+    assert raw["inf"] == "Infinity" and raw["minus_inf"] == "-Infinity"
+    assert raw["nan"] == "NaN" and raw["none"] is None
+    back = read_json(path)
+    assert back["inf"] == math.inf and back["minus_inf"] == -math.inf
+    assert math.isnan(back["nan"]) and back["none"] is None
+    assert back["x"] == 0.1 and back["tiny"] == 5e-324 and back["big"] == data["big"]
+    assert back["n"] == 3 and isinstance(back["n"], int)
+    assert back["array"][:3] == [1.5, math.inf, -math.inf] and math.isnan(back["array"][3])
+    assert back["np_scalar"] == -math.inf
+    assert back["nested"][0]["t_conv"] == math.inf and math.isnan(back["nested"][1][1])
+    assert back["text"] == "inf"  # only the three spellings are numbers

@@ -3,25 +3,54 @@
 from __future__ import annotations
 
 import argparse
-import sys
+import logging
 import time
 from pathlib import Path
 
-from auvlab.cli.common import add_engine_option, add_figures_option, choose_engine
+from auvlab.cli.common import (
+    EXIT_DIVERGED,
+    EXIT_FAILED,
+    EXIT_OK,
+    CLIError,
+    add_engine_option,
+    add_figures_option,
+    choose_engine,
+    prepare_output_dir,
+)
 from auvlab.studies.experiments import PAPER_CASES
 
+log = logging.getLogger("auvlab.cli.reproduce")
 
-def add_parser(sub: argparse._SubParsersAction,
+EPILOG = """\
+output: results.md (also printed on stdout), results.json, trajectories/<case>.csv and,
+unless --no-figures, fig3_still_water.png, fig4_waves.png, rudder_statistics.png in --out
+(formats and units: docs/results.md). Progress and notes go to stderr (-q: none).
+
+exit codes: 0 the cases ran and were judged (claims not reproduced are a finding, listed
+in the report, not a failure); 1 with --strict, when a claim is not reproduced (a verdict
+other than 'yes' / 'yes (vs LOS-k only)'); 2 bad input, an unwritable --out included
+(nothing was run); 3 a case diverged (results written); 130 interrupted.
+"""
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
                parents: list[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "reproduce", parents=parents,
         help="re-run the paper's path-following experiments (Sec. 5.2-5.3)",
-        description="Plan the path (IPSO, seeded), run the six still-water and wave cases "
-        "with MPC, LOS-1 and LOS-2, and write figures, trajectories, results.json and a "
-        "Markdown table that marks each of the paper's claims reproduced or not.")
+        description="Plan the path (IPSO, seeded; or the paper's path 1), run the six "
+        "still-water and wave cases with MPC, LOS-1 and LOS-2, and write figures, "
+        "trajectories, results.json and a Markdown table that marks each of the paper's "
+        "claims reproduced or not.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=Path("results"),
-                   help="output folder (default: results/)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the IPSO path plan (default 0)")
+                   help="output folder (default: results/); checked writable before any work")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the path plan (default 0); with --path paper the first of "
+                        "the three PSO seeds seed..seed+2")
+    p.add_argument("--path", choices=("ipso", "paper"), default="ipso",
+                   help="ipso: one IPSO plan (default); paper: the paper's path 1, the PSO "
+                        "plan of greatest max curvature among three runs (Sec. 5.2)")
     p.add_argument("--fixed-path", action="store_true",
                    help="follow the documented fixed 6-waypoint path instead of planning one")
     p.add_argument("--duration", type=float, default=None,
@@ -31,20 +60,24 @@ def add_parser(sub: argparse._SubParsersAction,
     add_engine_option(p)
     add_figures_option(p)
     p.add_argument("--time-solvers", action="store_true",
-                   help="also time both MPC back ends (fast, cvxpy) on the states the MPC "
+                   help="also time both MPC back ends (daqp, cvxpy) on the states the MPC "
                         "met (adds seconds); default: the step time measured in the runs")
     p.add_argument("--compare-case", choices=(*PAPER_CASES, "none"), default="wave_mpc",
                    help="case also run on the other engine, its largest difference reported "
                         "in results.md (default wave_mpc; none = skip)")
     p.add_argument("--compare-duration", type=float, default=20.0, metavar="SECONDS",
                    help="how much of that case to compare (default 20 s; 0 = the whole case)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit 1 if any claim is not reproduced (default: exit 0, the verdicts "
+                        "are the result)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from auvlab.errors import ParameterError
     from auvlab.settings.scenario import Scenario, load_scenario
-    from auvlab.studies.reproduce import markdown_report, reproduce, write_outputs
+    from auvlab.studies.report import markdown_report, write_outputs
+    from auvlab.studies.reproduce import reproduce
 
     base = load_scenario(args.config) if args.config else Scenario()
     if args.duration is not None:
@@ -52,6 +85,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.compare_duration >= 0:
         raise ParameterError("--compare-duration", args.compare_duration,
                              "a number of seconds >= 0 (0 = the whole case)")
+    if args.seed < 0:
+        raise ParameterError("--seed", args.seed, "an integer >= 0")
+    if args.fixed_path and args.path == "paper":
+        raise CLIError("--fixed-path and --path paper exclude each other (the fixed path is "
+                       "not planned); give one")
+    out = prepare_output_dir(args.out, "--out")
     engine = choose_engine(args)
     start = time.perf_counter()
     n = len(PAPER_CASES)
@@ -59,19 +98,31 @@ def run(args: argparse.Namespace) -> int:
 
     def on_case_done(case: str, seconds: float) -> None:
         done.append(case)
-        print(f"[{len(done)}/{n}] {case:<11s} {seconds:5.1f} s", file=sys.stderr, flush=True)
+        log.info("[%d/%d] %-11s %5.1f s", len(done), n, case, seconds)
 
-    print(f"auvlab reproduce: planning the path (seed {args.seed}) and running {n} cases "
-          f"on the {engine} engine", file=sys.stderr, flush=True)
-    result = reproduce(seed=args.seed, fixed_path=args.fixed_path, base=base,
+    log.info("auvlab reproduce: %d cases on the %s engine", n, engine)
+    result = reproduce(seed=args.seed, fixed_path=args.fixed_path, path=args.path, base=base,
                        on_case_done=on_case_done, engine=engine,
+                       on_stage=lambda text: log.info("%s", text),
                        time_solvers=args.time_solvers,
                        compare_case=None if args.compare_case == "none" else args.compare_case,
                        compare_duration=args.compare_duration or None)
-    files = write_outputs(result, args.out, figures=not args.no_figures)
+    log.info("writing the results to %s/", out)
+    files = write_outputs(result, out, figures=not args.no_figures)
     print(markdown_report(result))
-    verdicts = [c.verdict for c in result.claims]
-    print(f"wrote {len(files)} files to {args.out}/ in {time.perf_counter() - start:.1f} s; "
-          f"claims reproduced: {sum(v.startswith('yes') for v in verdicts)} of {len(verdicts)} "
-          f"({verdicts.count('direction only')} in direction only)", file=sys.stderr)
-    return 0
+    claims = result.claims
+    direction = sum(c.verdict == "direction only" for c in claims)
+    print(f"wrote {len(files)} files to {out}/ in {time.perf_counter() - start:.1f} s; "
+          f"claims reproduced: {sum(c.reproduced for c in claims)} of {len(claims)} "
+          f"({direction} in direction only)")
+    if result.diverged:
+        for case in result.diverged:
+            tr = result.trajectories[case]
+            log.error("%s diverged: %s", case,
+                      tr.meta.get("divergence") or tr.meta.get("stop_reason"))
+        return EXIT_DIVERGED
+    if args.strict and not all(c.reproduced for c in claims):
+        log.warning("--strict: %d claim(s) not reproduced",
+                    sum(not c.reproduced for c in claims))
+        return EXIT_FAILED
+    return EXIT_OK

@@ -50,29 +50,69 @@ def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO
         raise
 
 
-def _json_safe(obj: Any) -> Any:
-    """Replace non-finite floats by None (JSON has no NaN) and numpy scalars by floats."""
+#: How JSON files written here spell the floats strict JSON has no token for. The strings
+#: are the ones Python's ``float()`` and JavaScript's ``Number()`` both parse; ``null``
+#: stays what it was (a missing value, Python's None), so inf, -inf, NaN and None stay
+#: distinguishable. [`read_json()`][auvlab.results.io.read_json] turns them back.
+NONFINITE_JSON: dict[str, float] = {"Infinity": math.inf, "-Infinity": -math.inf,
+                                    "NaN": math.nan}
+
+
+def _encode_float(x: float) -> float | str:
+    if math.isnan(x):
+        return "NaN"
+    if math.isinf(x):
+        return "Infinity" if x > 0 else "-Infinity"
+    return x
+
+
+def to_json_value(obj: Any) -> Any:
+    """``obj`` with numpy arrays and scalars made Python values, tuples made lists, keys
+    made strings, and non-finite floats spelled as in
+    [`NONFINITE_JSON`][auvlab.results.io.NONFINITE_JSON] (strict JSON)."""
     if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
+        return {str(k): to_json_value(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
+        return [to_json_value(v) for v in obj]
     if hasattr(obj, "tolist"):
-        return _json_safe(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
+        return to_json_value(obj.tolist())
+    if isinstance(obj, float):
+        return _encode_float(obj)
+    return obj
+
+
+def from_json_value(obj: Any) -> Any:
+    """The inverse of [`to_json_value()`][auvlab.results.io.to_json_value] on parsed JSON:
+    the strings ``"Infinity"``, ``"-Infinity"`` and ``"NaN"`` become floats, anywhere in
+    the tree (so a text value spelled exactly like one of them is read as a number)."""
+    if isinstance(obj, dict):
+        return {k: from_json_value(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [from_json_value(v) for v in obj]
+    if isinstance(obj, str) and obj in NONFINITE_JSON:
+        return NONFINITE_JSON[obj]
     return obj
 
 
 def write_json(path: str | Path, data: Any) -> Path:
-    """Atomically write ``data`` as indented JSON (NaN/inf written as null)."""
-    with atomic_open(path, "w") as fh:
-        json.dump(_json_safe(data), fh, indent=2, sort_keys=False)
+    """Atomically write ``data`` as indented strict JSON; inf, -inf and NaN are written
+    as the strings ``"Infinity"``, ``"-Infinity"`` and ``"NaN"`` (docs/results.md)."""
+    with atomic_open(path, "w", encoding="utf-8") as fh:
+        json.dump(to_json_value(data), fh, indent=2, sort_keys=False, allow_nan=False)
         fh.write("\n")
     return Path(path)
 
 
+def read_json(path: str | Path) -> Any:
+    """Read a file written by [`write_json()`][auvlab.results.io.write_json], with the
+    non-finite floats turned back into ``inf``, ``-inf`` and ``nan``."""
+    with open(path, encoding="utf-8") as fh:
+        return from_json_value(json.load(fh))
+
+
 def write_text(path: str | Path, text: str) -> Path:
-    with atomic_open(path, "w") as fh:
+    """Atomically write ``text`` (UTF-8)."""
+    with atomic_open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     return Path(path)
 

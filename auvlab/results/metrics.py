@@ -45,6 +45,13 @@ final_time                      last sample time of the run (s)
 window_start, window_end        the window actually used (s)
 ==============================  ============================================================
 
+[`signal_statistics()`][auvlab.results.metrics.signal_statistics] adds the extremes and
+medians the claims of Sec. 5.2 are judged on (the stability condition (40), the bounds
+(36) of the commands, the speeds and the sway / heave velocities). The unit of every name
+is in one table, [`METRIC_UNITS`][auvlab.results.metrics.METRIC_UNITS]
+([`metric_unit()`][auvlab.results.metrics.metric_unit] also knows the ``_whole_run``
+variants).
+
 Choices where the paper is silent: convergence is judged on |e| with one ``band`` for the
 position errors (m) and ``angle_band`` for the attitude errors (rad, default = band);
 "RMS after convergence" starts at the convergence time of that error; convergence, qp
@@ -65,7 +72,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auvlab.errors import ParameterError, check_finite, check_nonnegative, check_range
-from auvlab.results.trajectory import Trajectory
+from auvlab.results.trajectory import SIGNAL_INFO, Trajectory
 
 FloatArray = NDArray[np.float64]
 
@@ -73,6 +80,51 @@ FloatArray = NDArray[np.float64]
 ERRORS: tuple[str, ...] = ("x_e", "y_e", "z_e", "theta_e", "psi_e")
 #: Rudder angles that get mean-square, integral-of-square and activity metrics.
 RUDDERS: tuple[str, ...] = ("delta_s", "delta_r")
+
+
+def _metric_units() -> dict[str, str]:
+    units: dict[str, str] = {}
+    for e in ERRORS:
+        u = SIGNAL_INFO[e].unit
+        units |= {f"convergence_time_{e}": "s", f"overshoot_{e}": u, f"rms_{e}": u,
+                  f"rms_window_{e}": u, f"max_abs_window_{e}": u}
+    for d in RUDDERS:
+        units |= {f"ms_{d}": "rad^2", f"var_{d}": "rad^2", f"is_{d}": "rad^2 s",
+                  f"rudder_activity_{d}": "rad^2/s"}
+    units |= {"boundary_layer_share": "", "boundary_layer_share_y_e": "",
+              "boundary_layer_share_z_e": "", "propulsive_energy": "J", "qp_failures": "",
+              "mpc_step_median_ms": "ms", "mpc_step_p95_ms": "ms", "final_time": "s",
+              "window_start": "s", "window_end": "s", "convergence_band": "m",
+              # signal_statistics()
+              "max_stability_condition": "rad", "max_abs_theta_ed": "rad",
+              "max_abs_psi_ed": "rad", "median_window_u_r": "m/s", "median_window_u_F": "m/s",
+              "max_abs_window_v_r": "m/s", "max_abs_window_w_r": "m/s"}
+    return units
+
+
+METRIC_UNITS: dict[str, str] = _metric_units()
+"""Unit of every metric of [`case_metrics()`][auvlab.results.metrics.case_metrics] and
+[`signal_statistics()`][auvlab.results.metrics.signal_statistics] ("" = dimensionless: a
+share 0..1 or a count); the one place metric units are written."""
+
+WHOLE_RUN = "_whole_run"
+"""Suffix of a window statistic recomputed over the whole run (same unit)."""
+
+
+def metric_unit(name: str) -> str:
+    """Unit of the metric ``name`` (a key of
+    [`METRIC_UNITS`][auvlab.results.metrics.METRIC_UNITS], optionally with the suffix
+    ``_whole_run``).
+
+    Raises:
+        ParameterError: for a name that is no metric.
+    """
+    base = name[: -len(WHOLE_RUN)] if name.endswith(WHOLE_RUN) else name
+    try:
+        return METRIC_UNITS[base]
+    except KeyError:
+        raise ParameterError("metric", name, "a metric of auvlab.results.metrics "
+                             "(METRIC_UNITS)") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -310,3 +362,35 @@ def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
     out["window_start"] = float(tw[0])
     out["window_end"] = float(tw[-1])
     return out
+
+
+def signal_statistics(traj: Trajectory, window: tuple[float, float] | None = None,
+                      ) -> dict[str, float]:
+    """Extremes and medians of the commands and velocities (Sec. 5.2's Figs. 3i-o).
+
+    ==========================  ===============================================================
+    max_stability_condition     max of k_theta and k_psi over the whole run (rad); (40)
+                                holds when it is <= 0
+    max_abs_theta_ed            max |theta_ed| over the whole run (rad); bound (36): pi/4
+    max_abs_psi_ed              max |psi_ed| over the whole run (rad); bound (36): pi/2
+    median_window_u_r           median of u_r over the window (m/s)
+    median_window_u_F           median of the target speed u_F over the window (m/s)
+    max_abs_window_v_r          max |v_r| over the window (m/s)
+    max_abs_window_w_r          max |w_r| over the window (m/s)
+    ==========================  ===============================================================
+
+    A NaN sample makes the extreme NaN (numpy's max), so it never passes for small.
+    """
+    t = _vector("traj['t']", traj["t"], min_len=2)
+    mask = window_mask(t, window)
+    k_theta, k_psi = float(np.max(traj["k_theta"])), float(np.max(traj["k_psi"]))
+    return {
+        "max_stability_condition": (math.nan if math.isnan(k_theta) or math.isnan(k_psi)
+                                    else max(k_theta, k_psi)),
+        "max_abs_theta_ed": float(np.max(np.abs(traj["theta_ed"]))),
+        "max_abs_psi_ed": float(np.max(np.abs(traj["psi_ed"]))),
+        "median_window_u_r": float(np.median(traj["u_r"][mask])),
+        "median_window_u_F": float(np.median(traj["u_F"][mask])),
+        "max_abs_window_v_r": float(np.max(np.abs(traj["v_r"][mask]))),
+        "max_abs_window_w_r": float(np.max(np.abs(traj["w_r"][mask]))),
+    }

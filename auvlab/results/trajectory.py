@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -110,7 +110,7 @@ class Trajectory:
             raise ValueError(f"signals have different lengths: {sorted(lengths)}")
 
     @classmethod
-    def from_rows(cls, rows: Iterable[Mapping[str, float]] | Iterable[tuple[float, ...]],
+    def from_rows(cls, rows: Iterable[Sequence[float]],
                   names: tuple[str, ...] = SIGNALS, meta: dict[str, Any] | None = None,
                   ) -> Trajectory:
         data = np.asarray(list(rows), dtype=float).reshape(-1, len(names))
@@ -132,8 +132,12 @@ class Trajectory:
 
     @property
     def units(self) -> dict[str, str]:
-        """Unit of every signal of this run ("" when dimensionless; "?" when unknown)."""
-        return {n: SIGNAL_INFO[n].unit if n in SIGNAL_INFO else "?" for n in self.signals}
+        """Unit of every signal of this run ("" when dimensionless; "?" when unknown): from
+        [`SIGNAL_INFO`][auvlab.results.trajectory.SIGNAL_INFO], else from
+        ``meta["units"]`` (as read from a CSV's units line)."""
+        extra = self.meta.get("units", {})
+        return {n: SIGNAL_INFO[n].unit if n in SIGNAL_INFO else str(extra.get(n, "?"))
+                for n in self.signals}
 
     def to_pandas(self) -> Any:
         """The signals as a ``pandas.DataFrame`` indexed by time ``t`` (s).
@@ -172,13 +176,24 @@ class Trajectory:
         return Trajectory({k: v[mask] for k, v in self.signals.items()}, dict(self.meta))
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write all signals as CSV (header = names). Written to a temporary file in the
-        same folder and renamed, so an interrupted write never leaves half a file."""
+        """Write all signals as CSV: a header of names, a units line, one row per sample.
+
+        The second line is a comment, ``# units: s,m,m,...``, one unit per column in
+        the header's order (an empty cell for a dimensionless signal), so
+        ``pandas.read_csv(path, comment="#")`` reads plain names and numbers, and
+        [`from_csv()`][auvlab.results.trajectory.Trajectory.from_csv] reads the units back.
+        Values are written with ``repr`` (exact round trip; ``inf`` and ``nan`` as such).
+        Written to a temporary file in the same folder and renamed, so an interrupted
+        write never leaves half a file."""
         names = self.names
         cols = [self.signals[n] for n in names]
-        with atomic_open(path, "w", newline="") as fh:
+        units = self.units
+        with atomic_open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(names)
+            unit_row = [units[n] for n in names]
+            unit_row[0] = UNITS_PREFIX + unit_row[0]
+            w.writerow(unit_row)
             for i in range(len(self)):
                 w.writerow([repr(float(c[i])) for c in cols])
         return Path(path)
@@ -186,18 +201,26 @@ class Trajectory:
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:
         """Read a file written by [`to_csv()`][auvlab.results.trajectory.Trajectory.to_csv]
-        (``meta`` is not stored in the CSV).
+        (``meta`` is not stored in the CSV). The units line is optional (files written
+        before it existed read as well); when present, the unit of each known signal must
+        be the one of [`SIGNAL_INFO`][auvlab.results.trajectory.SIGNAL_INFO], and the units
+        of other columns are kept in ``meta["units"]``.
 
         Raises:
-            ParameterError: naming the file, row and column of a malformed cell.
+            ParameterError: naming the file, row and column of a malformed cell or of a
+                unit that differs from the table's.
         """
         rows: list[list[float]] = []
-        with open(path, newline="") as fh:
+        file_units: dict[str, str] = {}
+        with open(path, newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             names = tuple(next(reader, ()))
             if not names:
                 raise ParameterError(str(path), "empty file", "a CSV with a header row")
             for line, row in enumerate(reader, start=2):
+                if line == 2 and row and row[0].startswith(UNITS_PREFIX):
+                    file_units = _read_units(path, names, row)
+                    continue
                 if len(row) != len(names):
                     raise ParameterError(f"{path}:{line}", f"{len(row)} cells",
                                          f"{len(names)} cells, one per column")
@@ -207,7 +230,24 @@ class Trajectory:
                     bad = next(i for i, x in enumerate(row) if not _is_float(x))
                     raise ParameterError(f"{path}:{line} column {names[bad]}", row[bad],
                                          "a number") from None
-        return cls.from_rows(rows, names)
+        extra = {n: u for n, u in file_units.items() if n not in SIGNAL_INFO}
+        return cls.from_rows(rows, names, {"units": extra} if extra else None)
+
+
+UNITS_PREFIX = "# units: "
+"""Start of the second line of a trajectory CSV, the units of the columns."""
+
+
+def _read_units(path: str | Path, names: tuple[str, ...], row: list[str]) -> dict[str, str]:
+    units = [row[0][len(UNITS_PREFIX):], *row[1:]]
+    if len(units) != len(names):
+        raise ParameterError(f"{path}:2", f"{len(units)} units",
+                             f"{len(names)} units, one per column")
+    for name, unit in zip(names, units, strict=True):
+        if name in SIGNAL_INFO and unit != SIGNAL_INFO[name].unit:
+            raise ParameterError(f"{path}:2 unit of {name}", unit,
+                                 f"{SIGNAL_INFO[name].unit!r} (auvlab's unit of {name})")
+    return dict(zip(names, units, strict=True))
 
 
 def _is_float(text: str) -> bool:
