@@ -5,6 +5,7 @@ diverged run writes its files and exits 3."""
 
 from __future__ import annotations
 
+import errno
 import functools
 import json
 import logging
@@ -21,6 +22,7 @@ from auvlab import __version__
 from auvlab.cli import THIRD_PARTY_LOGGERS, build_parser, configure_logging, main
 from auvlab.cli.common import (
     EXIT_DIVERGED,
+    EXIT_FAILED,
     EXIT_USAGE,
     CLIError,
     is_quiet,
@@ -226,8 +228,11 @@ def test_third_party_logs_are_quiet_unless_verbose(verbosity, shown, capsys):
     for level in ("DEBUG", "INFO"):
         assert (f"chatter {level}" in err) == (level in shown)
     # distributed reads its level from the environment when it is first imported
-    expected = {0: "warning", 1: "info", 2: "debug"}[verbosity]
-    assert os.environ["DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"] == expected
+    import auvlab.cli
+
+    if not auvlab.cli._DASK_LEVEL_FROM_USER:
+        expected = {0: "warning", 1: "info", 2: "debug"}[verbosity]
+        assert os.environ["DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"] == expected
 
 
 def test_version_and_help_return_0(capsys):
@@ -335,3 +340,24 @@ def test_any_wave_seed_gives_a_scenario_or_an_error_naming_it(seed):
         assert str(exc).startswith("--wave-seed = "), exc
     else:
         assert sc.waves.seed == seed
+
+
+def _disk_full(*args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device", "metrics.json")
+
+
+def test_a_full_disk_while_writing_is_an_error_naming_the_folder(tmp_path, capsys,
+                                                                 monkeypatch):
+    import auvlab.cli.plan
+    import auvlab.results.io
+
+    monkeypatch.setattr(auvlab.results.io, "write_json", _disk_full)  # follow's writer
+    monkeypatch.setattr(auvlab.cli.plan, "write_json", _disk_full)
+    for argv in (["follow", "--duration", "0.2", "--engine", "python", "--no-figures"],
+                 ["plan", "--runs", "1", "--no-figures", "--config",
+                  str(CORPUS / "configs" / "plan_fast.toml")]):
+        out = tmp_path / argv[0]
+        assert main([*argv, "--out", str(out)]) == EXIT_FAILED
+        err = capsys.readouterr().err
+        assert f"--out {str(out)!r}: the results could not be written: No space left" in err
+        assert "Traceback" not in err

@@ -23,8 +23,12 @@ def test_plan_writes_json_and_figure(tmp_path, fast_config, capsys):
     code = main(["plan", "--method", "pso", "--seed", "4", "--runs", "2", "--out", str(out),
                  "--config", str(fast_config)])
     assert code == 0
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out  # results: one line per run, the statistics, the paths
     assert "run 1/2 seed 4" in printed and "run 2/2 seed 5" in printed
+    assert f"wrote {out / 'plan.json'} and {out / 'plan.png'}" in printed
+    assert "auvlab plan: PSO, init lateral, 2 run(s), N_PSO = 8, G_g = 12" in captured.err
+    assert "run 1/2" not in captured.err
     data = json.loads((out / "plan.json").read_text())
     assert data["method"] == "pso"
     w = np.array(data["waypoints"])
@@ -79,7 +83,10 @@ def test_compare_report(tmp_path, fast_config, capsys):
         (m, i) for m in ("pso", "ipso") for i in ("line", "jitter", "lateral")}
     for r in data["rows"]:
         assert r["statistics"]["mean"] == pytest.approx(np.mean(r["fitness"]))
-    assert "| PSO" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "| PSO" in captured.out and "| PSO" not in captured.err  # the table is the result
+    # one progress line per run on stderr: 2 methods x 3 initialisations x 2 seeds
+    assert sum(" run " in line for line in captured.err.splitlines()) == 12
 
 
 def test_default_settings_match_the_cli_defaults():

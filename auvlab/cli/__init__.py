@@ -27,10 +27,12 @@ from typing import TextIO
 
 from auvlab import __version__
 from auvlab.cli.common import (
+    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_USAGE,
     CLIError,
+    OutputError,
     merge_verbosity,
     verbosity_parent,
 )
@@ -43,7 +45,8 @@ THIRD_PARTY_LOGGERS = ("distributed", "dask", "tornado", "bokeh", "matplotlib", 
                        "cvxpy", "asyncio", "fsspec")
 
 _DASK_LOG_ENV = "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"
-_dask_level_set: str | None = None
+#: Whether the user chose distributed's level (then the command line leaves it alone).
+_DASK_LEVEL_FROM_USER = _DASK_LOG_ENV in os.environ
 
 log = logging.getLogger("auvlab.cli")
 
@@ -117,10 +120,8 @@ def configure_logging(verbosity: int) -> None:
         logging.getLogger(name).setLevel(third)
     # distributed installs its own handler and levels when first imported, from its config
     # (read from the environment at import): give it the same level, unless the user set it.
-    global _dask_level_set
-    if os.environ.get(_DASK_LOG_ENV) in (None, _dask_level_set):
-        _dask_level_set = logging.getLevelName(third).lower()
-        os.environ[_DASK_LOG_ENV] = _dask_level_set
+    if not _DASK_LEVEL_FROM_USER:
+        os.environ[_DASK_LOG_ENV] = logging.getLevelName(third).lower()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -140,6 +141,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         log.debug("refused", exc_info=True)
         print(f"auvlab: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except OutputError as exc:
+        log.debug("not written", exc_info=True)
+        print(f"auvlab: error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("auvlab: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -44,6 +44,22 @@ class CLIError(Exception):
     """An input the command line refuses with exit code 2; the message names the option."""
 
 
+class OutputError(Exception):
+    """The work was done but its results could not be written (a full disk, a folder
+    removed meanwhile): exit code 1 (``EXIT_FAILED``), the message names the folder."""
+
+
+@contextmanager
+def writing_results(out: Path, option: str = "--out") -> Iterator[None]:
+    """Turn an OSError while writing the results into ``out`` into an OutputError."""
+    try:
+        yield
+    except OSError as exc:
+        where = f" ({exc.filename})" if exc.filename else ""
+        raise OutputError(f"{option} {str(out)!r}: the results could not be written: "
+                          f"{exc.strerror or exc}{where}") from None
+
+
 def _count(delta: int) -> type[argparse.Action]:
     class Count(argparse.Action):
         def __init__(self, option_strings: list[str], dest: str, **kwargs: object) -> None:

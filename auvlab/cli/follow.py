@@ -25,6 +25,7 @@ from auvlab.cli.common import (
     path_option,
     prepare_output_dir,
     reading_settings,
+    writing_results,
 )
 from auvlab.studies.experiments import PAPER_CASES
 
@@ -221,16 +222,18 @@ def run(args: argparse.Namespace) -> int:
     band = WAVE_CONVERGENCE_BAND if sc.waves.kind != "none" else CONVERGENCE_BAND
     metrics = case_metrics(traj, window, band=band,
                            Delta_L=sc.guidance.mpc.Delta_L or 0.5)
-    traj.to_csv(out / "trajectory.csv")
-    write_json(out / "metrics.json", {"scenario": sc.name, "window": window, "band": band,
-                                      "metrics": metrics, "meta": traj.meta})
-    write_text(out / "scenario.toml", scenario_to_toml(sc))
-    written = ["trajectory.csv", "metrics.json", "scenario.toml"]
-    if not args.no_figures:
-        from auvlab.viz.follow import case_figure
+    with writing_results(out):
+        traj.to_csv(out / "trajectory.csv")
+        write_json(out / "metrics.json", {"scenario": sc.name, "window": window,
+                                          "band": band, "metrics": metrics, "meta": traj.meta})
+        write_text(out / "scenario.toml", scenario_to_toml(sc))
+        written = ["trajectory.csv", "metrics.json", "scenario.toml"]
+        if not args.no_figures:
+            from auvlab.viz.follow import case_figure
 
-        save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png", dpi=80)
-        written.append("follow.png")
+            save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png",
+                        dpi=80)
+            written.append("follow.png")
     print(f"stopped: {traj.meta['stop_reason']} at t = {traj.meta['final_time']:.1f} s; "
           f"QP failures: {traj.meta['qp_failures']}")
     for key in SHOWN_METRICS:

@@ -28,6 +28,7 @@ from auvlab.cli.common import (
     path_option,
     prepare_output_dir,
     reading_settings,
+    writing_results,
 )
 from auvlab.errors import check_int
 from auvlab.planning.encoding import INITIALISATIONS
@@ -147,14 +148,15 @@ def run(args: argparse.Namespace) -> int:
           f"  (paper mean {PAPER_MEAN_FITNESS[settings.method]:.1f}); feasible "
           f"{100 * s.feasible_share:.0f} % at d_omega, {100 * s.dense_feasible_share:.0f} % "
           f"dense")
-    json_path = write_json(out / "plan.json", plan_record(batch, settings))
-    if args.no_figures:
-        print(f"wrote {json_path}")
-        return EXIT_OK
-    from auvlab.viz.planning import plot_plans
+    with writing_results(out):
+        json_path = write_json(out / "plan.json", plan_record(batch, settings))
+        if args.no_figures:
+            print(f"wrote {json_path}")
+            return EXIT_OK
+        from auvlab.viz.planning import plot_plans
 
-    fig = plot_plans(batch.results, settings, highlight=batch.best)
-    png_path = save_figure(fig, out / "plan.png", dpi=110)
+        fig = plot_plans(batch.results, settings, highlight=batch.best)
+        png_path = save_figure(fig, out / "plan.png", dpi=110)
     print(f"wrote {json_path} and {png_path}")
     return EXIT_OK
 
@@ -179,12 +181,13 @@ def _run_compare(settings: PlannerSettings, seeds: list[int], out: Path) -> int:
               f"clearance {settings.clearance:g} m. Paper (Sec. 5.1): PSO 151.2, IPSO 141.4."
               "\n\n")
     print(table)
-    md = write_text(out / "compare.md", header + table)
-    js = write_json(out / "compare.json", {
-        "seeds": seeds, "settings": settings_to_mapping(settings),
-        "paper_mean_fitness": PAPER_MEAN_FITNESS,
-        "rows": [{"method": r.method, "init": r.init,
-                  "statistics": dataclasses.asdict(r.batch.statistics),
-                  "fitness": [x.fitness for x in r.batch.results]} for r in rows]})
+    with writing_results(out):
+        md = write_text(out / "compare.md", header + table)
+        js = write_json(out / "compare.json", {
+            "seeds": seeds, "settings": settings_to_mapping(settings),
+            "paper_mean_fitness": PAPER_MEAN_FITNESS,
+            "rows": [{"method": r.method, "init": r.init,
+                      "statistics": dataclasses.asdict(r.batch.statistics),
+                      "fitness": [x.fitness for x in r.batch.results]} for r in rows]})
     print(f"wrote {md} and {js}")
     return EXIT_OK
