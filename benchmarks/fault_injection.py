@@ -3,9 +3,9 @@
     python benchmarks/fault_injection.py --rounds 10            # the long form, a table
     python benchmarks/fault_injection.py --rounds 2 --modes pool
 
-Each *mode* (``serial``, ``pool``: a 2-process pool, ``dask``: a 2-worker LocalCluster)
-first runs a small sweep uninterrupted (the reference), then runs the same sweep into a
-fresh folder ``--rounds`` times, sending each time a random signal (SIGINT, SIGTERM or
+A small sweep is first run serially and uninterrupted (the reference). Then, in each
+*mode* (``serial``, ``pool``: a 2-process pool, ``dask``: a 2-worker LocalCluster), the
+same sweep is run into a fresh folder ``--rounds`` times, sending each time a random signal (SIGINT, SIGTERM or
 SIGKILL) at a random moment while cases run, and resumes it until it completes. Checked:
 
 * after every kill: every row in the table is a row of the reference (none changed), no
@@ -250,20 +250,23 @@ class Campaign:
             for k in self.kills)
 
 
-def reference_run(work: Path, config: Path, mode: str, env: dict[str, str]) -> bytes:
-    ref = work / f"reference-{mode}"
-    done = subprocess.run(sweep_command(ref, config, mode), capture_output=True, env=env,
-                          timeout=600)
+def reference_run(work: Path, config: Path, env: dict[str, str]) -> Path:
+    """The uninterrupted serial run; returns its table's path."""
+    ref = work / "reference"
+    done = subprocess.run(sweep_command(ref, config, "serial"), capture_output=True,
+                          env=env, timeout=600)
     if done.returncode != 0:
         raise RuntimeError(f"reference run failed: {done.stderr.decode()[-2000:]}")
-    return (ref / "sweep.csv").read_bytes()
+    return ref / "sweep.csv"
 
 
 def campaign(work: Path, config: Path, mode: str, rounds: int, rng: random.Random,
-             reference_bytes: bytes, env: dict[str, str], max_delay: float) -> Campaign:
+             reference_csv: Path, env: dict[str, str], max_delay: float = 1.0) -> Campaign:
+    """``rounds`` kills of a sweep in ``mode``, then resumes until it completes."""
     from auvlab.studies.sweep.table import read_rows
 
-    reference = {r["case_id"]: r for r in read_rows(work / f"reference-{mode}" / "sweep.csv")}
+    reference_bytes = reference_csv.read_bytes()
+    reference = {r["case_id"]: r for r in read_rows(reference_csv)}
     out = work / f"faulted-{mode}"
     cmd = sweep_command(out, config, mode)
     kills = [kill_once(cmd, out, mode, rng.choice(SIGNALS), rng.uniform(0.0, max_delay),
@@ -386,10 +389,10 @@ def main(argv: list[str] | None = None) -> int:
         config.write_text(SPEC_TOML.format(samples=args.samples))
         print(f"{'mode':7} {'signal':8} {'after s':>7} {'rc':>4} {'rows':>9} "
               f"{'orphans':>7} {'pipes':>6}  problems")
+        ref = reference_run(work, config, env)
         for mode in args.modes.split(","):
-            ref = reference_run(work, config, mode, env)
             t0 = time.monotonic()
-            c = campaign(work, config, mode, args.rounds, rng, ref, env, max_delay=1.0)
+            c = campaign(work, config, mode, args.rounds, rng, ref, env)
             for k in c.kills:
                 print(f"{k.mode:7} {k.signal:8} {k.after:7.2f} {k.rc!s:>4} "
                       f"{k.rows_before:>4}>{k.rows_after:<4} {len(k.orphans):>7} "
@@ -401,11 +404,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"{len(c.kills)} kills and {c.resumes} resume(s); litter: "
                   f"{c.litter or 'none'}; {time.monotonic() - t0:.1f} s")
             ok &= c.ok
-        ref = (work / "reference-pool" / "sweep.csv")
-        if ref.is_file():
-            problems = concurrent(work, config, ref.read_bytes(), env)
-            print(f"concurrent sweeps into one folder: {'; '.join(problems) or 'ok'}")
-            ok &= not problems
+        problems = concurrent(work, config, ref.read_bytes(), env)
+        print(f"concurrent sweeps into one folder: {'; '.join(problems) or 'ok'}")
+        ok &= not problems
         disk = full_disk(work, env)
         print("full disk (64 KiB tmpfs): " + ("skipped (cannot mount here)" if disk is None
                                               else "; ".join(disk) or "ok"))

@@ -399,15 +399,22 @@ def test_interrupted_10000_row_sweep_resumes_without_loss_or_duplicates(
 
 
 def test_appending_survives_a_first_batch_of_failures(tmp_path: Path) -> None:
-    from auvlab.studies.sweep.engine import AppendedTable
+    import zlib
+
+    from auvlab.studies.sweep.engine import AppendedTable, read_table
 
     path = tmp_path / "t.csv"
     table = AppendedTable(path, ["case_id", "status"], [])
     table.append([{"case_id": "a", "status": "error"}])
     table.append([{"case_id": "b", "status": "ok", "ms_delta_r": "0.5"}])
     table.close()
-    assert read_rows(path) == [{"case_id": "a", "status": "error"},
-                               {"case_id": "b", "status": "ok", "ms_delta_r": "0.5"}]
+    assert read_table(path) == [{"case_id": "a", "status": "error"},
+                                {"case_id": "b", "status": "ok", "ms_delta_r": "0.5"}]
+    # while appended, each row ends in the CRC-32 of its other cells (computed here
+    # with zlib directly, cells joined by the unit separator)
+    lines = path.read_text().splitlines()
+    assert lines[0] == "case_id,status,ms_delta_r,row_check"
+    assert lines[2] == f"b,ok,0.5,{zlib.crc32(b'b' + bytes([31]) + b'ok' + bytes([31]) + b'0.5'):08x}"
 
 
 def test_parquet_beside_the_csv(tmp_path: Path) -> None:

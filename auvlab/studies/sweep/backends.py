@@ -91,7 +91,10 @@ _SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
 
 def check_scheduler_address(address: str) -> str:
     """``address`` if it is a Dask scheduler address (``[tcp|tls|ws|wss|ucx://]host[:port]``,
-    port 1-65535), else ParameterError naming ``--scheduler``."""
+    port 1-65535, or an in-process ``inproc://...`` one), else ParameterError naming
+    ``--scheduler``."""
+    if isinstance(address, str) and re.fullmatch(r"inproc://[\w.:-]+/\d+/\d+", address):
+        return address
     m = _ADDRESS.match(address.strip()) if isinstance(address, str) else None
     allowed = ("a scheduler address such as tcp://127.0.0.1:8786 or host:8786 "
                f"(scheme one of {', '.join(_SCHEMES)}; port 1-65535)")
