@@ -275,3 +275,44 @@ def test_cli_reproduce_follows_the_papers_path_and_says_so(tmp_path):
         _independent_max_curvature(doc["path"]["waypoints"]), rel=1e-4)
     md = (out / "results.md").read_text()
     assert f"Path followed: PSO, seed {followed['seed']}" in md and "--path paper" in md
+
+
+# ---------------------------------------------------------------- exit codes
+def _engine():
+    from auvlab.engine import engine_status
+
+    return "c" if engine_status()[0] else "python"
+
+
+def test_strict_exits_1_when_a_claim_is_not_reproduced_and_keeps_the_results(tmp_path,
+                                                                             capsys):
+    out = tmp_path / "strict"
+    argv = ["reproduce", "--fixed-path", "--duration", "4", "--engine", _engine(),
+            "--no-figures", "--compare-case", "none", "--out", str(out)]
+    assert main(argv) == 0  # 4 s runs reproduce few claims: a finding, not a failure
+    doc = read_json(out / "results.json")
+    assert any(not c["verdict"].startswith("yes") for c in doc["claims"])
+    captured = capsys.readouterr()
+    assert "## Claims" in captured.out and "claims reproduced:" in captured.out
+    assert "[6/6]" in captured.err and "## Claims" not in captured.err
+    assert main([*argv, "--strict"]) == 1
+    assert "not reproduced" in capsys.readouterr().err
+
+
+def test_a_diverged_case_exits_3_after_writing_the_results(tmp_path, monkeypatch, capsys):
+    import auvlab.engine
+
+    real = auvlab.engine.simulate
+
+    def diverging(scenario, path, **kwargs):
+        tr = real(scenario, path, **kwargs)
+        if scenario.name == "wave_los1":
+            tr.meta.update(stop_reason="diverged", divergence="t = 3.0 s: |y_e| > 1 km")
+        return tr
+
+    monkeypatch.setattr(auvlab.engine, "simulate", diverging)
+    out = tmp_path / "div"
+    assert main(["reproduce", "--fixed-path", "--duration", "4", "--engine", _engine(),
+                 "--no-figures", "--compare-case", "none", "--out", str(out)]) == 3
+    assert (out / "results.json").exists()
+    assert "wave_los1 diverged: t = 3.0 s" in capsys.readouterr().err

@@ -14,12 +14,19 @@ from auvlab.cli.common import (
     CLIError,
     add_engine_option,
     add_figures_option,
+    check_input_file,
     choose_engine,
+    path_option,
     prepare_output_dir,
+    reading_settings,
 )
 from auvlab.studies.experiments import PAPER_CASES
 
 log = logging.getLogger("auvlab.cli.reproduce")
+
+#: Files written at the top of --out (none may be a folder there).
+OUTPUT_FILES = ("results.json", "results.md", "fig3_still_water.png", "fig4_waves.png",
+                "rudder_statistics.png")
 
 EPILOG = """\
 output: results.md (also printed on stdout), results.json, trajectories/<case>.csv and,
@@ -43,7 +50,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
         "trajectories, results.json and a Markdown table that marks each of the paper's "
         "claims reproduced or not.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("results"),
+    p.add_argument("--out", type=path_option, default=Path("results"),
                    help="output folder (default: results/); checked writable before any work")
     p.add_argument("--seed", type=int, default=0,
                    help="seed of the path plan (default 0); with --path paper the first of "
@@ -55,7 +62,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
                    help="follow the documented fixed 6-waypoint path instead of planning one")
     p.add_argument("--duration", type=float, default=None,
                    help="cap on each run in seconds (default: until the path end, <= 200 s)")
-    p.add_argument("--config", type=Path, default=None,
+    p.add_argument("--config", type=path_option, default=None,
                    help="TOML of scenario overrides applied to every case (gains, vehicle...)")
     add_engine_option(p)
     add_figures_option(p)
@@ -79,7 +86,11 @@ def run(args: argparse.Namespace) -> int:
     from auvlab.studies.report import markdown_report, write_outputs
     from auvlab.studies.reproduce import reproduce
 
-    base = load_scenario(args.config) if args.config else Scenario()
+    base = Scenario()
+    if args.config is not None:
+        config = check_input_file(args.config, "--config")
+        with reading_settings(config, "--config"):
+            base = load_scenario(config)
     if args.duration is not None:
         base = base.with_changes(run={"duration": args.duration})  # validated here
     if not args.compare_duration >= 0:
@@ -90,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     if args.fixed_path and args.path == "paper":
         raise CLIError("--fixed-path and --path paper exclude each other (the fixed path is "
                        "not planned); give one")
-    out = prepare_output_dir(args.out, "--out")
+    out = prepare_output_dir(args.out, "--out", files=OUTPUT_FILES)
     engine = choose_engine(args)
     start = time.perf_counter()
     n = len(PAPER_CASES)
