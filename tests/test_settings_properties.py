@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 from typing import Any
 
 from hypothesis import HealthCheck, given, settings
@@ -19,7 +20,9 @@ from auvlab.settings.schema import Spec, iter_settings
 from auvlab.settings.toml_io import parse_toml
 from auvlab.studies.sweep.spec import spec_from_mapping
 
-FAST = settings(max_examples=60, deadline=None,
+#: Examples per property (60 keeps the file at a few seconds; raise it for a soak run).
+EXAMPLES = int(os.environ.get("AUVLAB_PROPERTY_EXAMPLES", "60"))
+FAST = settings(max_examples=EXAMPLES, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])
 SCALARS = [(p, s, d) for p, s, d in iter_settings(Scenario)
            if s.kind in ("float", "int", "bool", "str")]
