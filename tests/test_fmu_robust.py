@@ -169,15 +169,21 @@ def test_an_out_that_is_a_file_is_refused_before_any_build(
     assert not list(tmp_path.rglob("*.fmu"))
 
 
-@pytest.mark.parametrize("content", [None, "x = [\n", "[no_such_section]\nk = 1\n"],
-                         ids=["missing", "bad TOML", "unknown key"])
-def test_scenario_errors_name_the_scenario_option(
-        content: str | None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize("content, named", [
+    (None, "--scenario"),
+    (b"x = [\n", "--scenario"),
+    (b'name = "\xe9"\n', "--scenario"),  # latin-1, not UTF-8
+    (b"[no_such_section]\nk = 1\n", "no_such_section"),
+    (b"[path]\nwaypoints = 5\n", "path.waypoints"),
+], ids=["missing", "bad TOML", "latin-1", "unknown key", "wrong shape"])
+def test_scenario_errors_name_the_scenario_option_or_the_field(
+        content: bytes | None, named: str, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "sc.toml"
     if content is not None:
-        path.write_text(content)
+        path.write_bytes(content)
     err = _refused(["fmu", "build", "--scenario", str(path), "--out", str(tmp_path)], capsys,
-                   "--scenario" if content != "[no_such_section]\nk = 1\n" else "no_such_section")
+                   named)
     assert "--config" not in err
     assert not list(tmp_path.rglob("*.fmu"))
 
