@@ -5,6 +5,9 @@ written to a
 temporary
 file in the destination folder and renamed over the target only once complete, so an
 interrupted run leaves either the old file or the new one, never a truncated one.
+JSON is strict, with inf, -inf and NaN written as the strings of
+[`NONFINITE_JSON`][auvlab.results.io.NONFINITE_JSON] and read back by
+[`read_json()`][auvlab.results.io.read_json].
 """
 
 from __future__ import annotations
@@ -50,12 +53,12 @@ def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO
         raise
 
 
-#: How JSON files written here spell the floats strict JSON has no token for. The strings
-#: are the ones Python's ``float()`` and JavaScript's ``Number()`` both parse; ``null``
-#: stays what it was (a missing value, Python's None), so inf, -inf, NaN and None stay
-#: distinguishable. [`read_json()`][auvlab.results.io.read_json] turns them back.
 NONFINITE_JSON: dict[str, float] = {"Infinity": math.inf, "-Infinity": -math.inf,
                                     "NaN": math.nan}
+"""How JSON files written here spell the floats strict JSON has no token for (the strings
+Python's ``float()`` and JavaScript's ``Number()`` both parse); ``null`` stays a missing
+value (None), so inf, -inf, NaN and None stay distinguishable.
+[`read_json()`][auvlab.results.io.read_json] turns them back (docs/results.md)."""
 
 
 def _encode_float(x: float) -> float | str:
