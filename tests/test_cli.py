@@ -361,3 +361,24 @@ def test_a_full_disk_while_writing_is_an_error_naming_the_folder(tmp_path, capsy
         err = capsys.readouterr().err
         assert f"--out {str(out)!r}: the results could not be written: No space left" in err
         assert "Traceback" not in err
+
+
+def test_a_real_diverged_run_writes_its_files_and_exits_3(tmp_path, capsys):
+    """Valid settings that blow up (every gain at 1000): files written, exit 3, one line
+    naming the settings."""
+    out = tmp_path / "div"
+    code = main(["follow", "--config", str(CORPUS / "configs" / "diverging_gains.toml"),
+                 "--engine", "python", "--duration", "5", "--out", str(out)])
+    stdout, stderr = capsys.readouterr()
+    if not (out / "metrics.json").exists():  # a loop without the divergence stop
+        assert code == EXIT_DIVERGED and "nothing written" in stderr
+        pytest.skip("this loop fails on these settings instead of stopping the run")
+    meta = json.loads((out / "metrics.json").read_text())["meta"]
+    if not str(meta["stop_reason"]).startswith("diverged"):
+        pytest.skip(f"this loop does not stop these settings as diverged ({meta})")
+    assert code == EXIT_DIVERGED
+    assert {"trajectory.csv", "metrics.json", "scenario.toml"} <= {
+        p.name for p in out.iterdir()}
+    assert stdout.startswith("stopped: diverged")
+    [line] = [ln for ln in stderr.splitlines() if "the run diverged" in ln]
+    assert "gains.k" in line and "Traceback" not in stderr

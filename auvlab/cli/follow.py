@@ -183,6 +183,31 @@ def divergence_message(sc: Scenario, traj: Trajectory | None, cause: str) -> str
     return f"the run diverged: {detail}; {hint}"
 
 
+def run_metrics(sc: Scenario, traj: Trajectory
+                ) -> tuple[tuple[float, float], float, dict[str, float] | None]:
+    """The metric window, the convergence band and the metrics of ``traj``.
+
+    The window is the reproduction's (from WINDOW_START, or the second half of a shorter
+    run); a run too short for it (one that diverged early) is measured over all of it,
+    and one with a single sample has no metrics (None).
+    """
+    from auvlab.errors import ParameterError
+    from auvlab.results.metrics import case_metrics
+    from auvlab.studies.reproduce import CONVERGENCE_BAND, WAVE_CONVERGENCE_BAND, WINDOW_START
+
+    end = float(traj.t[-1])
+    band = WAVE_CONVERGENCE_BAND if sc.waves.kind != "none" else CONVERGENCE_BAND
+    windows = [(min(WINDOW_START, end / 2), end), (float(traj.t[0]), end)]
+    for window in windows:
+        try:
+            return window, band, case_metrics(traj, window, band=band,
+                                              Delta_L=sc.guidance.mpc.Delta_L or 0.5)
+        except ParameterError as exc:
+            log.debug("no metrics over %s: %s", window, exc)
+    log.warning("no metrics: the run has %d sample(s)", len(traj.t))
+    return windows[-1], band, None
+
+
 def is_diverged(traj: Trajectory) -> bool:
     return str(traj.meta.get("stop_reason", "")).startswith("diverged")
 
@@ -191,9 +216,7 @@ def run(args: argparse.Namespace) -> int:
     from auvlab.engine import simulate
     from auvlab.model.path import NaturalCubicSpline
     from auvlab.results.io import save_figure, write_json, write_text
-    from auvlab.results.metrics import case_metrics
     from auvlab.settings.scenario import scenario_to_toml
-    from auvlab.studies.reproduce import CONVERGENCE_BAND, WAVE_CONVERGENCE_BAND, WINDOW_START
 
     sc = scenario_from_args(args)  # every value validated before the run starts
     out = prepare_output_dir(args.out, "--out", files=FILES)
@@ -217,18 +240,16 @@ def run(args: argparse.Namespace) -> int:
             sc, None, f"{type(exc).__name__} ({exc})"))
         return EXIT_DIVERGED
     log.debug("run finished: %s", traj.meta)
-    end = float(traj.t[-1])
-    window = (min(WINDOW_START, end / 2), end)
-    band = WAVE_CONVERGENCE_BAND if sc.waves.kind != "none" else CONVERGENCE_BAND
-    metrics = case_metrics(traj, window, band=band,
-                           Delta_L=sc.guidance.mpc.Delta_L or 0.5)
+    window, band, metrics = run_metrics(sc, traj)
     with writing_results(out):
         traj.to_csv(out / "trajectory.csv")
         write_json(out / "metrics.json", {"scenario": sc.name, "window": window,
                                           "band": band, "metrics": metrics, "meta": traj.meta})
         write_text(out / "scenario.toml", scenario_to_toml(sc))
         written = ["trajectory.csv", "metrics.json", "scenario.toml"]
-        if not args.no_figures:
+        if not args.no_figures and len(traj.t) < 2:
+            log.warning("no figure: the run stopped after its first sample")
+        elif not args.no_figures:
             from auvlab.viz.follow import case_figure
 
             save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png",
@@ -237,7 +258,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"stopped: {traj.meta['stop_reason']} at t = {traj.meta['final_time']:.1f} s; "
           f"QP failures: {traj.meta['qp_failures']}")
     for key in SHOWN_METRICS:
-        print(f"  {key:24s} {metrics[key]:.6g}")
+        print(f"  {key:24s} {metrics[key]:.6g}" if metrics else f"  {key:24s} n/a")
     print(f"wrote {out}/" + ", ".join(written))
     if is_diverged(traj):
         log.error("%s", divergence_message(sc, traj, ""))
