@@ -197,7 +197,8 @@ def reading_settings(path: str | Path, option: str = "--config") -> Iterator[Non
         raise CLIError(f"{where} cannot be read: {exc.strerror or exc}") from None
     except RecursionError:
         raise CLIError(f"{where} is nested too deeply to be a settings file") from None
-    except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
+    except (TypeError, ValueError, KeyError, IndexError, AttributeError,
+            ArithmeticError) as exc:
         log.debug("reading %s", where, exc_info=True)
         raise CLIError(f"{where} has a value of the wrong shape ({type(exc).__name__}: "
                        f"{exc})") from None
