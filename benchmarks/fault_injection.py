@@ -5,8 +5,9 @@
 
 A small sweep is first run serially and uninterrupted (the reference). Then, in each
 *mode* (``serial``, ``pool``: a 2-process pool, ``dask``: a 2-worker LocalCluster), the
-same sweep is run into a fresh folder ``--rounds`` times, sending each time a random signal (SIGINT, SIGTERM or
-SIGKILL) at a random moment while cases run, and resumes it until it completes. Checked:
+same sweep is run into a fresh folder ``--rounds`` times, sending each time a random
+signal (SIGINT, SIGTERM or SIGKILL) at a random moment while cases run, and resumed until
+it completes. Checked:
 
 * after every kill: every row in the table is a row of the reference (none changed), no
   case id twice; no process the sweep started is alive 5 s after its end (orphans), and

@@ -414,7 +414,8 @@ def test_appending_survives_a_first_batch_of_failures(tmp_path: Path) -> None:
     # with zlib directly, cells joined by the unit separator)
     lines = path.read_text().splitlines()
     assert lines[0] == "case_id,status,ms_delta_r,row_check"
-    assert lines[2] == f"b,ok,0.5,{zlib.crc32(b'b' + bytes([31]) + b'ok' + bytes([31]) + b'0.5'):08x}"
+    us = bytes([31])
+    assert lines[2] == f"b,ok,0.5,{zlib.crc32(b'b' + us + b'ok' + us + b'0.5'):08x}"
 
 
 def test_parquet_beside_the_csv(tmp_path: Path) -> None:

@@ -49,7 +49,7 @@ log = logging.getLogger("auvlab.cli.sweep")
 EXIT_TERMINATED = 128 + int(signal.SIGTERM)
 
 
-def add_parser(subparsers: argparse._SubParsersAction,
+def add_parser(subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]
                parents: list[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register the ``sweep`` subcommand."""
     p = subparsers.add_parser(
@@ -89,7 +89,7 @@ def add_parser(subparsers: argparse._SubParsersAction,
     p.add_argument("--batch-size", type=int, metavar="N",
                    help="cases per pool/Dask task (default: automatic, docs/sweep.md)")
     p.set_defaults(func=run)
-    return p
+    return p  # type: ignore[no-any-return]
 
 
 def _clock(seconds: float) -> str:
@@ -128,14 +128,14 @@ class ProgressLine:
             fill = int(self.WIDTH * p.done / max(p.total, 1))
             bar = "#" * fill + "." * (self.WIDTH - fill)
             self.stream.write(f"\r\033[Ksweep [{bar}] " + self.text(p))
-            if failed:
+            if failed and p.last is not None:
                 self.stream.write(f"\n  case {p.last.case_id} failed: {p.last.error}\n")
         else:
             decile = 10 * p.done // max(p.total, 1)
             if decile != self.last_decile or failed or p.done == p.total:
                 self.last_decile = decile
                 self.stream.write("sweep: " + self.text(p) + "\n")
-            if failed:
+            if failed and p.last is not None:
                 self.stream.write(f"  case {p.last.case_id} failed: {p.last.error}\n")
         self.stream.flush()
 

@@ -280,7 +280,8 @@ class DaskBackend:
 
         if self.address:
             try:
-                return Client(self.address, timeout=self.connect_timeout), None
+                return Client(self.address,  # type: ignore[no-untyped-call]
+                              timeout=self.connect_timeout), None
             except (OSError, TimeoutError) as exc:
                 raise SchedulerUnreachableError(
                     f"--scheduler {self.address}: no Dask scheduler answered within "
@@ -297,7 +298,7 @@ class DaskBackend:
 
         before = set(getattr(SpecCluster, "_instances", ()))
         try:
-            cluster = LocalCluster(
+            cluster = LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=n, threads_per_worker=1, processes=self.processes,
                 dashboard_address=None, silence_logs=self.log_level,
                 scheduler_kwargs={"dashboard": self.dashboard_address is not None,
@@ -306,7 +307,8 @@ class DaskBackend:
             _close_half_started(set(getattr(SpecCluster, "_instances", ())) - before)
             raise
         try:
-            client = Client(cluster, timeout=self.connect_timeout)
+            client = Client(cluster,  # type: ignore[no-untyped-call]
+                            timeout=self.connect_timeout)
             client.run(_quiet_worker, os.getpid(), self.log_level)
         except BaseException:
             _close_half_started({cluster})
@@ -338,7 +340,8 @@ class DaskBackend:
             alone_since: float | None = None
             while pending:
                 try:
-                    done = dask_wait(list(pending), timeout=_POLL,
+                    done = dask_wait(list(pending),  # type: ignore[no-untyped-call]
+                                     timeout=_POLL,
                                      return_when="FIRST_COMPLETED").done
                 except TimeoutError:
                     done = set()

@@ -106,7 +106,7 @@ def timing_row(case: Case, result: CaseResult, backend: str) -> dict[str, str]:
     return row
 
 
-def _typed(cells: list[str | None]) -> tuple[str, list]:
+def _typed(cells: list[str | None]) -> tuple[str, list[Any]]:
     """A column's type (bool, int64, float64 or string) and values (None = empty)."""
     present = [c for c in cells if c is not None]
     if present and all(c in ("true", "false") for c in present):

@@ -111,7 +111,7 @@ def execute_case(evaluate: Evaluator, case: Case, timeout: float | None = None) 
     try:
         if alarm:
             previous = signal.signal(signal.SIGALRM, _on_alarm)
-            signal.setitimer(signal.ITIMER_REAL, timeout)
+            signal.setitimer(signal.ITIMER_REAL, timeout or 0.0)
         _deadline.active = True
         try:
             outputs = dict(evaluate(case))
