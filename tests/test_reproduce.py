@@ -316,3 +316,16 @@ def test_a_diverged_case_exits_3_after_writing_the_results(tmp_path, monkeypatch
                  "--no-figures", "--compare-case", "none", "--out", str(out)]) == 3
     assert (out / "results.json").exists()
     assert "wave_los1 diverged: t = 3.0 s" in capsys.readouterr().err
+
+
+def test_reproduce_refuses_a_bad_path_choice_before_any_work(monkeypatch):
+    import auvlab.studies.paths as paths
+    from auvlab.errors import ParameterError
+
+    monkeypatch.setattr(paths, "paper_path", lambda *a, **k: pytest.fail("planned"))
+    with pytest.raises(ParameterError, match="path"):
+        reproduce(path="path1")
+    with pytest.raises(ParameterError, match="fixed_path"):
+        reproduce(path="paper", fixed_path=True)
+    with pytest.raises(ParameterError, match="seed"):
+        reproduce(path="paper", seed=-1)

@@ -66,11 +66,12 @@ def path_text(r: Reproduction) -> str:
     """One sentence: which path was followed (method, seed, its max curvature)."""
     p = r.path
     seed = "" if p.seed is None else f", seed {p.seed}"
+    how = {"fixed": "--fixed-path", "ipso": "--path ipso",
+           "paper": "--path paper (the paper's path 1: the greatest curvature of the PSO "
+                    "runs)"}[p.choice]
     return (f"Path followed: {p.method.upper() if p.method != 'fixed' else 'fixed'}"
             f"{seed}, max curvature {p.max_curvature:.4f} 1/m (spline sampled every "
-            f"d_omega = {p.d_omega:g}); chosen by --path {p.choice}" +
-            (" (the paper's path 1: the greatest curvature of the PSO runs)"
-             if p.choice == "paper" else "") + ".")
+            f"d_omega = {p.d_omega:g}); chosen by {how}.")
 
 
 def markdown_report(r: Reproduction) -> str:
