@@ -329,3 +329,20 @@ def test_reproduce_refuses_a_bad_path_choice_before_any_work(monkeypatch):
         reproduce(path="paper", fixed_path=True)
     with pytest.raises(ParameterError, match="seed"):
         reproduce(path="paper", seed=-1)
+
+
+def test_a_failed_write_is_exit_1_naming_the_folder(tmp_path, monkeypatch, capsys):
+    import errno
+
+    import auvlab.studies.report as report
+
+    def full_disk(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(report, "write_json", full_disk)
+    out = tmp_path / "full"
+    assert main(["reproduce", "--fixed-path", "--duration", "3", "--engine", _engine(),
+                 "--no-figures", "--compare-case", "none", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "--out" in err and str(out) in err and "No space left" in err
+    assert "Traceback" not in err

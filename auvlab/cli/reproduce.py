@@ -19,6 +19,7 @@ from auvlab.cli.common import (
     path_option,
     prepare_output_dir,
     reading_settings,
+    writing_results,
 )
 from auvlab.studies.experiments import PAPER_CASES
 
@@ -35,7 +36,8 @@ unless --no-figures, fig3_still_water.png, fig4_waves.png, rudder_statistics.png
 
 exit codes: 0 the cases ran and were judged (claims not reproduced are a finding, listed
 in the report, not a failure); 1 with --strict, when a claim is not reproduced (a verdict
-other than 'yes' / 'yes (vs LOS-k only)'); 2 bad input, an unwritable --out included
+other than 'yes' / 'yes (vs LOS-k only)'), or when the results could not be written (a
+full disk); 2 bad input, an unwritable --out included
 (nothing was run); 3 a case diverged (results written); 130 interrupted.
 """
 
@@ -119,7 +121,8 @@ def run(args: argparse.Namespace) -> int:
                        compare_case=None if args.compare_case == "none" else args.compare_case,
                        compare_duration=args.compare_duration or None)
     log.info("writing the results to %s/", out)
-    files = write_outputs(result, out, figures=not args.no_figures)
+    with writing_results(out, "--out"):  # a full disk: exit 1 naming the folder
+        files = write_outputs(result, out, figures=not args.no_figures)
     print(markdown_report(result))
     claims = result.claims
     direction = sum(c.verdict == "direction only" for c in claims)
