@@ -56,8 +56,10 @@ TOLERANCES: dict[str, float | None] = {
     "d_hat_u": 1e-7, "d_hat_q": 1e-7, "d_hat_r": 1e-7,
     "s1": 1e-6, "s2": 1e-6, "s3": 1e-6,
     "V_surge": 1e-6, "V_pitch": 1e-6, "V_yaw": 1e-6,
-    "qp_status": 0.0, "qp_iterations": 0.0,
-    "qp_time": None,
+    "qp_status": 0.0,
+    # each side's own solver (Python: DAQP's dual active set; C: boxqp.c's primal active
+    # set): iteration counts of two algorithms, not one quantity; their time neither
+    "qp_iterations": None, "qp_time": None,
 }
 
 
