@@ -375,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rounds", type=int, default=6, help="kills per mode")
     p.add_argument("--modes", default="serial,pool,dask")
-    p.add_argument("--samples", type=int, default=12, help="environments (x2 variants)")
+    p.add_argument("--samples", type=int, default=40, help="environments (x2 variants)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--real", action="store_true", help="run the closed loop, not a stand-in")
     p.add_argument("--work", help="folder for the runs (default: a temporary one)")

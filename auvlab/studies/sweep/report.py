@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def values(rows: Rows, variant: str, metric: str) -> np.ndarray:
     """Finite values of ``metric`` over the ok rows of ``variant``."""
     v = np.array([parse_float(r.get(metric)) for r in rows
                   if r.get("variant") == variant and r.get("status") == "ok"], dtype=float)
-    return v[np.isfinite(v)]
+    return np.asarray(v[np.isfinite(v)])
 
 
 def paired_reductions(rows: Rows, mpc: str, los: str, metric: str) -> np.ndarray:
@@ -64,7 +65,7 @@ def paired_reductions(rows: Rows, mpc: str, los: str, metric: str) -> np.ndarray
             by.setdefault(r["setting_id"], {})[r["variant"]] = parse_float(r.get(metric))
     red = [reduction_percent(p[mpc], p[los]) for p in by.values() if mpc in p and los in p]
     a = np.array(red, dtype=float)
-    return a[np.isfinite(a)]
+    return np.asarray(a[np.isfinite(a)])
 
 
 def _fmt(x: float) -> str:
@@ -219,12 +220,12 @@ def _edges(rows: Rows, axis: str, n_bins: int) -> np.ndarray | None:
     return np.linspace(float(x.min()), float(x.max()), n_bins + 1)
 
 
-def robustness_table(rows: Rows, n_bins: int = 4) -> list[dict[str, object]]:
+def robustness_table(rows: Rows, n_bins: int = 4) -> list[dict[str, Any]]:
     """Per varied axis, equal-width bin and variant: n, success share with its Wilson
     95 % interval, and the mean with a t 95 % interval of the RMS cross-track error
     (rms_window_y_e), the RMS vertical error (rms_window_z_e) and the rudder mean square
     (ms_delta_r) over every ok case of the bin."""
-    out: list[dict[str, object]] = []
+    out: list[dict[str, Any]] = []
     vs = variants_of(rows)
     for axis in ROBUSTNESS_AXES:
         edges = _edges(rows, axis, n_bins)
@@ -238,7 +239,7 @@ def robustness_table(rows: Rows, n_bins: int = 4) -> list[dict[str, object]]:
                     (b == n_bins - 1 and parse_float(r.get(axis)) == hi))]
                 k = sum(succeeded(r) for r in sel)
                 ok = [r for r in sel if r.get("status") == "ok"]
-                entry: dict[str, object] = {"axis": axis, "bin": (lo, hi), "variant": v,
+                entry: dict[str, Any] = {"axis": axis, "bin": (lo, hi), "variant": v,
                                             "n": len(sel), "successes": k,
                                             "success": k / len(sel) if sel else math.nan,
                                             "success_ci": wilson_interval(k, len(sel))}
@@ -278,7 +279,7 @@ def robustness_markdown(rows: Rows, n_bins: int = 4) -> str:
                             ("ms_delta_r", "MS delta_r (rad^2)")):
                 row = []
                 for v in vs:
-                    mean, lo, hi = cells[v][m]  # type: ignore[misc]
+                    mean, lo, hi = cells[v][m]
                     row.append(f"{_fmt(mean)} [{_fmt(lo)}, {_fmt(hi)}]")
                 lines.append(f"| {name} | {text} | " + " | ".join(row) + " |")
         lines.append("")
@@ -304,13 +305,13 @@ def robustness_figure(rows: Rows, n_bins: int = 4) -> object:
             ax = grid[i][j]
             for k, v in enumerate(vs):
                 part = [e for e in table if e["axis"] == axis and e["variant"] == v]
-                x = np.array([(e["bin"][0] + e["bin"][1]) / 2 for e in part])  # type: ignore[index]
-                width = (part[0]["bin"][1] - part[0]["bin"][0]) if part else 0.0  # type: ignore[index]
+                x = np.array([(e["bin"][0] + e["bin"][1]) / 2 for e in part])
+                width = (part[0]["bin"][1] - part[0]["bin"][0]) if part else 0.0
                 x = x + (k - (len(vs) - 1) / 2) * 0.06 * width
                 if q == "success":
                     y = np.array([e["success"] for e in part], dtype=float)
-                    lo = np.array([e["success_ci"][0] for e in part], dtype=float)  # type: ignore[index]
-                    hi = np.array([e["success_ci"][1] for e in part], dtype=float)  # type: ignore[index]
+                    lo = np.array([e["success_ci"][0] for e in part], dtype=float)
+                    hi = np.array([e["success_ci"][1] for e in part], dtype=float)
                 else:
                     trip = np.array([e[q] for e in part], dtype=float)
                     y, lo, hi = trip[:, 0], trip[:, 1], trip[:, 2]
