@@ -9,7 +9,10 @@ Modules: [`spec`][auvlab.studies.sweep.spec] (definition, TOML),
 (samples, case ids), [`worker`][auvlab.studies.sweep.worker] (one case),
 [`backends`][auvlab.studies.sweep.backends]
 (serial, process pool, Dask), [`table`][auvlab.studies.sweep.table] (CSV),
-[`engine`][auvlab.studies.sweep.engine] (resumable runs), [`report`][auvlab.studies.sweep.report]
+[`engine`][auvlab.studies.sweep.engine] (resumable runs),
+[`folder`][auvlab.studies.sweep.folder] (lock, temporaries, durable writes),
+[`lifetime`][auvlab.studies.sweep.lifetime] (workers die with the sweep),
+[`report`][auvlab.studies.sweep.report]
 (summary,
 figures). See docs/sweep.md.
 """
@@ -17,12 +20,15 @@ figures). See docs/sweep.md.
 from auvlab.studies.sweep.backends import (
     DaskBackend,
     MissingDependencyError,
+    NoWorkersError,
     ProcessBackend,
+    SchedulerUnreachableError,
     SerialBackend,
     make_backend,
 )
 from auvlab.studies.sweep.cases import Case, build_cases, settings
 from auvlab.studies.sweep.engine import SweepOutcome, SweepProgress, run_sweep
+from auvlab.studies.sweep.folder import FolderLock, OutputWriteError, SweepLockedError
 from auvlab.studies.sweep.report import summary_markdown, write_report
 from auvlab.studies.sweep.spec import (
     Axis,
@@ -43,9 +49,10 @@ from auvlab.studies.sweep.worker import (
 )
 
 __all__ = [
-    "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "GuidanceVariant",
-    "MetricSettings",
-    "MissingDependencyError", "ProcessBackend", "SerialBackend", "SweepOutcome",
+    "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "FolderLock",
+    "GuidanceVariant", "MetricSettings", "MissingDependencyError", "NoWorkersError",
+    "OutputWriteError", "ProcessBackend", "SchedulerUnreachableError", "SerialBackend",
+    "SweepLockedError", "SweepOutcome",
     "SweepProgress", "SweepSpec", "build_cases", "default_spec", "execute_batch", "execute_case",
     "load_sweep", "make_backend", "make_evaluator", "run_sweep", "settings", "simulate_case",
     "spec_from_mapping", "summary_markdown", "write_report",

@@ -68,6 +68,9 @@ class OutputWriteError(RuntimeError):
                          "finished so far are kept")
 
 
+#: errno of flock on a file system that does not support it.
+_NO_FLOCK = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL}
+
 _held: dict[Path, list[Any]] = {}  # folder -> [open lock file, depth] held by this process
 _held_guard = threading.Lock()
 
@@ -114,6 +117,11 @@ class FolderLock:
                 except BlockingIOError:
                     fh.close()
                     raise SweepLockedError(self.folder, _holder_text(self.path)) from None
+                except OSError as exc:
+                    if exc.errno not in _NO_FLOCK:
+                        fh.close()
+                        raise
+                    break  # a file system without flock (some network mounts): no lock
                 # the previous holder may have unlinked the file between our open and
                 # our flock: then we hold a lock nobody else can see; start again
                 try:
