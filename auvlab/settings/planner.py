@@ -94,9 +94,9 @@ class PlannerSettings:
             raise ParameterError("d_omega", self.d_omega,
                                  "1 / n for a whole number n (e.g. 0.02 = 1/50)")
         samples = self.n_segments * per + 1
-        check_planner_work("d_omega", self.d_omega, particles=self.n_particles,
-                           samples=samples, dense_samples=samples * self.dense_factor,
-                           generations=self.generations)
+        check_planner_work(d_omega=self.d_omega, generations=self.generations,
+                           particles=self.n_particles, samples=samples,
+                           dense_samples=(samples - 1) * self.dense_factor + 1)
         start, end = self.start, self.end
         if math.dist(start, end) < 1e-6:
             raise ParameterError("end", end, "a point distinct from start")

@@ -69,7 +69,8 @@ class Spec:
             text = "true or false (a bool)"
         elif self.kind == "str":
             text = ("one of " + ", ".join(repr(c) for c in self.choices) if self.choices
-                    else f"a string of at most {self.max_length or 'any'} characters")
+                    else "a string" + (f" of at most {self.max_length} characters"
+                                       if self.max_length else ""))
         elif self.kind == "section":
             name = self.section_type.__name__ if self.section_type else "settings"
             text = f"a {name} (in TOML: a table of its fields)"
@@ -93,7 +94,7 @@ class Spec:
         else:
             text = self.doc or "a value"
         if self.optional:
-            text += " or nothing (none given)"
+            text += " (or the key left out)"
         return text
 
 
@@ -284,10 +285,9 @@ def from_mapping(base: T, data: Any, prefix: str = "") -> T:
     is expected and values where a table is expected raise ParameterError naming the
     TOML path and what is expected there, before anything is built."""
     where = prefix or "the document"
-    if not isinstance(data, Mapping):
-        raise ParameterError(where, data, f"a table of {type(base).__name__} fields"
-                             + (f", [{prefix}]" if prefix else ""))
     specs = dict(field_specs(type(base)))
+    if not isinstance(data, Mapping):
+        raise ParameterError(where, data, _table_text(prefix, base, specs))
     changes: dict[str, Any] = {}
     for key, value in data.items():
         name = f"{prefix}.{key}" if prefix else str(key)
@@ -301,8 +301,8 @@ def from_mapping(base: T, data: Any, prefix: str = "") -> T:
             elif isinstance(value, Mapping):
                 changes[key] = from_mapping(current, value, name)
             else:
-                raise ParameterError(name, value, f"a table of {type(current).__name__} "
-                                     f"fields, [{name}]")
+                raise ParameterError(name, value, _table_text(
+                    name, current, dict(field_specs(type(current)))))
         elif spec is not None:
             changes[key] = check(name, spec, value)
         else:
@@ -311,6 +311,12 @@ def from_mapping(base: T, data: Any, prefix: str = "") -> T:
         return dataclasses.replace(base, **changes)  # type: ignore[type-var]
     except (TypeError, AttributeError) as exc:  # a field without a schema entry
         raise ParameterError(where, dict(data), f"values of the right type ({exc})") from None
+
+
+def _table_text(prefix: str, obj: Any, specs: Mapping[str, Any]) -> str:
+    keys = ", ".join(specs)
+    table = f"a table [{prefix}]" if prefix else "a table"
+    return f"{table} of {type(obj).__name__} settings (keys: {keys})"
 
 
 def to_mapping(obj: Any) -> dict[str, Any]:

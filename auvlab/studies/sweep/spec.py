@@ -201,9 +201,13 @@ class SweepSpec:
                      for a in self.axes]
             largest = max(range(len(sizes)), key=sizes.__getitem__) if sizes else None
             field = "sweep" if largest is None else f"{self.axes[largest].name}.num"
-            check_sweep_size(field, sizes, math.prod(sizes) * len(self.variants))
+            shown = sizes[largest] if largest is not None else sizes
+            check_sweep_size(field, shown, math.prod(sizes) * len(self.variants),
+                             " x ".join(map(str, sizes)) + f" grid points x "
+                             f"{len(self.variants)} guidance variants")
         else:
-            check_sweep_size("sweep.samples", self.samples, self.samples * len(self.variants))
+            check_sweep_size("sweep.samples", self.samples, self.samples * len(self.variants),
+                             f"{self.samples} samples x {len(self.variants)} guidance variants")
 
     @property
     def varied(self) -> tuple[Axis, ...]:
