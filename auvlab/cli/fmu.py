@@ -14,7 +14,7 @@ import logging
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from auvlab.cli.common import EXIT_FAILED, EXIT_OK, prepare_output_dir
+from auvlab.cli.common import EXIT_FAILED, EXIT_OK, prepare_output_dir, reading_settings
 from auvlab.errors import ParameterError
 from auvlab.fmu.build import FMI_VERSIONS
 from auvlab.fmu.models import MODELS
@@ -109,7 +109,8 @@ def _scenario(args: argparse.Namespace) -> Scenario | None:
         raise ParameterError("--case", args.case, "one of " + ", ".join(PAPER_CASES))
     base = None
     if args.scenario is not None:
-        base = scenario_from_mapping(read_toml(args.scenario, "--scenario"))
+        with reading_settings(args.scenario, "--scenario"):
+            base = scenario_from_mapping(read_toml(args.scenario, "--scenario"))
     return paper_scenario(args.case, base=base) if args.case else base
 
 
