@@ -7,7 +7,9 @@ file or option fails before any work starts with a message a user can act on.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable, Sequence
+from typing import Any
 
 
 class ParameterError(ValueError):
@@ -30,10 +32,19 @@ class SolverError(RuntimeError):
     """A numerical solver did not return a usable answer."""
 
 
+def _is_bool(value: Any) -> bool:
+    """bool or numpy.bool_ (neither is a number here)."""
+    return isinstance(value, bool) or type(value).__name__ == "bool_"
+
+
 def check_finite(field: str, value: float) -> float:
-    if not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value):
+    """``value`` as a float; any real number type (numpy scalars included) but bool."""
+    if not isinstance(value, numbers.Real) or _is_bool(value):
         raise ParameterError(field, value, "a finite number")
-    return float(value)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(field, value, "a finite number")
+    return v
 
 
 def check_positive(field: str, value: float) -> float:
@@ -65,17 +76,19 @@ def check_range(
 
 
 def check_int(field: str, value: int, low: int, high: int | None = None) -> int:
-    if not isinstance(value, int) or isinstance(value, bool):
+    """``value`` as an int; any integer type (numpy scalars included) but bool."""
+    if not isinstance(value, numbers.Integral) or _is_bool(value):
         raise ParameterError(field, value, "an integer")
-    if value < low or (high is not None and value > high):
+    i = int(value)
+    if i < low or (high is not None and i > high):
         allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
         raise ParameterError(field, value, allowed)
-    return value
+    return i
 
 
 def check_choice(field: str, value: str, choices: Iterable[str]) -> str:
     options = tuple(choices)
-    if value not in options:
+    if not isinstance(value, str) or value not in options:
         raise ParameterError(field, value, "one of " + ", ".join(repr(c) for c in options))
     return value
 

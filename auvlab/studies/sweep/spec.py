@@ -179,8 +179,9 @@ class SweepSpec:
 
     def __post_init__(self) -> None:
         check_choice("sweep.design", self.design, DESIGNS)
-        check_int("sweep.samples", self.samples, 1, MAX_SWEEP_CASES)
-        check_int("sweep.seed", self.seed, 0)
+        object.__setattr__(self, "samples",
+                           check_int("sweep.samples", self.samples, 1, MAX_SWEEP_CASES))
+        object.__setattr__(self, "seed", check_int("sweep.seed", self.seed, 0))
         if not self.variants:
             raise ParameterError("guidance", [], "at least one [[guidance]] variant")
         labels = [v.label for v in self.variants]
