@@ -167,9 +167,13 @@ def test_follow_results_on_stdout_diagnostics_on_stderr(tmp_path, capsys):
     assert "auvlab follow: follow, mpc guidance, waves none, python engine" in stderr
     assert "\n  t =     0 s / 0 s\n" in stderr  # progress
     assert "  t = " not in stdout
-    metrics = json.loads((out / "metrics.json").read_text())["metrics"]
+    doc = json.loads((out / "metrics.json").read_text())
+    metrics = doc["metrics"]
     # 0.5 s at T = 0.1 s: 5 guidance periods; the printed energy is the one written
     assert metrics["final_time"] == pytest.approx(0.5)
+    # one unit per metric: the energy is the integral of X_tau u dt, in joules
+    assert set(doc["units"]) == set(metrics)
+    assert doc["units"]["propulsive_energy"] == "J" and doc["units"]["rms_y_e"] == "m"
     assert f"{metrics['propulsive_energy']:.6g}" == lines[7].split()[1]
 
 

@@ -46,14 +46,14 @@ def test_the_harness_detects_a_sanitizer_report(tmp_path: Path) -> None:
     # the exit-code plumbing: a deliberate out-of-bounds read must be counted
     import subprocess
 
-    from auvlab.fmu.build import find_compiler
+    from auvlab.fmu.build import compiler_command
 
     src = tmp_path / "oob.c"
     src.write_text("#include <stdlib.h>\nint main(int c, char **v) { int *p = malloc(4 * "
                    "sizeof *p); int x = p[c + 4]; free(p); (void)v; return x; }\n")
     exe = tmp_path / "oob"
     try:
-        subprocess.run([find_compiler(), "-fsanitize=address", "-g", str(src), "-o",
+        subprocess.run([*compiler_command(), "-fsanitize=address", "-g", str(src), "-o",
                         str(exe)], check=True, capture_output=True)
     except subprocess.CalledProcessError:
         pytest.skip("no AddressSanitizer")

@@ -18,8 +18,9 @@ log = logging.getLogger("auvlab.cli")
 
 #: Exit codes of every subcommand (documented in docs/cli.md).
 EXIT_OK = 0
-#: The run finished but what it was asked to show did not hold (a claim not reproduced,
-#: a co-simulation outside its tolerance, failed sweep cases).
+#: The run finished but what it was asked to show did not hold (a claim not reproduced
+#: with ``reproduce --strict``, a co-simulation outside its tolerance, failed sweep cases),
+#: or its results could not be written.
 EXIT_FAILED = 1
 #: Bad input: an option, a settings file or a value out of range; nothing was run.
 EXIT_USAGE = 2

@@ -216,6 +216,7 @@ def run(args: argparse.Namespace) -> int:
     from auvlab.engine import simulate
     from auvlab.model.path import NaturalCubicSpline
     from auvlab.results.io import save_figure, write_json, write_text
+    from auvlab.results.metrics import metric_unit
     from auvlab.settings.scenario import scenario_to_toml
 
     sc = scenario_from_args(args)  # every value validated before the run starts
@@ -243,8 +244,10 @@ def run(args: argparse.Namespace) -> int:
     window, band, metrics = run_metrics(sc, traj)
     with writing_results(out):
         traj.to_csv(out / "trajectory.csv")
+        units = None if metrics is None else {k: metric_unit(k) for k in metrics}
         write_json(out / "metrics.json", {"scenario": sc.name, "window": window,
-                                          "band": band, "metrics": metrics, "meta": traj.meta})
+                                          "band": band, "metrics": metrics, "units": units,
+                                          "meta": traj.meta})
         write_text(out / "scenario.toml", scenario_to_toml(sc))
         written = ["trajectory.csv", "metrics.json", "scenario.toml"]
         if not args.no_figures and len(traj.t) < 2:
