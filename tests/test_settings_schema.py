@@ -27,7 +27,7 @@ from auvlab.settings.scenario import (
 )
 from auvlab.settings.schema import Spec, iter_settings
 from auvlab.settings.toml_io import parse_toml
-from auvlab.studies.sweep.spec import spec_from_mapping
+from auvlab.studies.sweep.spec import MetricSettings, SweepSpec, spec_from_mapping
 
 REPO = Path(__file__).resolve().parents[1]
 SETTINGS = list(iter_settings(Scenario))
@@ -143,6 +143,12 @@ def test_numpy_scalars_are_accepted_and_stored_as_python_numbers() -> None:
     (lambda: Scenario().with_changes(initial={"zeta": -0.5}), "initial.zeta"),
     (lambda: Scenario().with_changes(waves={"water_depth": 1e-300}), "waves.water_depth"),
     (lambda: Scenario().with_changes(vehicle={"M_uuds": 1e-300}), "vehicle.M_uuds"),
+    (lambda: Scenario().with_changes(run=5), "run"),
+    (lambda: PlannerSettings().with_changes(n_particle=10), "n_particle"),
+    (lambda: PlannerSettings(start=(0.0, -10.0)), "start"),
+    (lambda: SweepSpec(axes=5), "axes"),
+    (lambda: SweepSpec(axes=(), metrics=3), "metrics"),
+    (lambda: MetricSettings(window=3), "metrics.window"),
 ])
 def test_bad_python_values_are_parameter_errors(build: Any, field: str) -> None:
     with pytest.raises(ParameterError) as info:

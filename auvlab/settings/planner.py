@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 from auvlab.errors import ParameterError
@@ -121,7 +121,8 @@ class PlannerSettings:
         return self.d_omega / self.dense_factor
 
     def with_changes(self, **changes: Any) -> PlannerSettings:
-        return replace(self, **changes)
+        """A copy with ``changes`` applied (unknown keys are ParameterErrors)."""
+        return from_mapping(self, changes)
 
 
 def settings_to_mapping(settings: PlannerSettings) -> dict[str, Any]:

@@ -180,14 +180,15 @@ def check(path: str, spec: Spec, value: Any) -> Any:
         raise ParameterError(path, value, spec.allowed())
     kind = spec.kind
     if kind == "float":
-        v = _real(path, spec, value)
+        v = value if type(value) is float else _real(path, spec, value)
         if spec.allow_inf and v == math.inf:
             return v
         if not math.isfinite(v) or not _in_range(spec, v):
             raise ParameterError(path, value, spec.allowed())
         return v
     if kind == "int":
-        if _is_bool(value) or not isinstance(value, numbers.Integral):
+        if type(value) is not int and (_is_bool(value)
+                                       or not isinstance(value, numbers.Integral)):
             raise ParameterError(path, value, spec.allowed())
         i = int(value)
         if not _in_range(spec, i):
@@ -246,7 +247,7 @@ def validate(obj: Any, prefix: str) -> None:
         if spec is None:
             continue
         value = getattr(obj, name)
-        norm = check(f"{prefix}{name}" if not prefix else f"{prefix}.{name}", spec, value)
+        norm = check(f"{prefix}.{name}" if prefix else name, spec, value)
         if norm is not value:
             object.__setattr__(obj, name, norm)
 
@@ -294,7 +295,6 @@ def from_mapping(base: T, data: Any, prefix: str = "") -> T:
         if key not in specs:
             raise ParameterError(name, value, "a known key: " + ", ".join(sorted(specs)))
         current = getattr(base, key)
-        spec = specs[key]
         if is_section(current):
             if isinstance(value, type(current)):
                 changes[key] = value
@@ -303,9 +303,7 @@ def from_mapping(base: T, data: Any, prefix: str = "") -> T:
             else:
                 raise ParameterError(name, value, _table_text(
                     name, current, dict(field_specs(type(current)))))
-        elif spec is not None:
-            changes[key] = check(name, spec, value)
-        else:
+        else:  # checked (by the same path) in the dataclass' __post_init__
             changes[key] = value
     try:
         return dataclasses.replace(base, **changes)  # type: ignore[type-var]

@@ -178,6 +178,14 @@ class SweepSpec:
     base: Scenario = field(default_factory=Scenario)
 
     def __post_init__(self) -> None:
+        for name, kind, item in (("axes", tuple, Axis), ("variants", tuple, GuidanceVariant)):
+            value = getattr(self, name)
+            if not isinstance(value, kind) or not all(isinstance(v, item) for v in value):
+                raise ParameterError(name, value, f"a tuple of {item.__name__}")
+        if not isinstance(self.metrics, MetricSettings):
+            raise ParameterError("metrics", self.metrics, "a MetricSettings")
+        if not isinstance(self.base, Scenario):
+            raise ParameterError("sweep.base", self.base, "a Scenario")
         check_choice("sweep.design", self.design, DESIGNS)
         object.__setattr__(self, "samples",
                            check_int("sweep.samples", self.samples, 1, MAX_SWEEP_CASES))
