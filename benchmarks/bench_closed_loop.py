@@ -1,5 +1,6 @@
 """Closed-loop speed: MPC step time per back end beside the paper's 10 ms, and the
-real-time factor of whole runs.
+real-time factor of whole runs on the Python reference and on the C engine (the fast path,
+``--engine c``).
 
     python benchmarks/bench_closed_loop.py [--repeats 3]
 
@@ -18,6 +19,7 @@ import time
 
 import numpy as np
 
+from auvlab import engine
 from auvlab.model.loop import simulate
 from auvlab.studies.experiments import paper_scenario
 from auvlab.studies.reproduce import PAPER_MPC_STEP_MS, time_mpc_backends
@@ -42,6 +44,15 @@ def main() -> None:
         sim = float(tr.t[-1])
         wall = statistics.median(walls)
         rows.append((case, sim, wall, sim / wall))
+        if engine.engine_status()[0]:
+            engine.simulate(sc, engine="c")  # build / load the library once
+            walls = []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                tc = engine.simulate(sc, engine="c")
+                walls.append(time.perf_counter() - t0)
+            wall = statistics.median(walls)
+            rows.append((f"{case} (C engine)", float(tc.t[-1]), wall, float(tc.t[-1]) / wall))
     sc = paper_scenario("wave_mpc").with_changes(
         run={"duration": 30.0}, guidance={"mpc": {"backend": "cvxpy"}})
     t0 = time.perf_counter()
@@ -63,7 +74,7 @@ def main() -> None:
         print(f"| {be} | {t['median_ms']:.4f} | {t['p95_ms']:.4f} | {t['steps']} | "
               f"< {PAPER_MPC_STEP_MS:.0f} |")
     ratio = timing["cvxpy"]["median_ms"] / timing["daqp"]["median_ms"]
-    print(f"\ncvxpy / fast median ratio: {ratio:.0f}x; largest first-move difference "
+    print(f"\ncvxpy / daqp median ratio: {ratio:.0f}x; largest first-move difference "
           f"{timing['agreement']['max_abs_first_move_difference']:.1e} rad")
 
 

@@ -69,7 +69,18 @@
 #define MAX_NC BOXQP_MAX_N
 #define MAX_NP 200
 #define MIN_FIN_SPEED 0.2
-#define DIVERGENCE_LIMIT 1000.0
+/* The physical envelope of a run: auvlab/model/envelope.py, the same bounds and codes
+ * (tests/test_divergence.py checks they agree). After every RK4 step the state is checked
+ * (non-finite, speeds, rates, pitch), at every sample the position errors; the first
+ * failure ends the run with its code in cl->diverged. */
+#define SPEED_LIMIT 10.0
+#define RATE_LIMIT 10.0
+#define PITCH_LIMIT (PI / 2)
+#define DIVERGENCE_LIMIT 1000.0 /* PATH_DISTANCE_LIMIT, m */
+enum {
+    ENV_INSIDE = 0, ENV_NON_FINITE = 1, ENV_U = 2, ENV_V = 3, ENV_W = 4, ENV_Q = 5, ENV_R = 6,
+    ENV_THETA = 7, ENV_X_E = 8, ENV_Y_E = 9, ENV_Z_E = 10
+};
 
 /* ---------------------------------------------------------------- data ------------- */
 
@@ -136,6 +147,9 @@ typedef struct {
     long long k;
     Command cmd;
     int done;
+    int diverged;          /* ENV_* code of the envelope check that ended the run */
+    double diverged_value; /* the value of that signal */
+    double diverged_time;  /* and when (after an RK4 step, or a sample) */
     /* model_advance inside a period: the look-ahead of period end_k (does the target
      * reach the path end in it?) and a cursor (x after cur_j substeps of period cur_k) */
     long long end_k, cur_k;
@@ -1057,7 +1071,33 @@ static int all_finite(const double *x)
 }
 
 #if !defined(MODEL_PART)
-/* The row of the trajectory at t = k T; returns 1 if the run ends here (divergence). */
+/* The envelope check of the state vector (envelope.state_violation): ENV_INSIDE or the
+ * code of the first check it fails, the failing value in *value. */
+static int state_violation(const double *x, double *value)
+{
+    static const int index[6] = {5, 6, 7, 8, 9, 3};
+    static const int code[6] = {ENV_U, ENV_V, ENV_W, ENV_Q, ENV_R, ENV_THETA};
+    int i;
+    if (!all_finite(x)) {
+        for (i = 0; isfinite(x[i]); ++i) {
+        }
+        *value = x[i];
+        return ENV_NON_FINITE;
+    }
+    for (i = 0; i < 6; ++i) {
+        double a = fabs(x[index[i]]);
+        int out = code[i] == ENV_THETA ? a >= PITCH_LIMIT
+                  : a > (code[i] <= ENV_W ? SPEED_LIMIT : RATE_LIMIT);
+        if (out) {
+            *value = x[index[i]];
+            return code[i];
+        }
+    }
+    return ENV_INSIDE;
+}
+
+/* The row of the trajectory at t = k T; returns 1 if the run ends here (divergence: a
+ * position error beyond DIVERGENCE_LIMIT, code in cl->diverged). */
 static int record_row(CL *cl, ModelValues *v)
 {
     double t = (double)cl->k * v->r[R_run_T];
@@ -1069,8 +1109,21 @@ static int record_row(CL *cl, ModelValues *v)
     o[R_qp_status] = cl->cmd.failed ? 1.0 : 0.0;
     o[R_qp_iterations] = (double)cl->cmd.iterations;
     v->i[I_qp_failures] = cl->failures;
-    if (pymax(pymax(fabs(o[R_x_e]), fabs(o[R_y_e])), fabs(o[R_z_e])) > DIVERGENCE_LIMIT) {
-        return 1;
+    {
+        static const int code[3] = {ENV_X_E, ENV_Y_E, ENV_Z_E};
+        double e[3];
+        int i;
+        e[0] = o[R_x_e];
+        e[1] = o[R_y_e];
+        e[2] = o[R_z_e];
+        for (i = 0; i < 3; ++i) {
+            if (!(fabs(e[i]) <= DIVERGENCE_LIMIT)) {
+                cl->diverged = code[i];
+                cl->diverged_value = e[i];
+                cl->diverged_time = t;
+                return 1;
+            }
+        }
     }
     return 0;
 }
@@ -1286,19 +1339,29 @@ int model_initialize(void *state, ModelValues *v, void *log)
     if (cl_setup(cl, v, log) != 0) {
         return -1;
     }
+    int env;
+    double value = 0.0;
     cl->k = 0;
     cl->end_k = cl->cur_k = -1; /* no look-ahead, no cursor yet */
+    cl->diverged = ENV_INSIDE;
+    cl->diverged_value = cl->diverged_time = 0.0;
     v->b[B_path_end] = 0;
-    if (v->b[B_run_stop_at_path_end] && cl->x[I_SIGMA] >= cl->n_seg) {
+    env = state_violation(cl->x, &value);
+    if (env == ENV_NON_FINITE) {
+        model_log_error(log, "the initial state is not finite");
+        return -1;
+    }
+    if (env == ENV_INSIDE && v->b[B_run_stop_at_path_end] && cl->x[I_SIGMA] >= cl->n_seg) {
         cl->done = 1; /* nothing to follow: the target starts at the path end */
         v->b[B_path_end] = 1;
     }
     cl->cmd = guidance_step(cl, v, log);
-    if (!all_finite(cl->x)) {
-        model_log_error(log, "the initial state is not finite");
-        return -1;
+    cl->done = record_row(cl, v) || cl->done;
+    if (env != ENV_INSIDE) { /* outside the envelope at the start: the row is kept */
+        cl->diverged = env;
+        cl->diverged_value = value;
+        cl->done = 1;
     }
-    cl->done = cl->done || record_row(cl, v);
     return 0;
 }
 
@@ -1306,16 +1369,33 @@ int model_do_step(void *state, ModelValues *v, double t, void *log)
 {
     CL *cl = (CL *)state;
     double T = v->r[R_run_T];
-    int n_sub = v->i[I_run_substeps], j;
-    double dt = T / n_sub, tk = (double)cl->k * T;
+    int n_sub = v->i[I_run_substeps], j, env;
+    double dt = T / n_sub, tk = (double)cl->k * T, value = 0.0;
     double saved[N_STATE];
     (void)t; /* the model clock is k T, as in the Python reference */
     if (cl->done) {
         return MODEL_STOPPED;
     }
     memcpy(saved, cl->x, sizeof saved);
-    for (j = 0; j < n_sub; ++j) {
+    env = ENV_INSIDE;
+    for (j = 0; j < n_sub && env == ENV_INSIDE; ++j) {
         rk4_step(cl, v, tk + j * dt, cl->x, dt, cl->cmd.theta_ed, cl->cmd.psi_ed);
+        env = state_violation(cl->x, &value);
+    }
+    if (env != ENV_INSIDE) {
+        /* the state left the envelope after RK4 step j: the run ends with the sample at
+         * t_k (the state is restored, no row for the exit), as simulate() */
+        memcpy(cl->x, saved, sizeof saved);
+        cl->done = 1;
+        cl->diverged = env;
+        cl->diverged_value = value;
+        cl->diverged_time = tk + j * dt; /* j was incremented past the step */
+        if (env == ENV_NON_FINITE) {
+            model_log_error(log, "the state is no longer finite at t = %.17g (diverged)",
+                            cl->diverged_time);
+            return -1;
+        }
+        return MODEL_STOPPED;
     }
     if (v->b[B_run_stop_at_path_end] && cl->x[I_SIGMA] >= cl->n_seg) {
         /* simulate(): the target reached the path end during this period; the run ends
@@ -1327,11 +1407,6 @@ int model_do_step(void *state, ModelValues *v, double t, void *log)
     }
     cl->k += 1;
     cl->cmd = guidance_step(cl, v, log);
-    if (!all_finite(cl->x)) {
-        model_log_error(log, "the state is no longer finite at t = %.17g (diverged)",
-                        (double)cl->k * T);
-        return -1;
-    }
     cl->done = record_row(cl, v);
     return cl->done ? MODEL_FINISHED : 0;
 }
@@ -1458,7 +1533,8 @@ int model_check_state(const void *state, const ModelValues *v)
         cl->n_waves < 0 || cl->n_waves > MAX_WAVES || cl->n_waves != v->i[I_waves_n] ||
         (cl->law != 0 && cl->law != 1) || (cl->coupled != 0 && cl->coupled != 1) ||
         (cl->deep != 0 && cl->deep != 1) || (cl->done != 0 && cl->done != 1) ||
-        (cl->end_stops != 0 && cl->end_stops != 1) || cl->vert.Nc != v->i[I_mpc_Nc] ||
+        (cl->end_stops != 0 && cl->end_stops != 1) ||
+        cl->diverged < ENV_INSIDE || cl->diverged > ENV_Z_E || cl->vert.Nc != v->i[I_mpc_Nc] ||
         cl->lat.Nc != v->i[I_mpc_Nc] || cl->k < 0 || cl->k > (long long)4e15 / n_sub ||
         cl->end_k < -1 || cl->end_k > cl->k || cl->cur_k < -1 || cl->cur_k > cl->k ||
         cl->cur_j < 0 || cl->cur_j > n_sub || cl->failures < 0 || cl->failures > cl->k + 1 ||

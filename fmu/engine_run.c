@@ -12,8 +12,10 @@
  *                         law and the row at t_{k+1}; MODEL_STOPPED when the target
  *                         reached the path end during the period (the step is not
  *                         taken, as simulate() ends with the previous sample),
- *                         MODEL_FINISHED when the position error passed 1 km (the row
- *                         is kept), -1 when the state is no longer finite (no row).
+ *                         MODEL_FINISHED when a position error left the envelope
+ *                         (the row is kept); when the state left it after an RK4 step
+ *                         the run ends with the previous sample (MODEL_STOPPED, or -1
+ *                         for a non-finite state, cl->diverged set, no row).
  *
  * Only auvlab_engine_run is exported (the library is compiled with
  * -fvisibility=hidden). Only libc and libm. Built with -DENGINE_SINCOS_MEMO (glibc),
@@ -82,10 +84,10 @@ static inline double engine_cos(double x) { return engine_sincos_of(x)->c; }
 
 /* Where the run stopped (info[2]); the texts are simulate()'s stop_reason. */
 enum {
-    ENGINE_DURATION = 0,   /* "duration" */
-    ENGINE_PATH_END = 1,   /* "path end" */
-    ENGINE_DIVERGED = 2,   /* "diverged at t = ... s" (position error beyond 1 km) */
-    ENGINE_NON_FINITE = 3  /* "diverged at t = ... s (non-finite state)" */
+    ENGINE_DURATION = 0, /* "duration" */
+    ENGINE_PATH_END = 1, /* "path end" */
+    ENGINE_DIVERGED = 2  /* "diverged": the envelope check in info[4] (closed_loop.c ENV_*,
+                          * auvlab/model/envelope.py CODES), at final[1], value final[2] */
 };
 
 /* Return codes of auvlab_engine_run. */
@@ -152,10 +154,12 @@ static void engine_row(const ModelValues *v, double t, const int *out_index, int
  * max_rows samples (n_steps + 1 of simulate()).
  *
  * rows: max_rows x (1 + n_out) doubles, row k = t_k followed by v.r[out_index[j]].
- * info: [0] rows written, [1] QP failures over the written rows, [2] stop reason
- *       (ENGINE_*), [3] 1 if the target reached the path end (stop reason path end).
- * final: [0] sigma of the last state (the one simulate() tests for reached_path_end),
- *        [1] the time the run stopped at (t of the sample that diverged).
+ * info (5 ints): [0] rows written, [1] QP failures over the written rows, [2] stop
+ *       reason (ENGINE_*), [3] 1 if the target reached the path end (stop reason path
+ *       end), [4] the envelope check that ended a diverged run (ENV_*; 0 otherwise).
+ * final (3 doubles): [0] sigma of the last state (the one simulate() tests for
+ *        reached_path_end), [1] the time the run stopped at (t of the sample that
+ *        diverged), [2] the value of the signal that left the envelope.
  * message: the core's error messages (NUL-terminated) when ENGINE_INIT_FAILED.
  */
 ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *integer,
@@ -196,14 +200,21 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
     if (cl == NULL) {
         return ENGINE_NO_MEMORY;
     }
-    info[0] = info[1] = info[2] = info[3] = 0;
+    info[0] = info[1] = info[2] = info[3] = info[4] = 0;
+    final[0] = final[1] = final[2] = 0.0;
     if (model_initialize(cl, &v, &lg) != 0) {
         free(cl);
         return ENGINE_INIT_FAILED;
     }
     T = v.r[R_run_T];
     final[1] = 0.0;
-    if (cl->done && v.b[B_path_end]) {
+    if (cl->diverged != ENV_INSIDE) {
+        /* outside the envelope at t = 0 (e.g. a start more than 1 km from the path, even
+         * where the target starts at the path end): one row, diverged */
+        engine_row(&v, 0.0, out_index, n_out, rows);
+        n = 1;
+        info[2] = ENGINE_DIVERGED;
+    } else if (cl->done && v.b[B_path_end]) {
         /* simulate(): the target starts at the path end, no sample is taken */
         info[2] = ENGINE_PATH_END;
         info[3] = 1;
@@ -214,13 +225,19 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
         final[1] = 0.0;
         while (!cl->done && n < max_rows) {
             rc = model_do_step(cl, &v, (double)cl->k * T, &lg);
+            if (cl->diverged != ENV_INSIDE && rc != MODEL_FINISHED) {
+                /* the state left the envelope inside the period: no row for it */
+                info[2] = ENGINE_DIVERGED;
+                break;
+            }
             if (rc == MODEL_STOPPED) {
                 info[2] = ENGINE_PATH_END;
                 info[3] = 1;
                 break;
             }
-            if (rc != 0 && rc != MODEL_FINISHED) {
-                info[2] = ENGINE_NON_FINITE;
+            if (rc != 0 && rc != MODEL_FINISHED) { /* not expected: model_do_step fails
+                                                    * only by leaving the envelope */
+                info[2] = ENGINE_DIVERGED;
                 final[1] = (double)cl->k * T;
                 break;
             }
@@ -234,7 +251,12 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
     }
     info[0] = n;
     info[1] = v.i[I_qp_failures];
+    info[4] = info[2] == ENGINE_DIVERGED ? cl->diverged : 0;
     final[0] = cl->x[I_SIGMA];
+    if (cl->diverged != ENV_INSIDE) {
+        final[1] = cl->diverged_time;
+        final[2] = cl->diverged_value;
+    }
     free(cl);
     return ENGINE_OK;
 }

@@ -4,8 +4,8 @@
 [`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate] on the C core of the FMU: the
 same cascade (spline (1)-(8), REMUS 100 (15)-(18), waves, Frenet errors (20)-(25),
 virtual target (26)-(30), LTV-MPC (31)-(43) or LOS, ADSMC (44)-(55), RK4 with the
-guidance command held over each T), the same stop rules (duration, path end, position
-error beyond 1 km, non-finite state) and the same
+guidance command held over each T), the same stop rules (duration, path end, leaving the
+physical envelope of ``auvlab.model.envelope``) and the same
 [`Trajectory`][auvlab.results.trajectory.Trajectory] with the same ``meta``. Only ``qp_time``
 differs in meaning: the C core measures CPU time of the guidance step.
 
@@ -21,6 +21,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from auvlab.engine.build import (
     capacities_for,
     plan_build,
 )
+from auvlab.model.envelope import Divergence
 from auvlab.model.path import NaturalCubicSpline
 from auvlab.results.trajectory import SIGNALS, Trajectory
 from auvlab.settings.scenario import Scenario
@@ -65,7 +67,7 @@ _LOADED: dict[tuple[tuple[int, int], bool], Library] = {}
 MEMO_MIN_WAVES = 2
 
 
-def _table(scenario: Scenario, capacities: tuple[int, int]):  # -> list[Scalar]
+def _table(scenario: Scenario, capacities: tuple[int, int]) -> list[Any]:  # Scalars
     from auvlab.fmu.closed_loop import MODEL_IDENTIFIER, closed_loop_variables
     from auvlab.fmu.spec import ModelSpec, expand
 
@@ -113,7 +115,7 @@ def _values(scenario: Scenario, lib: Library) -> tuple[np.ndarray, np.ndarray, n
     real = np.zeros(lib.counts[0])
     integer = np.zeros(lib.counts[1], dtype=np.intc)
     boolean = np.zeros(lib.counts[2], dtype=np.intc)
-    arrays = {"Real": real, "Integer": integer, "Boolean": boolean}
+    arrays: dict[str, np.ndarray] = {"Real": real, "Integer": integer, "Boolean": boolean}
     from auvlab.fmu.closed_loop import closed_loop_variables
 
     # the same table as the FMU's start values (auvlab.fmu.cosim.start_values), written
@@ -162,7 +164,8 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
     Raises:
         EngineUnavailableError: the library cannot be built or loaded here.
         EngineError: the C core refused the scenario (message names the parameter).
-        ParameterError: the scenario exceeds the C core's limits (e.g. mpc.Nc > 16).
+        ParameterError: the scenario exceeds the C core's limits (e.g. mpc.Nc > 16), or
+            the run is outside the envelope at t = 0 (as simulate()).
     """
     from auvlab.model.waves import wave_components
 
@@ -182,8 +185,8 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
     n_steps = int(math.floor(run.duration / T + 1e-9))
     width = len(SIGNALS)
     rows = np.empty((n_steps + 1, width))
-    info = np.zeros(4, dtype=np.intc)
-    final = np.zeros(2)
+    info = np.zeros(5, dtype=np.intc)
+    final = np.zeros(3)
     message = ctypes.create_string_buffer(_MESSAGE_SIZE)
     rc = lib.entry(_ptr(real, ctypes.c_double), real.size, _ptr(integer, ctypes.c_int),
                    integer.size, _ptr(boolean, ctypes.c_int), boolean.size,
@@ -195,27 +198,27 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
         raise EngineError(f"C engine: {text}")
     if rc != 0:
         raise EngineUnavailableError(f"the C engine {lib.path} failed with code {rc}")
-    n, failures, reason, at_end = (int(x) for x in info)
-    if reason == 2:
-        stop_reason = f"diverged at t = {final[1]:.1f} s"
-    elif reason == 3:
-        stop_reason = f"diverged at t = {final[1]:.1f} s (non-finite state)"
-    else:
-        stop_reason = _REASONS[reason]
-    if reason in (2, 3):
-        log.warning("scenario %s %s", scenario.name, stop_reason)
+    n, failures, reason, at_end, code = (int(x) for x in info)
+    divergence = Divergence(float(final[1]), code, float(final[2])) if reason == 2 else None
+    if divergence is not None and divergence.time == 0.0:
+        raise divergence.as_error(scenario)
+    stop_reason = "diverged" if divergence is not None else _REASONS[reason]
     if failures:
         log.warning("scenario %s: %d guidance steps failed (previous command held)",
                     scenario.name, failures)
     data = rows[:n]
     reached = bool(at_end) or bool(final[0] >= len(scenario.path.waypoints) - 1)
-    meta = {
+    meta: dict[str, object] = {
         "scenario": scenario.name, "guidance": scenario.guidance.law,
         "qp_failures": failures, "stop_reason": stop_reason,
         "reached_path_end": reached, "final_time": float(data[-1, 0]) if n else 0.0,
         "path_length": path.length() if path is not None else
-        _path_length(tuple(map(tuple, scenario.path.waypoints))),
+        _path_length(tuple((float(a), float(b), float(c))
+                           for a, b, c in scenario.path.waypoints)),
     }
+    if divergence is not None:
+        meta["divergence"] = divergence.describe(scenario)
+        log.warning("scenario %s diverged: %s", scenario.name, meta["divergence"])
     if progress is not None and n:
         progress(float(data[-1, 0]), run.duration)
     return Trajectory({name: data[:, i].copy() for i, name in enumerate(SIGNALS)}, meta)

@@ -27,7 +27,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from auvlab.errors import ParameterError
 from auvlab.model.control.adsmc import pitch_law, saturated_rate, surge_law, yaw_law
+from auvlab.model.envelope import Divergence, error_violation, state_violation
 from auvlab.model.frenet import frame_rates, frenet_errors
 from auvlab.model.guidance.command import GuidanceCommand, GuidanceLaw
 from auvlab.model.guidance.los import LOSGuidance
@@ -56,8 +58,6 @@ STATE_NAMES: tuple[str, ...] = (
     "sigma", "d_xp", "X_tau", "delta_s", "delta_r", "d_hat_u", "d_hat_q", "d_hat_r",
 )
 I_SIGMA, I_DXP, I_XTAU, I_DS, I_DR = 10, 11, 12, 13, 14
-# |position error| beyond which a run is declared diverged and stopped (m)
-DIVERGENCE_LIMIT = 1000.0
 
 
 def make_guidance(scenario: Scenario) -> GuidanceLaw:
@@ -220,6 +220,27 @@ class ClosedLoop:
         return new
 
 
+def _integrate_period(loop: ClosedLoop, x: list[float], t: float, dt: float, n_sub: int,
+                      cmd: GuidanceCommand) -> tuple[list[float], Divergence | None]:
+    """x(t + n_sub dt) under the held command, by ``n_sub`` RK4 steps, each followed by
+    the envelope check of the state. If the state leaves the envelope after step j, the
+    period is abandoned: (x(t), the Divergence at t + (j + 1) dt). An arithmetic error in
+    a step (overflow, division by zero, a math domain error: where the C core would carry
+    inf or NaN on) counts as a non-finite state."""
+    y = x
+    for j in range(n_sub):
+        try:
+            y = loop.rk4_step(t + j * dt, y, dt, cmd.theta_ed, cmd.psi_ed)
+        except (ArithmeticError, ValueError) as exc:
+            if isinstance(exc, ParameterError):
+                raise
+            y = [math.nan] * len(y)
+        left = state_violation(y)
+        if left is not None:
+            return x, Divergence(t + (j + 1) * dt, *left)
+    return y, None
+
+
 def simulate(
     scenario: Scenario,
     path: NaturalCubicSpline | None = None,
@@ -227,16 +248,26 @@ def simulate(
 ) -> Trajectory:
     """Run ``scenario`` and return its [`Trajectory`][auvlab.results.trajectory.Trajectory].
 
-    The run ends at ``run.duration``, when the virtual target reaches the end of the path
-    (if ``run.stop_at_path_end``; the last sample is then the one before it got there), or
-    when the vehicle diverges (position error beyond
-    1 km or a non-finite state; logged and reported in ``meta["stop_reason"]``). A failed
-    QP holds the previous command; failures are counted in ``meta["qp_failures"]``.
+    The run ends at ``run.duration`` (``meta["stop_reason"] = "duration"``), when the
+    virtual target reaches the end of the path (if ``run.stop_at_path_end``; "path end",
+    the last sample is then the one before it got there), or when the run leaves the
+    physical envelope of ``auvlab.model.envelope`` at a sample
+    ("diverged"; ``meta["divergence"]`` names the time, the signal and the likely
+    setting; logged as a warning). A finite sample outside the envelope is the last row; a
+    non-finite state (or an arithmetic error while integrating the period before: overflow,
+    division by zero, a math domain error) gives none. A failed QP holds the previous
+    command; failures are counted in ``meta["qp_failures"]``.
 
     Args:
         scenario: the experiment.
         path: a prebuilt spline (defaults to one through ``scenario.path.waypoints``).
         progress: called as ``progress(t, duration)`` about once per simulated second.
+
+    Raises:
+        ParameterError: the run is outside the envelope at t = 0 (the start is more than
+            1 km from the path): nothing was simulated, the error names the setting. A run
+            that leaves later, even within the first period, returns its samples so far
+            (at least the one at t = 0) with stop_reason "diverged".
     """
     loop = ClosedLoop(scenario, path)
     run = scenario.run
@@ -248,17 +279,21 @@ def simulate(
     rows: list[tuple[float, ...]] = []
     record: dict[str, float] = {}
     stop_reason = "duration"
+    divergence: Divergence | None = None
     reached_end = False
     qp_failures = 0
     t = 0.0
+    # the settings keep x(0) inside but for the distance from the path (checked here,
+    # before the path-end test: a start far beyond the path's end is no "path end")
+    left = state_violation(x) or error_violation(*loop.errors(x)[:3])
+    if left is not None:
+        divergence = Divergence(0.0, *left)
     for k in range(n_steps + 1):
         t = k * T
+        if divergence is not None:
+            break
         if run.stop_at_path_end and x[I_SIGMA] >= loop.path.n_segments:
             stop_reason, reached_end = "path end", True
-            break
-        if not all(math.isfinite(v) for v in x):
-            stop_reason = f"diverged at t = {t:.1f} s (non-finite state)"
-            log.warning("scenario %s %s", scenario.name, stop_reason)
             break
         cmd = loop.guidance_step(x)
         if cmd.status == "failed":
@@ -270,22 +305,28 @@ def simulate(
         rows.append(tuple(record[name] for name in SIGNALS))
         if progress is not None and k % report_every == 0:
             progress(t, run.duration)
-        if max(abs(record["x_e"]), abs(record["y_e"]), abs(record["z_e"])) > DIVERGENCE_LIMIT:
-            stop_reason = f"diverged at t = {t:.1f} s"
-            log.warning("scenario %s %s", scenario.name, stop_reason)
+        left = error_violation(record["x_e"], record["y_e"], record["z_e"])
+        if left is not None:  # this sample is the last row
+            divergence = Divergence(t, *left)
             break
         if k == n_steps:
             break
-        for j in range(n_sub):
-            x = loop.rk4_step(t + j * dt, x, dt, cmd.theta_ed, cmd.psi_ed)
+        x, divergence = _integrate_period(loop, x, t, dt, n_sub, cmd)
+    if divergence is not None:
+        if divergence.time == 0.0:
+            raise divergence.as_error(scenario)
+        stop_reason = "diverged"
     reached_end = reached_end or x[I_SIGMA] >= loop.path.n_segments
     if qp_failures:
         log.warning("scenario %s: %d guidance steps failed (previous command held)",
                     scenario.name, qp_failures)
-    meta = {
+    meta: dict[str, object] = {
         "scenario": scenario.name, "guidance": scenario.guidance.law,
         "qp_failures": qp_failures, "stop_reason": stop_reason,
         "reached_path_end": reached_end, "final_time": rows[-1][0] if rows else 0.0,
         "path_length": loop.path.length(),
     }
+    if divergence is not None:
+        meta["divergence"] = divergence.describe(scenario)
+        log.warning("scenario %s diverged: %s", scenario.name, meta["divergence"])
     return Trajectory.from_rows(rows, SIGNALS, meta)

@@ -197,7 +197,8 @@ class NaturalCubicSpline:
         """d^order p / d sigma^order at sigma (order 0 = position), shape sigma.shape + (3,)."""
         k, w = split_parameter(sigma, self.n_segments)
         B = _basis(w, order)  # (..., 4)
-        return np.einsum("...j,...jd->...d", B, self.coefficients[k])
+        out: FloatArray = np.einsum("...j,...jd->...d", B, self.coefficients[k])
+        return out
 
     def position(self, sigma: ArrayLike) -> FloatArray:
         return self.derivative(sigma, 0)

@@ -357,16 +357,16 @@ class WaveField:
                 av = aw * (e1 - e2) / den
             uh = ah * math.cos(chi)
             return (uh * self._cb, uh * self._sb, -av * math.sin(chi))
-        chi = self._phase_matrix @ np.array((xi, eta, t, 1.0))
-        e1 = np.exp(self._negk * z)
+        phases = self._phase_matrix @ np.array((xi, eta, t, 1.0))
+        decay = np.exp(self._negk * z)
         if self._deep:
-            b = self._aw * e1
-            uh = float(b @ np.cos(chi))
-            ww = -float(b @ np.sin(chi))
+            b = self._aw * decay
+            uh = float(b @ np.cos(phases))
+            ww = -float(b @ np.sin(phases))
         else:
-            e2 = np.exp(self._k * z + self._off)
-            uh = float((self._awd * (e1 + e2)) @ np.cos(chi))
-            ww = -float((self._awd * (e1 - e2)) @ np.sin(chi))
+            mirror = np.exp(self._k * z + self._off)
+            uh = float((self._awd * (decay + mirror)) @ np.cos(phases))
+            ww = -float((self._awd * (decay - mirror)) @ np.sin(phases))
         return (uh * self._cb, uh * self._sb, ww)
 
     def velocity_many(self, t: ArrayLike, xi: ArrayLike, eta: ArrayLike, zeta: ArrayLike,

@@ -66,7 +66,8 @@ def surge_law(
     eps2 = switching_gain(s1, gains.k2, gains.k3)
     rate = (-c1 * (Fu_u + FX * X_tau + d_hat_u) - dFu_u - ut - k5 * s1 - eps2 * sign(s1)) / FX
     d_u = u_dot - Fu_u - FX * X_tau
-    V = 0.5 * ut * ut + (d_u - d_hat_u) ** 2 / (2.0 * k4) + 0.5 * s1 * s1
+    dd = d_u - d_hat_u
+    V = 0.5 * ut * ut + dd * dd / (2.0 * k4) + 0.5 * s1 * s1
     return LoopOutput(rate, k4 * c1 * s1, s1, V, d_u)
 
 
@@ -101,9 +102,11 @@ def pitch_law(
     model_acc = Fq_q + FM * M_HS + FM * kd * delta_s
     rate = (-c2 * (model_acc + d_hat_q - q_d_dot) - dFq_q - FM * M_HS_dot
             - FM * kd_dot * delta_s + q_d_ddot - tt_dot - qt - k8 * s2
-            - eps3 * sign(s2)) / (FM * kd)
+            - eps3 * sign(s2))
+    rate = ieee_divide(rate, FM * kd)
     d_q = q_dot - model_acc
-    V = 0.5 * tt * tt + 0.5 * qt * qt + (d_q - d_hat_q) ** 2 / (2.0 * k7) + 0.5 * s2 * s2
+    dd = d_q - d_hat_q
+    V = 0.5 * tt * tt + 0.5 * qt * qt + dd * dd / (2.0 * k7) + 0.5 * s2 * s2
     return LoopOutput(rate, k7 * c2 * s2, s2, V, d_q)
 
 
@@ -149,10 +152,25 @@ def yaw_law(
     eps4 = switching_gain(s3, gains.k2, gains.k3)
     model_acc = Fr_r + FN * kd * delta_r
     rate = (-c3 * (model_acc + d_hat_r - r_d_dot) - dFr_r - FN * kd_dot * delta_r
-            + r_d_ddot - k_r_dot - rt - k11 * s3 - eps4 * sign(s3)) / (FN * kd)
+            + r_d_ddot - k_r_dot - rt - k11 * s3 - eps4 * sign(s3))
+    rate = ieee_divide(rate, FN * kd)
     d_r = r_dot - model_acc
-    V = 0.5 * pt * pt + 0.5 * rt * rt + (d_r - d_hat_r) ** 2 / (2.0 * k10) + 0.5 * s3 * s3
+    dd = d_r - d_hat_r
+    V = 0.5 * pt * pt + 0.5 * rt * rt + dd * dd / (2.0 * k10) + 0.5 * s3 * s3
     return LoopOutput(rate, k10 * c3 * s3, s3, V, d_r)
+
+
+def ieee_divide(num: float, den: float) -> float:
+    """num / den with IEEE 754 semantics (+-inf or NaN for den = 0), as the C core
+    computes it. The fin laws divide by F_M k_delta and F_N k_delta (k_delta = M_uuds
+    u_r^2, floored at MIN_FIN_SPEED; the settings refuse |M_uuds| < 1e-6); should the
+    product still round to zero, the run leaves the envelope (auvlab.model.envelope) on
+    both engines instead of raising ZeroDivisionError here."""
+    if den != 0.0:
+        return num / den
+    if num == 0.0 or math.isnan(num):
+        return math.nan
+    return math.copysign(math.inf, num) * math.copysign(1.0, den)
 
 
 def saturated_rate(value: float, rate: float, low: float, high: float) -> float:

@@ -213,7 +213,7 @@ class CvxpyBoxQP:
         self.lo = cp.Parameter(self.n, name="lo")
         self.hi = cp.Parameter(self.n, name="hi")
         u = self.U
-        cost = cp.sum_squares(self.Lt @ u) + 2.0 * (self.F @ u)
+        cost = cp.sum_squares(self.Lt @ u) + 2.0 * (self.F @ u)  # type: ignore[attr-defined]
         self.problem = cp.Problem(cp.Minimize(cost), [u >= self.lo, u <= self.hi])
         if not self.problem.is_dpp():  # pragma: no cover - guards a cvxpy change
             raise SolverError("the cvxpy MPC problem is not DPP")
@@ -233,7 +233,8 @@ class CvxpyBoxQP:
         self.lo.value = np.maximum(np.asarray(lo, dtype=float), -1e6)
         self.hi.value = np.minimum(np.asarray(hi, dtype=float), 1e6)
         try:
-            self.problem.solve(solver=self.solver, **self.solver_options)
+            self.problem.solve(solver=self.solver,  # type: ignore[no-untyped-call]
+                               **self.solver_options)
         except Exception as exc:  # cvxpy.SolverError and friends
             return QPResult((math.nan,) * self.n, f"solver_error: {exc}", 0,
                             time.perf_counter() - t0)
