@@ -6,19 +6,35 @@ TOML path; random documents never raise anything but ParameterError."""
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 from typing import Any
 
+import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from auvlab.errors import ParameterError
-from auvlab.settings.planner import settings_from_mapping
-from auvlab.settings.scenario import Scenario, scenario_from_mapping, scenario_to_toml
+from auvlab.settings.planner import PlannerSettings, settings_from_mapping
+from auvlab.settings.scenario import (
+    ControllerGains,
+    GuidanceSettings,
+    InitialState,
+    LOSSettings,
+    MPCSettings,
+    PathSettings,
+    PlantSettings,
+    Remus100,
+    RunSettings,
+    Scenario,
+    WaveSettings,
+    scenario_from_mapping,
+    scenario_to_toml,
+)
 from auvlab.settings.schema import Spec, iter_settings
 from auvlab.settings.toml_io import parse_toml
-from auvlab.studies.sweep.spec import spec_from_mapping
+from auvlab.studies.sweep.spec import MetricSettings, SweepHeader, spec_from_mapping
 
 #: Examples per property (60 keeps the file at a few seconds; raise it for a soak run).
 EXAMPLES = int(os.environ.get("AUVLAB_PROPERTY_EXAMPLES", "60"))
@@ -151,3 +167,32 @@ def test_any_name_is_written_as_valid_toml(name: str) -> None:
         assert exc.field == "name"
         return
     assert scenario_from_mapping(parse_toml(scenario_to_toml(sc))).name == name
+
+
+ANY_VALUE = st.one_of(
+    st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=6),
+    st.lists(st.floats(-100, 100), max_size=4), st.tuples(st.floats(), st.floats(),
+                                                           st.floats()),
+    st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+    st.floats(-1e3, 1e3).map(np.float32), st.integers(-10, 10**4).map(np.int64),
+    st.booleans().map(np.bool_))
+CLASSES = [PlantSettings, InitialState, ControllerGains, MPCSettings, LOSSettings,
+           GuidanceSettings, WaveSettings, PathSettings, RunSettings, Scenario, Remus100,
+           PlannerSettings, MetricSettings, SweepHeader]
+
+
+@st.composite
+def constructor_call(draw: st.DrawFn) -> tuple[type, dict[str, Any]]:
+    cls = draw(st.sampled_from(CLASSES))
+    names = [f.name for f in dataclasses.fields(cls)]
+    keys = draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True))
+    return cls, {k: draw(ANY_VALUE) for k in keys}
+
+
+@FAST
+@given(constructor_call())
+def test_any_python_value_gives_a_settings_object_or_a_parameter_error(
+        call: tuple[type, dict[str, Any]]) -> None:
+    cls, kwargs = call
+    with contextlib.suppress(ParameterError):
+        cls(**kwargs)
