@@ -331,12 +331,12 @@ print(f"polished cvxpy vs exact    : {polished_diff:.1e} rad")
 print(f"KKT residual of raw answer : {kkt_residual(d.E, d.F, d.lo, d.hi, raw):.1e} "
       "(last state)")
 print(f"time per step: cvxpy problem built anew {1e3 * t_rebuild / n:.2f} ms, built once "
-      f"{1e3 * t_cvx / n:.2f} ms, exact active set {1e3 * t_fast / n:.3f} ms")
+      f"{1e3 * t_cvx / n:.2f} ms, exact active set (DAQP) {1e3 * t_fast / n:.3f} ms")
 
-g_fast = MPCGuidance(MPCSettings(), u_rd, T)
+g_daqp = MPCGuidance(MPCSettings(), u_rd, T)
 g_cvx = MPCGuidance(MPCSettings(backend="cvxpy"), u_rd, T)
-diff = max(abs(g_fast.command(*st).psi_ed - g_cvx.command(*st).psi_ed) for st in states)
-print(f"MPCGuidance fast vs cvxpy back end, psi_ed: {diff:.1e} rad")
+diff = max(abs(g_daqp.command(*st).psi_ed - g_cvx.command(*st).psi_ed) for st in states)
+print(f"MPCGuidance daqp vs cvxpy back end, psi_ed: {diff:.1e} rad")
 
 # %% [markdown]
 # The raw interior-point answers differ from the exact minimiser by the printed amount
@@ -344,8 +344,10 @@ print(f"MPCGuidance fast vs cvxpy back end, psi_ed: {diff:.1e} rad")
 # approximately); after polishing, the two back ends are identical or differ at
 # round-off, which is why `MPCGuidance`'s two back ends print a difference of (nearly)
 # zero. Building the cvxpy problem once with Parameters saves the canonicalisation of
-# every step; the exact active-set solver is faster still, and it is the one the long
-# runs and the FMU use. The paper reports under 10 ms per step in Matlab.
+# every step; the exact active-set solver (DAQP) is faster still, and it is the default
+# back end. Long runs go faster on the C engine (`--engine c`, the FMU's core), which
+# solves the same QP with its own exact solver. The paper reports under 10 ms per step
+# in Matlab.
 #
 # `progress()` lists the exercises you have solved so far.
 #
