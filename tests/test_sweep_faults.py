@@ -226,13 +226,12 @@ def test_cli_full_disk_exit_1_without_traceback(tmp_path: Path, monkeypatch: Any
 
 
 def test_fsync_before_rename(tmp_path: Path, monkeypatch: Any) -> None:
-    import auvlab.studies.sweep.folder as folder
+    import auvlab.results.io as io
 
     events: list[str] = []
     real_fsync, real_replace = os.fsync, os.replace
-    monkeypatch.setattr(folder.os, "fsync", lambda fd: (events.append("fsync"),
-                                                        real_fsync(fd))[1])
-    import auvlab.results.io as io
+    monkeypatch.setattr(io.os, "fsync", lambda fd: (events.append("fsync"),
+                                                    real_fsync(fd))[1])
 
     monkeypatch.setattr(io.os, "replace", lambda a, b: (events.append("rename"),
                                                         real_replace(a, b))[1])

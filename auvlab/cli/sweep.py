@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
 import sys
 import time
 from typing import TextIO
@@ -25,6 +24,7 @@ from auvlab.cli.common import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
+    EXIT_TERMINATED,
     CLIError,
     add_engine_option,
     add_figures_option,
@@ -44,9 +44,6 @@ from auvlab.studies.sweep.lifetime import Terminated, terminate_as_interrupt
 from auvlab.studies.sweep.spec import default_spec, load_sweep
 
 log = logging.getLogger("auvlab.cli.sweep")
-
-#: Exit code after SIGTERM (the shell's 128 + signal number).
-EXIT_TERMINATED = 128 + int(signal.SIGTERM)
 
 
 def add_parser(subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]

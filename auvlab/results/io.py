@@ -1,10 +1,9 @@
 """Writing results so that nothing is ever half-written.
 
 Every file auvlab produces goes through [`atomic_open()`][auvlab.results.io.atomic_open]: it is
-written to a
-temporary
-file in the destination folder and renamed over the target only once complete, so an
-interrupted run leaves either the old file or the new one, never a truncated one.
+written to a temporary file in the destination folder, flushed to disk (fsync), and renamed
+over the target only once complete, so an interrupted run or a power cut leaves either the
+old file or the new one, never a truncated one.
 JSON is strict, with inf, -inf and NaN written as the strings of
 [`NONFINITE_JSON`][auvlab.results.io.NONFINITE_JSON] and read back by
 [`read_json()`][auvlab.results.io.read_json].
@@ -40,17 +39,37 @@ def _create_temporary(folder: Path, name: str) -> tuple[int, str]:
 def atomic_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary sibling of ``path`` for writing; rename it to ``path`` on success.
 
-    The file gets the permissions of any newly created file (0666 minus the umask)."""
+    The data reach the disk (fsync) before the rename, and the rename reaches it after
+    (fsync of the folder), so a crash never leaves a renamed but empty file. The file gets
+    the permissions of any newly created file (0666 minus the umask)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = _create_temporary(path.parent, path.name)
     try:
         with os.fdopen(fd, mode, **kwargs) as fh:
             yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    fsync_folder(path.parent)
+
+
+def fsync_folder(folder: str | Path) -> None:
+    """Put a rename in ``folder`` on disk; a no-op where folders cannot be opened (Windows)
+    or synced."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 NONFINITE_JSON: dict[str, float] = {"Infinity": math.inf, "-Infinity": -math.inf,

@@ -44,10 +44,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from auvlab.results.io import write_json
+from auvlab.results.io import atomic_open, write_json
 from auvlab.studies.sweep.backends import Backend, SerialBackend
 from auvlab.studies.sweep.cases import Case, build_cases, parameter_columns
-from auvlab.studies.sweep.folder import FolderLock, disk_errors, durable_open, remove_temporaries
+from auvlab.studies.sweep.folder import FolderLock, disk_errors, remove_temporaries
 from auvlab.studies.sweep.spec import SweepSpec
 from auvlab.studies.sweep.table import (
     TIMING_COLUMNS,
@@ -193,7 +193,7 @@ class AppendedTable:
         if self._fh is not None:
             self._fh.close()
             self._fh = None
-        with durable_open(self.path, "w", newline="") as fh:
+        with atomic_open(self.path, "w", newline="") as fh:
             writer = csv.writer(fh, lineterminator="\n")
             writer.writerow([*self.header, CHECK_COLUMN])
             writer.writerows(self._cells(r) for r in self.rows)
@@ -268,7 +268,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
 
 
 def _write_error(out: Path, case: Case, result: CaseResult) -> None:
-    with durable_open(out / "errors" / f"{case.case_id}.txt", "w") as fh:
+    with atomic_open(out / "errors" / f"{case.case_id}.txt", "w") as fh:
         fh.write(f"case {case.index} ({case.scenario.name})\n{result.traceback}")
 
 

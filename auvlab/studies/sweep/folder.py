@@ -10,9 +10,9 @@
 * [`remove_temporaries()`][auvlab.studies.sweep.folder.remove_temporaries] deletes the
   temporary files an atomic write leaves behind when its process is killed
   (``.sweep.csv.<hex>.tmp``, ...); the sweep calls it, under the lock, on start and exit.
-* [`durable_open()`][auvlab.studies.sweep.folder.durable_open] is
-  [`atomic_open()`][auvlab.results.io.atomic_open] with an ``fsync`` of the data before the
-  rename and of the folder after it, so a finished file survives a power cut too.
+* Every file is written with [`atomic_open()`][auvlab.results.io.atomic_open], which
+  fsyncs the data before the rename and the folder after it, so a finished file survives a
+  power cut too.
 * [`disk_errors()`][auvlab.studies.sweep.folder.disk_errors] turns an ``OSError`` raised
   while writing (a full disk, a quota, a read-only remount) into
   [`OutputWriteError`][auvlab.studies.sweep.folder.OutputWriteError] naming the folder.
@@ -28,9 +28,7 @@ import socket
 import threading
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any
-
-from auvlab.results.io import atomic_open
+from typing import Any
 
 try:
     import fcntl
@@ -176,32 +174,6 @@ def remove_temporaries(folder: str | Path) -> list[Path]:
                     entry.unlink()
                     removed.append(entry)
     return removed
-
-
-def fsync_folder(folder: str | Path) -> None:
-    """Make a rename or a new file in ``folder`` durable (a no-op where folders cannot be
-    opened, e.g. Windows)."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-@contextlib.contextmanager
-def durable_open(path: str | Path, mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
-    """[`atomic_open()`][auvlab.results.io.atomic_open], with the data on disk (fsync) before
-    the rename and the rename on disk after it."""
-    with atomic_open(path, mode, **kwargs) as fh:
-        yield fh
-        fh.flush()
-        os.fsync(fh.fileno())
-    fsync_folder(Path(path).parent)
 
 
 @contextlib.contextmanager

@@ -18,8 +18,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from auvlab.results.io import atomic_open
 from auvlab.studies.sweep.cases import Case
-from auvlab.studies.sweep.folder import durable_open
 from auvlab.studies.sweep.worker import CaseResult
 
 ID_COLUMNS: tuple[str, ...] = ("case_id", "setting_id", "sample", "variant")
@@ -80,7 +80,7 @@ def write_rows(path: str | Path, rows: Sequence[Mapping[str, str]],
                header: Sequence[str]) -> Path:
     """Atomically and durably (fsync before the rename) write ``rows`` under ``header``
     (missing cells empty)."""
-    with durable_open(path, "w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(header), restval="",
                                 lineterminator="\n")
         writer.writeheader()
@@ -139,6 +139,6 @@ def write_parquet(path: str | Path, rows: Sequence[Mapping[str, str]],
                                              "float64": pa.float64(),
                                              "string": pa.string()}[kind]))
         names.append(name)
-    with durable_open(path, "wb") as fh:
+    with atomic_open(path, "wb") as fh:
         pq.write_table(pa.Table.from_arrays(arrays, names=names), fh)
     return Path(path)
