@@ -28,8 +28,8 @@ from auvlab.model.path import NaturalCubicSpline
 from auvlab.planning.fitness import evaluate_paths
 from auvlab.planning.planner import make_encoding, make_objective, plan_path
 from auvlab.planning.pso import run_ipso, run_pso
-from auvlab.planning.seabed import Seabed
 from auvlab.settings.planner import PlannerSettings
+from auvlab.settings.seabed import Seabed
 from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.interactive import Slider, explore
 from auvlab.teaching.style import save, use_lesson_style

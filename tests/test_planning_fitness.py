@@ -9,9 +9,9 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from auvlab.planning.fitness import evaluate_paths, sample_paths
-from auvlab.planning.seabed import Seabed
+from auvlab.settings.seabed import Seabed
 
-# Sec. 5.1's hills, typed again (independent of auvlab.planning.seabed).
+# Sec. 5.1's hills, typed again (independent of auvlab.settings.seabed).
 _HILLS = list(zip([20, 50, 80, 10, 40, 70, 30, 60, 90, 20, 50, 80],
                   [-80, -80, -80, -60, -60, -60, -40, -40, -40, -20, -20, -20],
                   [11, 4, 11, 8, 14, 4, 4, 11, 8, 11, 8, 11],

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from auvlab.errors import ParameterError
-from auvlab.planning.seabed import Seabed
+from auvlab.settings.seabed import Seabed
 
 # Sec. 5.1, typed again here (independent of the module's constants).
 XI = [20, 50, 80, 10, 40, 70, 30, 60, 90, 20, 50, 80]

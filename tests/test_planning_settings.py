@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from auvlab.errors import ParameterError
-from auvlab.planning.seabed import Seabed
 from auvlab.settings.planner import PlannerSettings, settings_from_mapping, settings_to_mapping
+from auvlab.settings.seabed import Seabed
 
 
 def test_paper_defaults():

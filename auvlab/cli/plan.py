@@ -31,10 +31,10 @@ from auvlab.cli.common import (
     writing_results,
 )
 from auvlab.errors import check_int
-from auvlab.planning.encoding import INITIALISATIONS
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
 from auvlab.results.io import save_figure, write_json, write_text
 from auvlab.settings.planner import (
+    INITIALISATIONS,
     METHODS,
     PlannerSettings,
     settings_from_mapping,

@@ -34,11 +34,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auvlab.errors import ParameterError, check_choice
+from auvlab.settings.planner import INITIALISATIONS, PLANES
 
 FloatArray = NDArray[np.float64]
 
-PLANES = ("horizontal", "vertical", "3d")
-INITIALISATIONS = ("line", "jitter", "lateral")
 _AXES = {"horizontal": (0, 1), "vertical": (0, 2), "3d": (0, 1, 2)}
 
 

@@ -34,7 +34,7 @@ from auvlab.model.path import (
     sampling_matrices,
     spline_coefficients,
 )
-from auvlab.planning.seabed import Seabed
+from auvlab.settings.seabed import Seabed
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -123,7 +123,7 @@ def swarm_fitness(waypoints: ArrayLike, seabed: Seabed, d_omega: float = 0.02,
     later elementwise operation runs on contiguous memory, and the statistics that F does
     not use (max curvature, min clearance) are not formed. Each sum keeps the order
     numpy's reductions over a length-2 or length-3 last axis use, ``(a + b) + c``, and
-    the seabed is evaluated by the same [`Seabed.depth()`][auvlab.planning.seabed.Seabed.depth]
+    the seabed is evaluated by the same [`Seabed.depth()`][auvlab.settings.seabed.Seabed.depth]
     on the same values (tests/test_planning_fitness.py checks equality bit for bit).
     """
     p = np.asarray(waypoints, dtype=float)

@@ -16,12 +16,14 @@ from dataclasses import dataclass
 from typing import Any
 
 from auvlab.errors import ParameterError
-from auvlab.planning.encoding import INITIALISATIONS, PLANES
-from auvlab.planning.seabed import Seabed
 from auvlab.settings.budgets import check_planner_work
 from auvlab.settings.schema import from_mapping, section, setting, to_mapping, validate
+from auvlab.settings.seabed import Seabed
 
 METHODS = ("pso", "ipso")
+#: The plane the swarm searches in, and how it starts (auvlab.planning.encoding).
+PLANES = ("horizontal", "vertical", "3d")
+INITIALISATIONS = ("line", "jitter", "lateral")
 PSO_INERTIA = ("w_max", "w_min", "linear")
 
 PAPER = "paper Sec. 5.1"

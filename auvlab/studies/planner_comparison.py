@@ -9,9 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from auvlab.planning.encoding import INITIALISATIONS
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
-from auvlab.settings.planner import METHODS, PlannerSettings
+from auvlab.settings.planner import INITIALISATIONS, METHODS, PlannerSettings
 
 PAPER_MEAN_FITNESS = {"pso": 151.2, "ipso": 141.4}
 

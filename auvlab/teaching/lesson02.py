@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from auvlab.model.path import NaturalCubicSpline
 from auvlab.planning import fitness as _lib_fitness
 from auvlab.planning import pso as _lib_pso
-from auvlab.planning.seabed import Seabed
+from auvlab.settings.seabed import Seabed
 from auvlab.teaching.answers import as_array, as_float, call, library_hints, library_mistake
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 

@@ -1,4 +1,4 @@
-"""Seabed of Gaussian hills, eq. (58) of Sec. 5.1.
+"""The seabed of Gaussian hills, eq. (58) of Sec. 5.1: a planner setting and its formula.
 
     zeta_e(xi, eta) = base_depth - sum_i H_o(i) exp(-k_xi(i) (xi - xi_o(i))^2
                                                    - k_eta(i) (eta - eta_o(i))^2)
