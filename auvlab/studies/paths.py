@@ -65,8 +65,8 @@ def spline_max_curvature(waypoints: Sequence[Sequence[float]], d_omega: float) -
     return float(np.max(NaturalCubicSpline(waypoints).sample(d_omega)[2]))
 
 
-def fixed_path(reason: str = "fixed path (auvlab.settings.scenario.DEFAULT_WAYPOINTS)", choice: str = "fixed",
-               settings: PlannerSettings | None = None) -> FollowedPath:
+def fixed_path(reason: str = "fixed path (auvlab.settings.scenario.DEFAULT_WAYPOINTS)",
+               choice: str = "fixed", settings: PlannerSettings | None = None) -> FollowedPath:
     """The documented fixed 6-waypoint path."""
     d = (settings or PlannerSettings()).dense_d_omega
     wps = [list(map(float, p)) for p in DEFAULT_WAYPOINTS]
