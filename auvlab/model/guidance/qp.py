@@ -87,19 +87,22 @@ def kkt_residual(E: Any, F: Any, lo: Any, hi: Any, x: Any) -> float:
     lo = np.asarray(lo, dtype=float)
     hi = np.asarray(hi, dtype=float)
     x = np.asarray(x, dtype=float)
-    with np.errstate(all="ignore"):
-        g = E @ x + F
-        scale = max(1.0, float(np.max(np.abs(E * x).sum(axis=1) + np.abs(F), initial=0.0)))
-        band = 1e-12 * (1.0 + np.abs(x))
-        primal = np.maximum(lo - x, x - hi)  # absolute
-        at_lo = x - lo <= band
-        at_hi = hi - x <= band
-        dual = np.where(at_lo & at_hi, 0.0,
-                        np.where(at_lo, -g, np.where(at_hi, g, np.abs(g)))) / scale
-        worst = float(np.max(np.concatenate(([0.0], primal, dual))))
-    if not math.isfinite(worst) or np.isnan(primal).any() or np.isnan(dual).any():
+    g = E @ x + F
+    # one sum is non-finite if any entry is (n <= 100 here: element loops beat numpy's
+    # per-call cost on arrays this small)
+    if not math.isfinite(float(g.sum() + E.sum() + x.sum())):
         return math.inf
-    return worst
+    scale = max(1.0, max((np.abs(E) @ np.abs(x) + np.abs(F)).tolist(), default=0.0))
+    worst = 0.0
+    for gi, xi, li, hi_i in zip(g.tolist(), x.tolist(), lo.tolist(), hi.tolist(), strict=True):
+        band = 1e-12 * (1.0 + abs(xi))
+        worst = max(worst, li - xi, xi - hi_i)  # primal feasibility (absolute)
+        at_lo, at_hi = xi - li <= band, hi_i - xi <= band
+        if at_lo and at_hi:
+            continue  # a fixed variable: any multiplier sign is fine
+        dual = -gi if at_lo else (gi if at_hi else abs(gi))
+        worst = max(worst, dual / scale)
+    return worst if math.isfinite(worst) else math.inf
 
 
 # --------------------------------------------------------------------------------------
@@ -140,9 +143,9 @@ def solve_box_qp(E: Any, F: Any, lo: Any, hi: Any, *, x0: Any = None,
     def failed(status: str, iterations: int = 0) -> QPResult:
         return QPResult(nan, status, iterations, time.perf_counter() - t0, math.inf)
 
-    if not (np.isfinite(Ea).all() and np.isfinite(Fa).all()):
+    if not math.isfinite(float(Ea.sum() + Fa.sum())):  # a non-finite (or vast) entry
         return failed("non_finite_data")
-    if not np.all(la <= ha):  # also catches NaN bounds
+    if not (la <= ha).all():  # also catches NaN bounds
         return failed("infeasible_bounds")
     settings: dict[str, Any] = {}
     if max_iter is not None:
@@ -163,7 +166,7 @@ def solve_box_qp(E: Any, F: Any, lo: Any, hi: Any, *, x0: Any = None,
     # hold exactly, not to -1e-13).
     x = np.array(x, dtype=float)  # a copy: DAQP returns a view of its workspace
     lam = np.asarray(info["lam"], dtype=float)[:n]
-    x = np.where(lam > 0.0, ha, np.where(lam < 0.0, la, np.clip(x, la, ha)))
+    x = np.where(lam > 0.0, ha, np.where(lam < 0.0, la, np.minimum(np.maximum(x, la), ha)))
     res = kkt_residual(Ea, Fa, la, ha, x)
     status = "optimal" if res <= KKT_TOLERANCE else "kkt_check_failed"
     return QPResult(tuple(x.tolist()), status, iterations, time.perf_counter() - t0, res)
