@@ -251,12 +251,13 @@ def simulate(
     The run ends at ``run.duration`` (``meta["stop_reason"] = "duration"``), when the
     virtual target reaches the end of the path (if ``run.stop_at_path_end``; "path end",
     the last sample is then the one before it got there), or when the run leaves the
-    physical envelope of ``auvlab.model.envelope`` at a sample
-    ("diverged"; ``meta["divergence"]`` names the time, the signal and the likely
-    setting; logged as a warning). A finite sample outside the envelope is the last row; a
-    non-finite state (or an arithmetic error while integrating the period before: overflow,
-    division by zero, a math domain error) gives none. A failed QP holds the previous
-    command; failures are counted in ``meta["qp_failures"]``.
+    physical envelope of ``auvlab.model.envelope`` ("diverged"; ``meta["divergence"]``
+    names the time, the signal and the likely setting; logged as a warning): the state is
+    checked after every RK4 step (the run then ends with the sample before it; an
+    arithmetic error in a step, overflow, division by zero or a math domain error, counts
+    as a non-finite state), the position errors at every sample (that sample is then the
+    last row). A failed QP holds the previous command; failures are counted in
+    ``meta["qp_failures"]``.
 
     Args:
         scenario: the experiment.
