@@ -4,15 +4,13 @@ Sec. 5.2 compares how fast and with how much overshoot the errors (20) of MPC an
 converge; Sec. 5.3 reports that, in waves, MPC reduces the mean square of the horizontal
 and vertical rudder angles by 49 % and 46 % and their integral of square by 73 % and 71 %
 against LOS, i.e. ``reduction_percent(mpc, los) = 100 (1 - mpc / los)``. The paper does
-not give the window of those statistics; [`case_metrics()`][auvlab.results.metrics.case_metrics]
-takes it as
-an argument.
+not give the window of those statistics;
+[`case_metrics()`][auvlab.results.metrics.case_metrics] takes it as an argument.
 
-Small pure functions on arrays, plus [`case_metrics()`][auvlab.results.metrics.case_metrics], which
-turns a
-[`Trajectory`][auvlab.results.trajectory.Trajectory] into a flat ``dict[str, float]`` with these
-names
-(``<e>`` is each of x_e, y_e, z_e, theta_e, psi_e; ``<d>`` each of delta_s, delta_r):
+Small pure functions on arrays, plus [`case_metrics()`][auvlab.results.metrics.case_metrics],
+which turns a [`Trajectory`][auvlab.results.trajectory.Trajectory] into a flat
+``dict[str, float]`` with these names (``<e>`` is each of x_e, y_e, z_e, theta_e,
+psi_e; ``<d>`` each of delta_s, delta_r):
 
 ==============================  ============================================================
 name                            definition (units of the signal; rad for angles)

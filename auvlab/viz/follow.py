@@ -1,9 +1,9 @@
 """Figures in the layout of the paper's Fig. 3 and Fig. 4, panels (a)-(r).
 
 Built with matplotlib's object API (no pyplot state, no ``show``): callers save them with
-[`auvlab.results.io.save_figure()`][auvlab.results.io.save_figure]. Margins and gaps are fixed
-fractions of
-the figure (no constrained layout: its solver was about half the cost of saving a figure).
+[`auvlab.results.io.save_figure()`][auvlab.results.io.save_figure]. Margins and gaps are
+fixed fractions of the figure (no constrained layout: its solver was about half the cost
+of saving a figure).
 
 Drawing cost. Saving a Fig. 3-style figure is mostly text: the tick labels of its 18
 panels are laid out and rasterised on every draw. The time-series panels therefore ask

@@ -14,8 +14,7 @@ theta_ed_0, psi_ed_0, theta_ed_1, psi_ed_1, ...).
 Constraints: the box (36)-(37) bounds every move, and the stability conditions (40) only
 fix the sign of the *first* move's theta_ed and psi_ed. Both are therefore bounds on U
 ([`move_bounds()`][auvlab.model.guidance.mpc.move_bounds]) and (43) is a strictly convex
-box-constrained
-QP.
+box-constrained QP.
 
 The QP is built once per step with numpy as the lesson derives it
 ([`model_matrices()`][auvlab.model.guidance.mpc.model_matrices],

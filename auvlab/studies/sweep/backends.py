@@ -1,8 +1,7 @@
 """Where cases run: in this process, on a local process pool, or on a Dask cluster.
 
-A backend maps [`execute_case()`][auvlab.studies.sweep.worker.execute_case] over cases and yields
-the
-results in completion order, one batch at a time (``run_batches``; the sweep appends and
+A backend maps [`execute_case()`][auvlab.studies.sweep.worker.execute_case] over cases and
+yields the results in completion order, one batch at a time (``run_batches``; the sweep appends and
 flushes each batch); the table is ordered by case afterwards, so every backend gives the
 same table. Dask (``pip install auvlab[dask]``) is imported only by
 [`DaskBackend`][auvlab.studies.sweep.backends.DaskBackend].

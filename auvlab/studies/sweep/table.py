@@ -3,11 +3,9 @@
 Rows are ``dict[str, str]`` both when fresh and when read back, so a resumed sweep and a
 fresh one produce the same bytes. Floats are written with ``repr`` (shortest round-trip
 form; ``nan``/``inf`` as such), booleans as ``true``/``false``, "not applicable" as an
-empty cell. Columns, in order: [`ID_COLUMNS`][auvlab.studies.sweep.table.ID_COLUMNS], the parameter
-columns,
-``status``,
-``error``, then the outputs (run facts, metrics) in the order the first case that has
-them returned them.
+empty cell. Columns, in order: [`ID_COLUMNS`][auvlab.studies.sweep.table.ID_COLUMNS],
+the parameter columns, ``status``, ``error``, then the outputs (run facts, metrics) in the
+order the first case that has them returned them.
 """
 
 from __future__ import annotations

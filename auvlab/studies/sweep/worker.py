@@ -1,12 +1,12 @@
-"""What runs on a worker: one case in, one [`CaseResult`][auvlab.studies.sweep.worker.CaseResult]
-out.
+"""What runs on a worker: one case in, one
+[`CaseResult`][auvlab.studies.sweep.worker.CaseResult] out.
 
 [`execute_case()`][auvlab.studies.sweep.worker.execute_case] wraps an *evaluator* -- by default
 [`simulate_case()`][auvlab.studies.sweep.worker.simulate_case], which runs
 the closed loop (on the Python or the C engine, [`auvlab.engine`][auvlab.engine]) and
-[`auvlab.results.metrics.case_metrics()`][auvlab.results.metrics.case_metrics] -- and turns any
-exception into
-an ``error`` result carrying the message, so a failed case is recorded, never dropped.
+[`auvlab.results.metrics.case_metrics()`][auvlab.results.metrics.case_metrics] -- and turns
+any exception into an ``error`` result carrying the message, so a failed case is
+recorded, never dropped.
 Both are module-level functions so that process pools and Dask can ship them.
 
 Per-case timeout (``auvlab sweep --case-timeout``): a case that runs longer is an
@@ -77,6 +77,7 @@ def simulate_case(case: Case, engine: str = "python") -> dict[str, Any]:
     traj = simulate(case.scenario, progress=lambda t, d: check_deadline(), engine=engine)
     m = case.metrics
     out: dict[str, Any] = {"stop_reason": traj.meta.get("stop_reason", ""),
+                           "divergence": traj.meta.get("divergence", ""),
                            "reached_path_end": bool(traj.meta.get("reached_path_end", False))}
     out.update(case_metrics(traj, m.window, m.band, m.Delta_L, angle_band=m.angle_band))
     return out
