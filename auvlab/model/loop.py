@@ -284,6 +284,10 @@ def simulate(
     reached_end = False
     qp_failures = 0
     t = 0.0
+    log.debug("scenario %s: %s guidance, waves %s, %d periods of T = %g s, %d RK4 substeps, "
+              "path %.1f m through %d waypoints", scenario.name, scenario.guidance.law,
+              scenario.waves.kind, n_steps, T, n_sub, loop.path.length(),
+              len(scenario.path.waypoints))
     # the settings keep x(0) inside but for the distance from the path (checked here,
     # before the path-end test: a start far beyond the path's end is no "path end")
     left = state_violation(x) or error_violation(*loop.errors(x)[:3])
@@ -330,4 +334,6 @@ def simulate(
     if divergence is not None:
         meta["divergence"] = divergence.describe(scenario)
         log.warning("scenario %s diverged: %s", scenario.name, meta["divergence"])
+    log.debug("scenario %s: stopped at t = %g s (%s), %d samples", scenario.name,
+              meta["final_time"], stop_reason, len(rows))
     return Trajectory.from_rows(rows, SIGNALS, meta)
