@@ -54,6 +54,7 @@ exclude_docs: |
   lessons/__pycache__/
 nav:
   - Home: index.md
+  - Architecture: architecture.md
   - Theory:
       - Planning: planning.md
       - Vehicle, errors, target, ADSMC: theory.md
@@ -65,6 +66,9 @@ nav:
   - Reference:
       - Symbols: symbols.md
       - Parameters: parameters.md
+      - Command line: cli.md
+      - Results files: results.md
+      - Guarantees: guarantees.md
       - API: api.md
   - Lessons:
       - 01 Spline paths: lessons/01_spline_paths.py

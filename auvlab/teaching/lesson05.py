@@ -242,6 +242,7 @@ def _check_prediction(answer: Any) -> Outcome:
         pair, bad = as_pair(out, "(Psi, Theta)")
         if bad:
             return bad
+        assert pair is not None
         shapes = (np.shape(pair[0]), np.shape(pair[1]))
         if shapes == ((Np * nx, Nc * nu), (Np * nx, nx)) and Nc * nu != nx:
             return wrong("the pair is (Theta, Psi).", "swapped_pair")
@@ -251,6 +252,7 @@ def _check_prediction(answer: Any) -> Outcome:
         Theta, bad = as_array(pair[1], "Theta", (Np * nx, Nc * nu))
         if bad:
             return bad
+        assert Psi is not None and Theta is not None  # as_array returned no mistake
         want_psi, want_theta = _prediction_by_simulation(A, B, Np, Nc)
         ok = np.allclose(Psi, want_psi, rtol=1e-8, atol=1e-10) and \
             np.allclose(Theta, want_theta, rtol=1e-8, atol=1e-10)
@@ -339,6 +341,7 @@ def _check_weights(answer: Any) -> Outcome:
         Q, bad = as_array(out, "Q", (4, 4))
         if bad:
             return bad
+        assert Q is not None
         got.append(Q)
 
     def same(kind: str) -> list[bool]:
