@@ -160,7 +160,7 @@ typedef struct {
 #if !defined(MODEL_PART)
 size_t model_state_size(void) { return sizeof(CL); }
 
-double model_internal_step(const ModelValues *v) { return v->r[R_run_T]; }
+double model_internal_step(const ModelValues *v) { return v->r[R_run_guidance_period]; }
 #endif
 
 static double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
@@ -996,11 +996,13 @@ static Command guidance_step(CL *cl, const ModelValues *v, void *log)
     double c0 = step_clock();
     memset(&cmd, 0, sizeof cmd);
     if (cl->law == 1) {
-        double L = p[R_los_lookahead];
+        double L = p[R_guidance_los_lookahead];
         double psi_ed = -atan(y_e / L);
         double theta_ed = atan(z_e / L);
-        psi_ed = pymin(pymax(psi_ed, -p[R_los_psi_ed_max]), p[R_los_psi_ed_max]);
-        theta_ed = pymin(pymax(theta_ed, -p[R_los_theta_ed_max]), p[R_los_theta_ed_max]);
+        double psi_max = p[R_guidance_los_psi_ed_max];
+        double theta_max = p[R_guidance_los_theta_ed_max];
+        psi_ed = pymin(pymax(psi_ed, -psi_max), psi_max);
+        theta_ed = pymin(pymax(theta_ed, -theta_max), theta_max);
         cmd.theta_ed = theta_ed;
         cmd.psi_ed = psi_ed;
     } else {
@@ -1008,12 +1010,12 @@ static Command guidance_step(CL *cl, const ModelValues *v, void *log)
         double xv[MAX_NC], xl[MAX_NC];
         if (isfinite(y_e) && isfinite(z_e) && isfinite(theta_e) && isfinite(psi_e)) {
             double k_y = coupling_ky(theta_e, psi_e), k_z = coupling_kz(theta_e);
-            double DL = p[R_mpc_Delta_L];
-            double q11 = fabs(y_e) >= DL ? p[R_mpc_Q_max] : p[R_mpc_Q_min];
-            double q22 = fabs(z_e) >= DL ? p[R_mpc_Q_max] : p[R_mpc_Q_min];
+            double DL = p[R_guidance_mpc_Delta_L];
+            double q11 = fabs(y_e) >= DL ? p[R_guidance_mpc_Q_max] : p[R_guidance_mpc_Q_min];
+            double q22 = fabs(z_e) >= DL ? p[R_guidance_mpc_Q_max] : p[R_guidance_mpc_Q_min];
             double t_lo = -INFINITY, t_hi = INFINITY, p_lo = -INFINITY, p_hi = INFINITY;
             int sv, sl, j;
-            if (v->b[B_mpc_stability_constraints]) {
+            if (v->b[B_guidance_mpc_stability_constraints]) {
                 if (z_e > 0.0) {
                     t_lo = 0.0;
                 } else if (z_e < 0.0) {
@@ -1025,10 +1027,12 @@ static Command guidance_step(CL *cl, const ModelValues *v, void *log)
                     p_lo = 0.0;
                 }
             }
-            sv = channel_solve(&cl->vert, z_e, theta_e, -cl->Tu * k_z, q22, p[R_mpc_Q33],
-                               p[R_mpc_R11], p[R_mpc_theta_ed_max], t_lo, t_hi, xv, &iv);
-            sl = channel_solve(&cl->lat, y_e, psi_e, cl->Tu * k_y, q11, p[R_mpc_Q44],
-                               p[R_mpc_R22], p[R_mpc_psi_ed_max], p_lo, p_hi, xl, &il);
+            sv = channel_solve(&cl->vert, z_e, theta_e, -cl->Tu * k_z, q22,
+                               p[R_guidance_mpc_Q33], p[R_guidance_mpc_R11],
+                               p[R_guidance_mpc_theta_ed_max], t_lo, t_hi, xv, &iv);
+            sl = channel_solve(&cl->lat, y_e, psi_e, cl->Tu * k_y, q11,
+                               p[R_guidance_mpc_Q44], p[R_guidance_mpc_R22],
+                               p[R_guidance_mpc_psi_ed_max], p_lo, p_hi, xl, &il);
             cmd.iterations = iv + il;
             ok = sv == BOXQP_OK && sl == BOXQP_OK;
             for (j = 0; ok && j < cl->vert.Nc; ++j) {
@@ -1100,7 +1104,7 @@ static int state_violation(const double *x, double *value)
  * position error beyond DIVERGENCE_LIMIT, code in cl->diverged). */
 static int record_row(CL *cl, ModelValues *v)
 {
-    double t = (double)cl->k * v->r[R_run_T];
+    double t = (double)cl->k * v->r[R_run_guidance_period];
     double *o = v->r;
     derivative(cl, v, t, cl->x, cl->cmd.theta_ed, cl->cmd.psi_ed, NULL, 1);
     o[R_k_theta] = cl->cmd.k_theta;
@@ -1202,11 +1206,14 @@ static int validate(const ModelValues *v, void *log)
          P(vehicle_M_uuds), "non-zero (|M_uuds| >= " MODEL_MIN_FIN_MOMENT_TEXT ")");
     need(&c, fabs(P(vehicle_N_uudr)) >= MODEL_MIN_FIN_MOMENT, "vehicle.N_uudr",
          P(vehicle_N_uudr), "non-zero (|N_uudr| >= " MODEL_MIN_FIN_MOMENT_TEXT ")");
-    need(&c, v->i[I_mpc_Np] >= v->i[I_mpc_Nc], "mpc.Np", v->i[I_mpc_Np],
-         "an integer in [mpc.Nc, 200]");
-    need(&c, P(mpc_T1) > P(run_T), "mpc.T1", P(mpc_T1), "a time constant > run.T");
-    need(&c, P(mpc_T2) > P(run_T), "mpc.T2", P(mpc_T2), "a time constant > run.T");
-    need(&c, P(mpc_Q_min) <= P(mpc_Q_max), "mpc.Q_min", P(mpc_Q_min), "a number <= mpc.Q_max");
+    need(&c, v->i[I_guidance_mpc_Np] >= v->i[I_guidance_mpc_Nc], "guidance.mpc.Np",
+         v->i[I_guidance_mpc_Np], "an integer in [guidance.mpc.Nc, 200]");
+    need(&c, P(guidance_mpc_T1) > P(run_guidance_period), "guidance.mpc.T1",
+         P(guidance_mpc_T1), "a time constant > run.guidance_period");
+    need(&c, P(guidance_mpc_T2) > P(run_guidance_period), "guidance.mpc.T2",
+         P(guidance_mpc_T2), "a time constant > run.guidance_period");
+    need(&c, P(guidance_mpc_Q_min) <= P(guidance_mpc_Q_max), "guidance.mpc.Q_min",
+         P(guidance_mpc_Q_min), "a number <= guidance.mpc.Q_max");
     need(&c, P(waves_water_depth) == 0.0 || P(waves_water_depth) >= MODEL_MIN_WATER_DEPTH,
          "waves.water_depth", P(waves_water_depth),
          "0 (deep water) or a depth >= " MODEL_MIN_WATER_DEPTH_TEXT " m");
@@ -1305,11 +1312,13 @@ static int cl_setup(CL *cl, ModelValues *v, void *log)
     /* guidance */
     cl->law = v->i[I_guidance_law];
     {
-        double T = p[R_run_T];
-        int Np = v->i[I_mpc_Np], Nc = v->i[I_mpc_Nc], hold = v->b[B_mpc_hold_last_move];
+        double T = p[R_run_guidance_period];
+        int Np = v->i[I_guidance_mpc_Np], Nc = v->i[I_guidance_mpc_Nc];
+        int hold = v->b[B_guidance_mpc_hold_last_move];
+        double T1 = p[R_guidance_mpc_T1], T2 = p[R_guidance_mpc_T2];
         cl->Tu = T * u_rd;
-        channel_init(&cl->vert, 1.0 - T / p[R_mpc_T1], T / p[R_mpc_T1], Np, Nc, hold);
-        channel_init(&cl->lat, 1.0 - T / p[R_mpc_T2], T / p[R_mpc_T2], Np, Nc, hold);
+        channel_init(&cl->vert, 1.0 - T / T1, T / T1, Np, Nc, hold);
+        channel_init(&cl->lat, 1.0 - T / T2, T / T2, Np, Nc, hold);
     }
     /* initial state (ClosedLoop.initial_state) */
     pose[0] = p[R_initial_xi];
@@ -1368,7 +1377,7 @@ int model_initialize(void *state, ModelValues *v, void *log)
 int model_do_step(void *state, ModelValues *v, double t, void *log)
 {
     CL *cl = (CL *)state;
-    double T = v->r[R_run_T];
+    double T = v->r[R_run_guidance_period];
     int n_sub = v->i[I_run_substeps], j, env;
     double dt = T / n_sub, tk = (double)cl->k * T, value = 0.0;
     double saved[N_STATE];
@@ -1428,7 +1437,7 @@ static void outputs_at(CL *cl, ModelValues *v, double t, const double *x)
 int model_advance(void *state, ModelValues *v, double t_to, double *t_reached, void *log)
 {
     CL *cl = (CL *)state;
-    double T = v->r[R_run_T];
+    double T = v->r[R_run_guidance_period];
     int n_sub = v->i[I_run_substeps], j;
     double dt = T / n_sub, pos = t_to / dt, frac = 0.0, tk;
     long long m, K;
@@ -1534,8 +1543,9 @@ int model_check_state(const void *state, const ModelValues *v)
         (cl->law != 0 && cl->law != 1) || (cl->coupled != 0 && cl->coupled != 1) ||
         (cl->deep != 0 && cl->deep != 1) || (cl->done != 0 && cl->done != 1) ||
         (cl->end_stops != 0 && cl->end_stops != 1) ||
-        cl->diverged < ENV_INSIDE || cl->diverged > ENV_Z_E || cl->vert.Nc != v->i[I_mpc_Nc] ||
-        cl->lat.Nc != v->i[I_mpc_Nc] || cl->k < 0 || cl->k > (long long)4e15 / n_sub ||
+        cl->diverged < ENV_INSIDE || cl->diverged > ENV_Z_E ||
+        cl->vert.Nc != v->i[I_guidance_mpc_Nc] || cl->lat.Nc != v->i[I_guidance_mpc_Nc] ||
+        cl->k < 0 || cl->k > (long long)4e15 / n_sub ||
         cl->end_k < -1 || cl->end_k > cl->k || cl->cur_k < -1 || cl->cur_k > cl->k ||
         cl->cur_j < 0 || cl->cur_j > n_sub || cl->failures < 0 || cl->failures > cl->k + 1 ||
         cl->cmd.iterations < 0 || (cl->cmd.failed != 0 && cl->cmd.failed != 1)) {

@@ -21,9 +21,9 @@
  *               inside a longer step (with the held inputs). Outputs: the actuator
  *               states (no direct feedthrough) and diagnostic signals.
  *
- * Both integrate with classical RK4 on the grid m dt, dt = run.T / run.substeps, with a
- * partial step to a communication point off the grid; the state is committed at every
- * communication point (the inputs may change there). With a communication step H = dt
+ * Both integrate with classical RK4 on the grid m dt, dt = run.guidance_period /
+ * run.substeps, with a partial step to a communication point off the grid; the state is
+ * committed at every communication point (the inputs may change there). With a communication step H = dt
  * the coupled parts are the closed loop with the laws' accelerations sampled once per
  * RK4 step instead of at every stage: a different discretisation (docs/fmu.md).
  */
@@ -44,7 +44,7 @@ size_t model_state_size(void) { return sizeof(Part); }
 
 double model_internal_step(const ModelValues *v)
 {
-    return v->r[R_run_T] / (double)v->i[I_run_substeps];
+    return v->r[R_run_guidance_period] / (double)v->i[I_run_substeps];
 }
 
 /* Classical RK4 over [t, t + h] for the components lo..hi-1 of pt->cl.x (the others
@@ -74,7 +74,7 @@ static int part_check_common(const Part *pt, const ModelValues *v)
 {
     const CL *cl = &pt->cl;
     int n_sub = v->i[I_run_substeps];
-    double dt = v->r[R_run_T] / (double)n_sub;
+    double dt = v->r[R_run_guidance_period] / (double)n_sub;
     if (validate(v, NULL) != 0) {
         return -1;
     }
@@ -84,8 +84,8 @@ static int part_check_common(const Part *pt, const ModelValues *v)
         (cl->deep != 0 && cl->deep != 1) || (pt->on_grid != 0 && pt->on_grid != 1) ||
         (pt->done != 0 && pt->done != 1) || pt->m < 0 || pt->m > (long long)4e15 ||
         pt->fired < -1 || pt->fired > pt->m / n_sub || cl->failures < 0 ||
-        cl->failures > pt->fired + 1 || cl->vert.Nc != v->i[I_mpc_Nc] ||
-        cl->lat.Nc != v->i[I_mpc_Nc] || cl->cmd.iterations < 0 ||
+        cl->failures > pt->fired + 1 || cl->vert.Nc != v->i[I_guidance_mpc_Nc] ||
+        cl->lat.Nc != v->i[I_guidance_mpc_Nc] || cl->cmd.iterations < 0 ||
         (cl->cmd.failed != 0 && cl->cmd.failed != 1)) {
         return -1;
     }
@@ -163,7 +163,7 @@ void model_refresh_outputs(void *state, ModelValues *v)
 static int part_advance(Part *pt, ModelValues *v, double t_to, double *t_reached, void *log)
 {
     int n_sub = v->i[I_run_substeps];
-    double dt = v->r[R_run_T] / (double)n_sub, tol = part_tolerance(t_to);
+    double dt = v->r[R_run_guidance_period] / (double)n_sub, tol = part_tolerance(t_to);
     *t_reached = pt->t;
     if (!(t_to >= pt->t - tol) || !(t_to / dt < 4.0e15)) {
         model_log_error(log, "time %.17g is outside the model's range", t_to);
@@ -270,7 +270,7 @@ static int part_advance(Part *pt, ModelValues *v, double t_to, double *t_reached
 {
     CL *cl = &pt->cl;
     int n_sub = v->i[I_run_substeps];
-    double dt = v->r[R_run_T] / (double)n_sub, tol = part_tolerance(t_to);
+    double dt = v->r[R_run_guidance_period] / (double)n_sub, tol = part_tolerance(t_to);
     double lim = cl->fin_limit;
     double *x = cl->x;
     *t_reached = pt->t;

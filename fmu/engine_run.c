@@ -206,7 +206,7 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
         free(cl);
         return ENGINE_INIT_FAILED;
     }
-    T = v.r[R_run_T];
+    T = v.r[R_run_guidance_period];
     final[1] = 0.0;
     if (cl->diverged != ENV_INSIDE) {
         /* outside the envelope at t = 0 (e.g. a start more than 1 km from the path, even

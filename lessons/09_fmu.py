@@ -102,7 +102,7 @@ print(check("parameter_defaults", parameter_defaults, fmu_path=fmu_path))
 #   \texttt{exitInitializationMode} \to \texttt{doStep}(kT, T),\ k = 0, 1, \dots \to
 #   \texttt{get}\langle\text{type}\rangle \to \texttt{terminate} \to \texttt{freeInstance}.$$
 #
-# This FMU samples its guidance law every $T$ = `run.T` (the paper's 0.1 s) and holds
+# This FMU samples its guidance law every $T$ = `run.guidance_period` (the paper's 0.1 s) and holds
 # it, so the communication step is $T$; after $n$ steps its outputs are those of the
 # Python simulator at $t = nT$.
 #

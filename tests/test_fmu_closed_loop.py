@@ -72,7 +72,7 @@ def test_every_trajectory_signal_is_an_output(fmu_path: Path) -> None:
     assert set(SIGNALS) - {"t"} <= outputs
     byname = {v.name: v for v in md.modelVariables}
     assert byname["xi"].unit == "m" and byname["n_p"].unit == "rpm"
-    assert byname["mpc.Np"].type == "Integer" and int(byname["mpc.Np"].start) == 6
+    assert byname["guidance.mpc.Np"].type == "Integer" and int(byname["guidance.mpc.Np"].start) == 6
     assert float(md.defaultExperiment.stepSize) == pytest.approx(0.1)
 
 
@@ -126,7 +126,7 @@ def test_variants_match_the_python_reference(variant: str, fmu_path: Path) -> No
 def test_start_values_and_capacities(fmu_path: Path) -> None:
     assert fmu_capacities(fmu_path) == (16, 64)
     sv = start_values(paper_scenario("wave_los2"), 16, 64)
-    assert sv["guidance.law"] == 1 and sv["los.lookahead"] == 15.0
+    assert sv["guidance.law"] == 1 and sv["guidance.los.lookahead"] == 15.0
     assert sv["waves.n"] == 1 and sv["waves.amplitude[0]"] == 0.5
     assert sv["path.n"] == 6 and sv["path.xi[5]"] == 100.0
     many = Scenario().with_changes(waves={"kind": "irregular", "components": 100})
@@ -197,11 +197,11 @@ def test_fmu_state_round_trip_mid_run(unzipped: str) -> None:
 
 
 @pytest.mark.parametrize("name, value, text", [
-    ("mpc.Np", -1, "parameter mpc.Np = -1 is not allowed"),
-    ("mpc.Nc", 20, "parameter mpc.Nc = 20 is not allowed"),
+    ("guidance.mpc.Np", -1, "parameter guidance.mpc.Np = -1 is not allowed"),
+    ("guidance.mpc.Nc", 20, "parameter guidance.mpc.Nc = 20 is not allowed"),
     ("path.xi[2]", math.nan, "parameter path.xi[2] = nan is not allowed"),
     ("path.n", 1, "parameter path.n = 1 is not allowed"),
-    ("run.T", 0.0, "parameter run.T = 0 is not allowed"),
+    ("run.guidance_period", 0.0, "parameter run.guidance_period = 0 is not allowed"),
     ("vehicle.M_uuds", 0.0, "parameter vehicle.M_uuds = 0 is not allowed"),
     ("waves.omega[0]", -1.0, "parameter waves.omega[0] = -1 is not allowed"),
     ("gains.k1", -0.6, "parameter gains.k1 = -0.6 is not allowed"),
@@ -222,9 +222,9 @@ def test_bad_parameters_fail_initialisation_with_a_message(unzipped: str, name: 
 def test_bad_parameter_through_simulate_fmu(fmu_path: Path) -> None:
     messages: list[bytes] = []
     with pytest.raises(FMICallException):
-        fmpy.simulate_fmu(str(fmu_path), start_values={"mpc.Np": -3},
+        fmpy.simulate_fmu(str(fmu_path), start_values={"guidance.mpc.Np": -3},
                           logger=lambda env, name, status, cat, msg: messages.append(msg))
-    assert any(b"mpc.Np = -3" in m for m in messages)
+    assert any(b"guidance.mpc.Np = -3" in m for m in messages)
 
 
 def test_any_step_is_accepted_and_a_step_of_zero_is_refused(unzipped: str) -> None:

@@ -85,7 +85,7 @@ def test_fmi3_builds_validate(cl3: Path, tmp_path: Path) -> None:
     assert float(md.coSimulation.fixedInternalStepSize) == pytest.approx(0.1)
     byname = {v.name: v for v in md.modelVariables}
     assert byname["time"].causality == "independent"
-    assert byname["mpc.Np"].type == "Int32" and byname["xi"].type == "Float64"
+    assert byname["guidance.mpc.Np"].type == "Int32" and byname["xi"].type == "Float64"
 
 
 def test_fmi3_oscillator_equals_fmi2(tmp_path: Path) -> None:
@@ -143,7 +143,7 @@ def test_fmi3_instances_reset_and_state(cl3_dir: str) -> None:
 
 
 @pytest.mark.parametrize("name, value, text", [
-    ("mpc.Np", -1, "parameter mpc.Np = -1 is not allowed"),
+    ("guidance.mpc.Np", -1, "parameter guidance.mpc.Np = -1 is not allowed"),
     ("path.zeta[1]", math.nan, "parameter path.zeta[1] = nan is not allowed"),
 ])
 def test_fmi3_bad_parameter_fails_initialisation(cl3_dir: str, name: str, value: float,
@@ -169,7 +169,7 @@ def test_fmi3_any_step_is_accepted_and_bad_steps_are_refused(cl3_dir: str) -> No
     s.fmu.freeInstance()
 
 
-def test_fmi3_fixed_internal_step_follows_run_T(tmp_path: Path) -> None:
+def test_fmi3_fixed_internal_step_follows_the_guidance_period(tmp_path: Path) -> None:
     from auvlab.settings.scenario import GuidanceSettings, MPCSettings, RunSettings, Scenario
 
     sc = Scenario(run=RunSettings(guidance_period=0.05),

@@ -46,7 +46,7 @@ def test_outputs_have_no_value_before_initialisation(unzipped: str) -> None:
         s.get("xi")
     assert exc.value.status == 3
     assert any("output 'xi' has no value before initialisation" in m for m in s.errors())
-    assert s.fmu.getReal([s.vr["run.T"]]) == [0.1]  # parameters can be read
+    assert s.fmu.getReal([s.vr["run.guidance_period"]]) == [0.1]  # parameters can be read
     s.close()
 
 

@@ -61,7 +61,7 @@ def _run(path, start, names, t_end, extra_steps=0, skip_types=(), set_start=True
         setter([v.valueReference], [value])
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
-    T = start["run.T"]
+    T = start["run.guidance_period"]
     for k in range(int(round(t_end / T)) + extra_steps):
         fmu.doStep(k * T, T)
     out = np.array(fmu.getReal([by[n].valueReference for n in names]))

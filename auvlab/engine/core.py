@@ -164,7 +164,7 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
     Raises:
         EngineUnavailableError: the library cannot be built or loaded here.
         EngineError: the C core refused the scenario (message names the parameter).
-        ParameterError: the scenario exceeds the C core's limits (e.g. mpc.Nc > 16), or
+        ParameterError: the scenario exceeds the C core's limits (e.g. guidance.mpc.Nc > 16), or
             the run is outside the envelope at t = 0 (as simulate()).
     """
     from auvlab.model.waves import wave_components

@@ -422,7 +422,7 @@ def _fmt_start(s: Scalar) -> str:
 
 def internal_step(spec: ModelSpec) -> float:
     """The FMU's internal step for FMI 3.0 ``fixedInternalStepSize``: the start value of
-    the variable ``spec.internal_step_variable`` (closed loop: ``run.T``), else the
+    the variable ``spec.internal_step_variable`` (closed loop: ``run.guidance_period``), else the
     default experiment's step size."""
     name = spec.internal_step_variable
     if name is not None:

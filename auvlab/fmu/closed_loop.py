@@ -2,12 +2,14 @@
 [`Scenario`][auvlab.settings.scenario.Scenario].
 
 Every setting of the scenario that the closed loop uses is a parameter whose start value
-is the scenario's value, under the scenario's own dotted name (``vehicle.mass``,
-``gains.k1``, ``mpc.Np``, ``run.u_rd``, ...), plus:
+is the scenario's value, named exactly as its TOML path (``vehicle.mass``, ``gains.k1``,
+``guidance.mpc.Np``, ``run.u_rd``, ...; the rule is
+[`auvlab.settings.limits.fmu_name()`][auvlab.settings.limits.fmu_name]), so a key of
+scenario.toml can be set on the FMU as it is. Beside them:
 
-* ``guidance.law`` (0 = MPC, 1 = LOS) and ``plant.model`` (0 = coupled, 1 = nominal) as
-  Integers;
-* ``run.T`` = ``run.guidance_period``, the guidance sample period (FMI 3.0
+* ``guidance.law`` (0 = MPC, 1 = LOS) and ``plant.model`` (0 = coupled, 1 = nominal) are
+  Integers, the index of the choice;
+* ``run.guidance_period`` is the guidance sample period T (FMI 3.0
   ``fixedInternalStepSize``); communication steps may be any h > 0;
 * ``initial.surge_given``: false means u_r(0) = u_rd (the scenario's ``surge = None``);
 * the waves as components (``waves.n`` and the arrays ``waves.amplitude[i]``,
@@ -197,7 +199,7 @@ def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
         start_time=0.0,
         stop_time=n_steps * T,
         step_size=T,
-        internal_step_variable="run.T",
+        internal_step_variable="run.guidance_period",
         constants=(("MODEL_MIN_FIN_MOMENT", MIN_FIN_MOMENT),
                    ("MODEL_MIN_WATER_DEPTH", MIN_WATER_DEPTH),
                    ("MODEL_MIN_WAYPOINT_GAP", MIN_WAYPOINT_GAP)),

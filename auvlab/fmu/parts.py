@@ -22,7 +22,7 @@ the generated ``model_vars.h``. No equation is written twice.
 Both parts take the closed loop's whole parameter set (same names, start values and
 ranges), so one scenario's start values
 ([`auvlab.fmu.cosim.start_values`][auvlab.fmu.cosim.start_values]) configure both; each
-part uses what it needs. The internal step of both is ``run.T / run.substeps`` (RK4).
+part uses what it needs. The internal step of both is ``run.guidance_period / run.substeps`` (RK4).
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@
 The ranges themselves are declared once, in the settings dataclasses (auvlab.settings.
 scenario, via auvlab.settings.schema.setting); this module holds the constants they are
 written with, and [`fmu_ranges()`][auvlab.settings.limits.fmu_ranges], the closed range
-[min, max] of every FMU parameter keyed by its FMU name, walked from that schema. The same
+[min, max] of every FMU parameter keyed by its FMU name (the setting's TOML path, see
+[`fmu_name()`][auvlab.settings.limits.fmu_name] for the naming rule), walked from that
+schema. The same
 numbers go into the FMU's modelDescription.xml (min/max) and its generated
 ``model_vars.h``, where ``closed_loop.c``'s ``validate()`` checks them, so Python and C
 refuse the same values. Relations between parameters (Nc <= Np, Q_min <= Q_max, T1 > T,
@@ -17,7 +19,7 @@ import functools
 import math
 from typing import Any
 
-#: The FMU's box-QP size limit on mpc.Nc (boxqp.h BOXQP_MAX_N).
+#: The FMU's box-QP size limit on guidance.mpc.Nc (boxqp.h BOXQP_MAX_N).
 MAX_NC = 16
 #: Longest prediction horizon (Python and FMU).
 MAX_NP = 200
@@ -44,11 +46,28 @@ MIN_WATER_DEPTH = 0.01
 def fmu_name(path: str, spec: Any) -> str | None:
     """The FMU variable of the setting at TOML path ``path`` (None: not in the FMU).
 
-    Today the FMU names drop the ``guidance.`` of the TOML path (``mpc.T1``); a setting
-    whose FMU name differs otherwise says so in its ``fmu`` metadata."""
-    if spec.fmu is not None:
-        return spec.fmu or None
-    return path.removeprefix("guidance.")
+    The naming rule of the FMU, in one place:
+
+    * a setting that is an FMU parameter has its TOML path as name (``guidance.mpc.T1``,
+      ``run.guidance_period``, ``gains.k4``, ``vehicle.mass``); a choice is an Integer,
+      the index of its value in the setting's choices (``guidance.law``: 0 = mpc,
+      1 = los), a bool a Boolean;
+    * a setting whose ``fmu`` metadata is "" is not in the FMU (it is used before the FMU
+      is built: ``waves.kind``, ``waves.height``, ``run.duration``, ...);
+    * the coordinates of a list of points name their FMU array in ``fmu``: the TOML
+      ``path.waypoints = [[xi, eta, zeta], ...]`` is ``path.n`` and the arrays
+      ``path.xi[i]``, ``path.eta[i]``, ``path.zeta[i]`` (FMI structured names);
+    * FMU-only variables (no setting) are named by auvlab.fmu.closed_loop: the wave
+      components ``waves.n``, ``waves.amplitude[i]``, ``waves.omega[i]``,
+      ``waves.wavenumber[i]`` and ``waves.phase[i]`` (the regular wave's setting
+      ``waves.phase`` is ``waves.phase[0]``), ``initial.surge_given``, and the outputs,
+      named as the signals of auvlab.results.trajectory.SIGNAL_INFO (no dot).
+
+    [`fmu_specs()`][auvlab.settings.limits.fmu_specs] refuses any other ``fmu`` name.
+    """
+    if spec.fmu is None:
+        return path
+    return spec.fmu or None
 
 
 def _closed(name: str, spec: Any) -> tuple[float, float] | None:
@@ -66,7 +85,13 @@ def _closed(name: str, spec: Any) -> tuple[float, float] | None:
 @functools.cache
 def fmu_specs() -> dict[str, Any]:
     """FMU variable (arrays: their base name) -> its schema entry, walked from the
-    schema of Scenario, its waypoints and the FMU's wave components."""
+    schema of Scenario, its waypoints and the FMU's wave components.
+
+    Raises:
+        ValueError: a setting outside a list of points has an ``fmu`` name other than ""
+            (its FMU name must be its TOML path, see
+            [`fmu_name()`][auvlab.settings.limits.fmu_name]).
+    """
     from auvlab.settings.scenario import Scenario, WaveComponentLimits
     from auvlab.settings.schema import iter_settings
 
@@ -78,6 +103,9 @@ def fmu_specs() -> dict[str, Any]:
                 if name:
                     out[name] = ispec
             continue
+        if spec.fmu:
+            raise ValueError(f"setting {path}: its FMU name is its TOML path (fmu= is only "
+                             f"'' or, for a point's coordinates, the array's name)")
         name = fmu_name(path, spec)
         if name:
             out[name] = spec

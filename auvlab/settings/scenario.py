@@ -215,7 +215,7 @@ class LOSSettings:
 class GuidanceSettings:
     """Which guidance law produces the desired approach angles (theta_ed, psi_ed)."""
 
-    law: str = setting("mpc", choices=("mpc", "los"), fmu="guidance.law",
+    law: str = setting("mpc", choices=("mpc", "los"),
                        doc="guidance law: 'mpc' (31)-(43) or 'los'", source="paper Sec. 5")
     mpc: MPCSettings = section(MPCSettings, doc="LTV-MPC settings")
     los: LOSSettings = section(LOSSettings, doc="LOS settings")
@@ -343,7 +343,7 @@ class RunSettings:
     duration: float = setting(200.0, unit="s", low=0.0, high=1e5, low_open=True, fmu="",
                               doc="upper bound on the run; >= guidance_period",
                               source=AUVLAB)
-    guidance_period: float = setting(0.1, unit="s", low=1e-3, high=10.0, fmu="run.T",
+    guidance_period: float = setting(0.1, unit="s", low=1e-3, high=10.0,
                                      doc="guidance period T", source=PAPER)
     substeps: int = setting(10, low=1, high=1000, doc="RK4 steps per guidance period",
                             source=AUVLAB)

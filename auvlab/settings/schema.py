@@ -39,9 +39,10 @@ KINDS = ("float", "int", "bool", "str", "point", "points", "section", "any")
 class Spec:
     """What one setting is. ``low``/``high`` bound numbers (``None``: unbounded); an end
     is open when ``low_open``/``high_open``. ``optional``: None is accepted (meaning given
-    in ``doc``); ``allow_inf``: +inf is accepted beside the range. ``fmu``: the FMU
-    variable's name when it is not the default (the TOML path without ``guidance.``), ""
-    when the FMU has no such variable; ``fmu_range``: the FMU's closed range when it
+    in ``doc``); ``allow_inf``: +inf is accepted beside the range. ``fmu``: None when
+    the FMU parameter is named as the TOML path, "" when the FMU has no such variable,
+    the array's name for a point's coordinate (the rule:
+    auvlab.settings.limits.fmu_name); ``fmu_range``: the FMU's closed range when it
     differs (a capacity of the compiled model, or an encoding such as 0 = deep water).
     ``item``: for ``points``, the dataclass whose fields bound each coordinate."""
 

@@ -85,7 +85,7 @@ def _xml_parameters(fmu_path: str) -> dict[str, Any]:
             "A Boolean start value is the text 'true' or 'false': compare it with 'true'.",
         ),
         "integer_type": (
-            "Integer parameters (counts and switches such as guidance.law, mpc.Np) came "
+            "Integer parameters (counts and switches such as guidance.law, guidance.mpc.Np) came "
             "back as floats: FMI Integer variables are set with setInteger, which wants ints.",
             "Use int(...) for variables whose type is 'Integer'.",
         ),
@@ -174,8 +174,8 @@ def _fmpy_run(path: str, start: dict[str, Any], names: tuple[str, ...], t_end: f
         "fmpy.extract(path) unzips the FMU; FMU2Slave needs the guid, the unzip folder and "
         "the co-simulation modelIdentifier from read_model_description. Every value is "
         "addressed by its valueReference; the setter depends on the variable's type.",
-        "Step with the guidance period (the parameter 'run.T') from t = 0 until t_end, "
-        "i.e. round(t_end / T) calls of doStep(current_time, T); then getReal.",
+        "Step with the guidance period (the parameter 'run.guidance_period') from t = 0 "
+        "until t_end, i.e. round(t_end / T) calls of doStep(current_time, T); then getReal.",
     ),
     mistakes={
         "start_ignored": (
@@ -201,7 +201,7 @@ def _fmpy_run(path: str, start: dict[str, Any], names: tuple[str, ...], t_end: f
         "mismatch": (
             "Your outputs differ from the Python reference at t_end. Print the time you "
             "stopped at and the step size you used.",
-            "The communication step must be the guidance period 'run.T' of the start "
+            "The communication step must be the guidance period 'run.guidance_period' of the start "
             "values; read the outputs by the valueReference of each name.",
         ),
     },
