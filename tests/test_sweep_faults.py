@@ -260,6 +260,29 @@ def test_worker_count_is_capped_at_cores_and_cases(caplog: Any) -> None:
     assert "--workers 8 capped at 2 (2 cases)" in caplog.text
 
 
+def killed_by_the_kernel(case: Case) -> dict[str, Any]:
+    """The third case's worker is killed from outside, as the out-of-memory killer does."""
+    if case.index == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_metrics(case)
+
+
+def test_a_worker_killed_from_outside_ends_the_sweep_with_a_named_error(
+        tmp_path: Path) -> None:
+    from auvlab.studies.sweep import WorkerLostError
+
+    out = tmp_path / "out"
+    with pytest.raises(WorkerLostError, match="worker process died.*resume"):
+        run_sweep(spec(), out, backend=ProcessBackend(2, batch_size=1),
+                  evaluate=killed_by_the_kernel)
+    kept = read_table(out / "sweep.csv") if (out / "sweep.csv").exists() else []
+    assert all(r["case_id"] for r in kept)  # whatever finished is whole
+    assert not list(out.glob(".*.tmp"))  # no litter
+    # resumed without the fault, the table is the uninterrupted one
+    run_sweep(spec(), out, evaluate=fake_metrics)
+    assert (out / "sweep.csv").read_bytes() == fresh_table(tmp_path)
+
+
 def spec_cases(n: int) -> list[Case]:
     from auvlab.studies.sweep.cases import build_cases
 

@@ -36,6 +36,7 @@ from auvlab.studies.sweep.backends import (
     MissingDependencyError,
     NoWorkersError,
     SchedulerUnreachableError,
+    WorkerLostError,
     make_backend,
 )
 from auvlab.studies.sweep.engine import SweepProgress, run_sweep
@@ -180,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
         raise CLIError(str(exc)) from None
     except SchedulerUnreachableError as exc:
         raise CLIError(str(exc)) from None
-    except (OutputWriteError, NoWorkersError) as exc:
+    except (OutputWriteError, NoWorkersError, WorkerLostError) as exc:
         log.error("auvlab sweep: %s", exc)
         return EXIT_FAILED
     except KeyboardInterrupt as exc:

@@ -24,6 +24,7 @@ from auvlab.studies.sweep.backends import (
     ProcessBackend,
     SchedulerUnreachableError,
     SerialBackend,
+    WorkerLostError,
     make_backend,
 )
 from auvlab.studies.sweep.cases import Case, build_cases, settings
@@ -52,7 +53,7 @@ __all__ = [
     "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "FolderLock",
     "GuidanceVariant", "MetricSettings", "MissingDependencyError", "NoWorkersError",
     "OutputWriteError", "ProcessBackend", "SchedulerUnreachableError", "SerialBackend",
-    "SweepLockedError", "SweepOutcome",
+    "SweepLockedError", "SweepOutcome", "WorkerLostError",
     "SweepProgress", "SweepSpec", "build_cases", "default_spec", "execute_batch", "execute_case",
     "load_sweep", "make_backend", "make_evaluator", "run_sweep", "settings", "simulate_case",
     "spec_from_mapping", "summary_markdown", "write_report",

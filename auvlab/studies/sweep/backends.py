@@ -35,6 +35,7 @@ import re
 import time
 from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Protocol
 
 from auvlab.errors import ParameterError, check_int
@@ -61,6 +62,11 @@ class SchedulerUnreachableError(RuntimeError):
 
 class NoWorkersError(RuntimeError):
     """The Dask cluster had no worker for longer than the sweep's no-worker timeout."""
+
+
+class WorkerLostError(RuntimeError):
+    """A process of the local pool died from outside (the kernel's out-of-memory killer,
+    a ``kill -9``): the batches it and its peers held are lost, the finished ones kept."""
 
 
 def usable_cores() -> int:
@@ -185,7 +191,14 @@ class ProcessBackend:
                     break
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
-                    yield fut.result()
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        raise WorkerLostError(
+                            "a worker process died while running cases (killed from "
+                            "outside, e.g. by the out-of-memory killer); the finished cases "
+                            "are kept: run the same command again to resume") from None
+                    yield result
             finished = True
         finally:
             if not finished:  # interrupted, or the caller stopped: do not wait for batches
