@@ -311,7 +311,7 @@ def case_metrics(traj: Trajectory, window: tuple[float, float] | None = None,
 
     Args:
         traj: the run (signals of
-        [`auvlab.results.trajectory.SIGNALS`][auvlab.results.trajectory.SIGNALS]).
+            [`auvlab.results.trajectory.SIGNALS`][auvlab.results.trajectory.SIGNALS]).
         window: (t_start, t_end) for the window statistics, None = the whole run.
         band: convergence band of x_e, y_e, z_e (m), > 0.
         Delta_L: boundary-layer half-width (m), > 0; Sec. 5.3 uses 0.5.
