@@ -72,7 +72,8 @@ def test_every_trajectory_signal_is_an_output(fmu_path: Path) -> None:
     assert set(SIGNALS) - {"t"} <= outputs
     byname = {v.name: v for v in md.modelVariables}
     assert byname["xi"].unit == "m" and byname["n_p"].unit == "rpm"
-    assert byname["guidance.mpc.Np"].type == "Integer" and int(byname["guidance.mpc.Np"].start) == 6
+    Np = byname["guidance.mpc.Np"]
+    assert Np.type == "Integer" and int(Np.start) == 6
     assert float(md.defaultExperiment.stepSize) == pytest.approx(0.1)
 
 
