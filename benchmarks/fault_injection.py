@@ -78,8 +78,9 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
 
 
 def slow_case(case: Any) -> dict[str, Any]:
-    """The stand-in evaluator: sleeps ``DELAY`` s, returns values fixed by the case."""
-    time.sleep(DELAY)
+    """The stand-in evaluator: sleeps ``DELAY`` s (``AUVLAB_FAULT_DELAY`` if set), returns
+    values fixed by the case."""
+    time.sleep(float(os.environ.get("AUVLAB_FAULT_DELAY", DELAY)))
     w = case.scenario.waves
     factor = 1.0 if case.law == "mpc" else 2.0
     return {"stop_reason": "duration", "ms_delta_r": factor * w.height * w.period,
@@ -289,7 +290,10 @@ def concurrent(work: Path, config: Path, reference_bytes: bytes,
     the first intact. Returns the problems found."""
     out = work / "concurrent"
     cmd = sweep_command(out, config, "pool")
-    first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    # the first sweep's cases are slow enough that it still holds the lock however long
+    # the second takes to start on a loaded machine (same outputs, so the same table)
+    slow = {**env, "AUVLAB_FAULT_DELAY": "0.5"}
+    first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=slow)
     _wait_for(lambda: (out / ".sweep.lock").is_file(), 60.0)
     second = subprocess.run(cmd, capture_output=True, env=env, timeout=600)
     first.communicate(timeout=600)
