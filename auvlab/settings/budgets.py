@@ -1,4 +1,4 @@
-"""The stated budgets of one job (issue 13, item 1), and the bounds derived from them.
+"""The stated budgets of one job (memory, run time), and the bounds derived from them.
 
 A setting that scales memory or run time (planner sampling density, sweep grid sizes,
 substeps, wave components, duration / step) is refused before any work when the job it
