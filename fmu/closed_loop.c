@@ -69,18 +69,9 @@
 #define MAX_NC BOXQP_MAX_N
 #define MAX_NP 200
 #define MIN_FIN_SPEED 0.2
-/* The physical envelope of a run: auvlab/model/envelope.py, the same bounds and codes
- * (tests/test_divergence.py checks they agree). After every RK4 step the state is checked
- * (non-finite, speeds, rates, pitch), at every sample the position errors; the first
- * failure ends the run with its code in cl->diverged. */
-#define SPEED_LIMIT 10.0
-#define RATE_LIMIT 10.0
-#define PITCH_LIMIT (PI / 2)
-#define DIVERGENCE_LIMIT 1000.0 /* PATH_DISTANCE_LIMIT, m */
-enum {
-    ENV_INSIDE = 0, ENV_NON_FINITE = 1, ENV_U = 2, ENV_V = 3, ENV_W = 4, ENV_Q = 5, ENV_R = 6,
-    ENV_THETA = 7, ENV_X_E = 8, ENV_Y_E = 9, ENV_Z_E = 10
-};
+/* The physical envelope of a run (bounds, ENV_* codes and the two checks): envelope.h,
+ * shared with the parts. The first failure ends the run with its code in cl->diverged. */
+#include "envelope.h"
 
 /* ---------------------------------------------------------------- data ------------- */
 
@@ -1063,41 +1054,11 @@ static Command guidance_step(CL *cl, const ModelValues *v, void *log)
 
 /* ---------------------------------------------------------------- record ----------- */
 
-static int all_finite(const double *x)
-{
-    int i;
-    for (i = 0; i < N_STATE; ++i) {
-        if (!isfinite(x[i])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
 #if !defined(MODEL_PART)
-/* The envelope check of the state vector (envelope.state_violation): ENV_INSIDE or the
- * code of the first check it fails, the failing value in *value. */
+/* The envelope check of the whole state vector. */
 static int state_violation(const double *x, double *value)
 {
-    static const int index[6] = {5, 6, 7, 8, 9, 3};
-    static const int code[6] = {ENV_U, ENV_V, ENV_W, ENV_Q, ENV_R, ENV_THETA};
-    int i;
-    if (!all_finite(x)) {
-        for (i = 0; isfinite(x[i]); ++i) {
-        }
-        *value = x[i];
-        return ENV_NON_FINITE;
-    }
-    for (i = 0; i < 6; ++i) {
-        double a = fabs(x[index[i]]);
-        int out = code[i] == ENV_THETA ? a >= PITCH_LIMIT
-                  : a > (code[i] <= ENV_W ? SPEED_LIMIT : RATE_LIMIT);
-        if (out) {
-            *value = x[index[i]];
-            return code[i];
-        }
-    }
-    return ENV_INSIDE;
+    return envelope_state(x, N_STATE, value);
 }
 
 /* The row of the trajectory at t = k T; returns 1 if the run ends here (divergence: a
@@ -1114,19 +1075,13 @@ static int record_row(CL *cl, ModelValues *v)
     o[R_qp_iterations] = (double)cl->cmd.iterations;
     v->i[I_qp_failures] = cl->failures;
     {
-        static const int code[3] = {ENV_X_E, ENV_Y_E, ENV_Z_E};
-        double e[3];
-        int i;
-        e[0] = o[R_x_e];
-        e[1] = o[R_y_e];
-        e[2] = o[R_z_e];
-        for (i = 0; i < 3; ++i) {
-            if (!(fabs(e[i]) <= DIVERGENCE_LIMIT)) {
-                cl->diverged = code[i];
-                cl->diverged_value = e[i];
-                cl->diverged_time = t;
-                return 1;
-            }
+        double value = 0.0;
+        int env = envelope_errors(o[R_x_e], o[R_y_e], o[R_z_e], &value);
+        if (env != ENV_INSIDE) {
+            cl->diverged = env;
+            cl->diverged_value = value;
+            cl->diverged_time = t;
+            return 1;
         }
     }
     return 0;

@@ -21,6 +21,13 @@
  *               inside a longer step (with the held inputs). Outputs: the actuator
  *               states (no direct feedthrough) and diagnostic signals.
  *
+ * Both keep the closed loop's envelope (envelope.h, the same bounds and codes): the
+ * plant checks its state after every RK4 step; a non-finite state is an error, a state
+ * outside the bounds ends the run at that step (MODEL_FINISHED, t_reached = the time of
+ * the step, the outputs show the state that left, code in cl.diverged). The controller
+ * checks the position errors at every communication point and ends the run there
+ * (MODEL_FINISHED, path_end false) when one is beyond DIVERGENCE_LIMIT.
+ *
  * Both integrate with classical RK4 on the grid m dt, dt = run.guidance_period /
  * run.substeps, with a partial step to a communication point off the grid; the state is
  * committed at every communication point (the inputs may change there). With a communication step H = dt
@@ -35,12 +42,23 @@ typedef struct {
     int on_grid;
     double acc[5];     /* controller: the held measured accelerations (0: u, 3: q, 4: r) */
     long long fired;   /* controller: last guidance period whose law fired (-1: none) */
-    int done;          /* controller: the run ended (path end or divergence) */
+    int done;          /* the run ended (path end or divergence) */
 } Part;
 
 typedef void (*PartRates)(Part *pt, ModelValues *v, double t, const double *x, double *dx);
 
 size_t model_state_size(void) { return sizeof(Part); }
+
+static int all_finite(const double *x)
+{
+    int i;
+    for (i = 0; i < N_STATE; ++i) {
+        if (!isfinite(x[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
 
 double model_internal_step(const ModelValues *v)
 {
@@ -83,6 +101,7 @@ static int part_check_common(const Part *pt, const ModelValues *v)
         (cl->law != 0 && cl->law != 1) || (cl->coupled != 0 && cl->coupled != 1) ||
         (cl->deep != 0 && cl->deep != 1) || (pt->on_grid != 0 && pt->on_grid != 1) ||
         (pt->done != 0 && pt->done != 1) || pt->m < 0 || pt->m > (long long)4e15 ||
+        cl->diverged < ENV_INSIDE || cl->diverged > ENV_Z_E ||
         pt->fired < -1 || pt->fired > pt->m / n_sub || cl->failures < 0 ||
         cl->failures > pt->fired + 1 || cl->vert.Nc != v->i[I_guidance_mpc_Nc] ||
         cl->lat.Nc != v->i[I_guidance_mpc_Nc] || cl->cmd.iterations < 0 ||
@@ -148,9 +167,18 @@ int model_initialize(void *state, ModelValues *v, void *log)
     pt->on_grid = 1;
     pt->fired = -1;
     plant_outputs(pt, v);
-    if (!all_finite(pt->cl.x)) {
-        model_log_error(log, "the initial state is not finite");
-        return -1;
+    {
+        double value = 0.0;
+        int env = envelope_state(pt->cl.x, N_STATE, &value);
+        if (env == ENV_NON_FINITE) {
+            model_log_error(log, "the initial state is not finite");
+            return -1;
+        }
+        if (env != ENV_INSIDE) { /* outside at the start: no step is taken */
+            pt->done = 1;
+            pt->cl.diverged = env;
+            pt->cl.diverged_value = value;
+        }
     }
     return 0;
 }
@@ -169,10 +197,13 @@ static int part_advance(Part *pt, ModelValues *v, double t_to, double *t_reached
         model_log_error(log, "time %.17g is outside the model's range", t_to);
         return -1;
     }
+    if (pt->done) {
+        return MODEL_STOPPED;
+    }
     plant_outputs(pt, v); /* the inputs held over this step */
     while (pt->t < t_to - tol) {
-        double next = (double)(pt->m + 1) * dt;
-        int whole = next <= t_to + tol;
+        double next = (double)(pt->m + 1) * dt, value = 0.0;
+        int whole = next <= t_to + tol, env;
         double t_end = whole ? next : t_to;
         part_rk4(pt, v, pt->t, t_end - pt->t, 0, 10, plant_f);
         if (whole) {
@@ -182,10 +213,20 @@ static int part_advance(Part *pt, ModelValues *v, double t_to, double *t_reached
             pt->on_grid = 0;
         }
         pt->t = t_end;
-        if (!all_finite(pt->cl.x)) {
+        env = envelope_state(pt->cl.x, N_STATE, &value);
+        if (env == ENV_NON_FINITE) {
             model_log_error(log, "the plant's state is no longer finite at t = %.17g "
                             "(diverged)", pt->t);
             return -1;
+        }
+        if (env != ENV_INSIDE) { /* the run ends here; the outputs show the state */
+            pt->done = 1;
+            pt->cl.diverged = env;
+            pt->cl.diverged_value = value;
+            pt->cl.diverged_time = pt->t;
+            plant_outputs(pt, v);
+            *t_reached = pt->t;
+            return MODEL_FINISHED;
         }
     }
     plant_outputs(pt, v);
@@ -220,7 +261,7 @@ static void controller_inputs(Part *pt, const ModelValues *v)
 }
 
 /* The outputs: the actuator states, and the signals on the held measured state.
- * Returns 1 if the position error passed DIVERGENCE_LIMIT (the run ends). */
+ * Returns the envelope code of the position errors (ENV_INSIDE, or the run ends). */
 static int controller_outputs(Part *pt, ModelValues *v)
 {
     double *o = v->r, *x = pt->cl.x;
@@ -241,7 +282,16 @@ static int controller_outputs(Part *pt, ModelValues *v)
     o[R_qp_status] = c->failed ? 1.0 : 0.0;
     o[R_qp_iterations] = (double)c->iterations;
     v->i[I_qp_failures] = pt->cl.failures;
-    return pymax(pymax(fabs(sg.e.x_e), fabs(sg.e.y_e)), fabs(sg.e.z_e)) > DIVERGENCE_LIMIT;
+    {
+        double value = 0.0;
+        int env = envelope_errors(sg.e.x_e, sg.e.y_e, sg.e.z_e, &value);
+        if (env != ENV_INSIDE) {
+            pt->cl.diverged = env;
+            pt->cl.diverged_value = value;
+            pt->cl.diverged_time = pt->t;
+        }
+        return env;
+    }
 }
 
 int model_initialize(void *state, ModelValues *v, void *log)
@@ -314,8 +364,8 @@ static int part_advance(Part *pt, ModelValues *v, double t_to, double *t_reached
         }
     }
     *t_reached = t_to;
-    if (controller_outputs(pt, v)) {
-        pt->done = 1; /* position error beyond 1 km, as the closed loop's record_row */
+    if (controller_outputs(pt, v) != ENV_INSIDE) {
+        pt->done = 1; /* a position error left the envelope, as in record_row */
         return MODEL_FINISHED;
     }
     if (v->b[B_run_stop_at_path_end] && x[I_SIGMA] >= cl->n_seg) {

@@ -204,9 +204,18 @@ def test_likely_setting_rules() -> None:
 
 
 def test_c_core_holds_the_same_envelope() -> None:
+    """fmu/envelope.h holds the C envelope; the closed loop and its parts use only it."""
     from auvlab.fmu.build import sources_dir
 
-    src = (Path(sources_dir()) / "closed_loop.c").read_text()
+    src = (Path(sources_dir()) / "envelope.h").read_text()
+    users = {name: (Path(sources_dir()) / name).read_text()
+             for name in ("closed_loop.c", "closed_loop_parts.h")}
+    assert '#include "envelope.h"' in users["closed_loop.c"]
+    for name, text in users.items():  # no second definition of a bound or a code
+        assert not re.search(r"#define (SPEED|RATE|PITCH|DIVERGENCE)_LIMIT|ENV_INSIDE = ",
+                             text), name
+    assert "envelope_state(" in users["closed_loop_parts.h"]
+    assert "envelope_errors(" in users["closed_loop_parts.h"]
 
     def define(name: str) -> str:
         m = re.search(rf"#define {name} (.+?)(?:\s*/\*|$)", src, re.M)

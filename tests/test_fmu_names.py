@@ -115,9 +115,10 @@ def test_the_parts_take_the_same_parameters(tmp_path: Path) -> None:
 
 def test_a_key_of_scenario_toml_is_set_on_the_fmu_as_it_is(tmp_path: Path) -> None:
     """Every key of a written scenario.toml that the FMU takes (the schema's fmu = ""
-    keys, the waypoints and waves.phase, arrays in the FMU, left out) is given to fmpy as a start value under its own name;
-    the FMU, built for the default scenario, then follows the Python reference of that
-    scenario (LOS-2, T = 0.05 s, a changed gain) to round-off."""
+    keys left out, and the waypoints and waves.phase, arrays in the FMU) is given to fmpy
+    as a start value under its own name; the FMU, built for the default scenario, then
+    follows the Python reference of that scenario (LOS-2, T = 0.05 s, a changed gain) to
+    round-off."""
     sc = scenario_from_mapping({
         "guidance": {"law": "los", "los": {"lookahead": 15.0}},
         "run": {"guidance_period": 0.05, "substeps": 5, "duration": 2.0},

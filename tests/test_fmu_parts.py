@@ -20,6 +20,7 @@ H = 0 gives |e(0)| < 2e-5 m for both.
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -35,6 +36,8 @@ from auvlab.fmu.build import build_fmu  # noqa: E402
 from auvlab.fmu.cosim import run_fmu  # noqa: E402
 from auvlab.fmu.master import (  # noqa: E402
     POSITION,
+    CoupledStopError,
+    FMUController,
     FMUSlave,
     PartFMUs,
     build_parts,
@@ -50,6 +53,8 @@ from auvlab.fmu.parts import (  # noqa: E402
     controller_spec,
     plant_spec,
 )
+from auvlab.model.envelope import Divergence  # noqa: E402
+from auvlab.settings.scenario import Scenario  # noqa: E402
 from auvlab.studies.experiments import paper_scenario  # noqa: E402
 
 SCENARIO = with_duration(paper_scenario("wave_mpc"), 20.0)
@@ -227,6 +232,57 @@ def test_fmi3_parts_give_the_fmi2_result(fmus: PartFMUs, tmp_path: Path) -> None
     b = cosimulate(p3, c3, SCENARIO, 0.1, "gauss-seidel", duration=5.0)
     for n in POSITION:
         np.testing.assert_array_equal(a.signals[n], b.signals[n])
+
+
+#: The closed loop's envelope as the issue states it, written out independently.
+BOUND = {"u_r": 10.0, "v_r": 10.0, "w_r": 10.0, "q": 10.0, "r": 10.0, "theta": math.pi / 2}
+TEXT = re.compile(r"^(?P<sig>\w+) = (?P<val>\S+) \S* ?at t = (?P<t>\S+) s: .+ left "
+                  r"the envelope \(.+\); likely setting: (?P<setting>[\w.]+) \(.+\)$")
+
+
+@pytest.mark.parametrize("scheme", ["jacobi", "gauss-seidel"])
+def test_a_coupled_run_that_leaves_the_envelope_is_diverged_with_details(
+        fmus: PartFMUs, scheme: str) -> None:
+    """A coarse RK4 step (dt = 1 s) sends the plant's surge out of the envelope: the plant
+    FMU ends the run at that RK4 step (closed_loop_parts.h, envelope.h), and the master
+    says "diverged" with the details apart, as the closed loop does."""
+    sc = Scenario().with_changes(run={"guidance_period": 10.0},
+                                 guidance={"mpc": {"T1": 10.5, "T2": 10.5}})
+    run = cosimulate(fmus.plant, fmus.controller, sc, 10.0, scheme)
+    assert run.stop_reason == "diverged"
+    assert run.divergence is not None and "\n" not in run.divergence
+    m = TEXT.match(run.divergence)
+    assert m, run.divergence
+    sig, value, t = m["sig"], float(m["val"]), float(m["t"])
+    assert abs(value) > BOUND[sig] and math.isfinite(value)
+    assert run.t[-1] < t <= run.t[-1] + 10.0  # in the step after the last sample
+    assert m["setting"] == "run.guidance_period"
+    for name, bound in BOUND.items():  # the samples kept are inside
+        assert np.all(np.abs(run.signals[name]) < bound), name
+    meta = run.trajectory().meta
+    assert meta["stop_reason"] == "diverged" and meta["divergence"] == run.divergence
+
+
+def test_the_controller_ends_the_run_when_a_position_error_leaves_the_envelope(
+        fmus: PartFMUs) -> None:
+    """Measured 2 km off the path, the controller FMU ends the run (not at the path end)
+    and its wrapper reports the position error beyond the 1 km bound."""
+    ctrl = FMUController(fmus.controller, SCENARIO)
+    ini = SCENARIO.initial
+    measured = {n: 0.0 for n in CONTROLLER_INPUTS}
+    measured.update(xi=ini.xi, eta=ini.eta, zeta=ini.zeta, psi=ini.psi, u_r=1.0)
+    try:
+        ctrl.start(0.0, measured)
+        ctrl.step(0.0, 0.1, measured)  # inside: the run goes on
+        far = {**measured, "eta": ini.eta + 2000.0}
+        with pytest.raises(CoupledStopError) as stop:
+            ctrl.step(0.1, 0.1, far)
+    finally:
+        ctrl.close()
+    div = stop.value.divergence
+    assert isinstance(div, Divergence)
+    assert div.signal in ("x_e", "y_e") and abs(div.value) > 1000.0
+    assert div.time == pytest.approx(0.2)
 
 
 def test_bad_options_name_the_field(fmus: PartFMUs) -> None:

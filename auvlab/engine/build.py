@@ -49,7 +49,7 @@ from pathlib import Path
 
 #: Source files of the library, from fmu/ (the FMU's core and the driver).
 SOURCES: tuple[str, ...] = ("engine_run.c", "closed_loop.c", "boxqp.c", "boxqp.h",
-                            "model_api.h")
+                            "envelope.h", "model_api.h")
 #: Translation units compiled (closed_loop.c is included by engine_run.c).
 UNITS: tuple[str, ...] = ("engine_run.c", "boxqp.c")
 FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-O3", "-std=c99", "-ffp-contract=off",

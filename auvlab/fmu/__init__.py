@@ -7,6 +7,7 @@ Layout:
   ``fmu_core.h`` (the version-neutral layer core), ``fmi2_cs.c`` / ``fmi3_cs.c`` (thin
   FMI 2.0 / 3.0 co-simulation adapters onto it), ``model_api.h`` (the narrow layer/core
   interface), the closed-loop core ``closed_loop.c`` with ``closed_loop_parts.h``,
+  ``envelope.h`` (the physical envelope of auvlab.model.envelope, shared by both),
   ``boxqp.c`` / ``boxqp.h`` (exact box-QP solver) and ``engine_run.c`` (the ``--engine c``
   entry point).
 * [`auvlab.fmu.spec`][auvlab.fmu.spec] -- the variable table (single source of truth of value

@@ -38,7 +38,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from auvlab.errors import ParameterError
-from auvlab.fmu.parts import ACTUATORS, CONTROLLER_INPUTS, PLANT_OUTPUTS
+from auvlab.fmu.parts import ACTUATORS, CONTROLLER_INPUTS, PLANT_OUTPUTS, STATE
+from auvlab.model.envelope import Divergence, error_violation, state_violation
 from auvlab.results.trajectory import Trajectory
 from auvlab.settings.scenario import Scenario
 
@@ -71,8 +72,14 @@ class ControllerProtocol(Protocol):
 
 
 class CoupledStopError(Exception):
-    """Raised by a controller's ``step`` to end the run normally (the FMU wrapper: path end
-    or the position error beyond 1 km)."""
+    """Raised by a controller's ``step`` to end the run: normally (the FMU wrapper: at the
+    path end), or because the run diverged, when ``divergence`` says when and what (a
+    text, or an auvlab.model.envelope.Divergence, which the master describes for its
+    scenario; the FMU wrapper: a position error left the envelope)."""
+
+    def __init__(self, message: str, divergence: Divergence | str | None = None) -> None:
+        super().__init__(message)
+        self.divergence = divergence
 
 
 def _start_values(fmu_path: str | Path, scenario: Scenario,
@@ -116,6 +123,7 @@ class FMUSlave:
         else:
             self.fmu.enterInitializationMode()
         self.ended = False
+        self._time = t0
 
     def _vr(self, names: Sequence[str]) -> list[int]:
         try:
@@ -153,17 +161,31 @@ class FMUSlave:
         from fmpy.fmi1 import FMICallException
 
         if self.version.startswith("3"):
-            _, terminate, _, _ = self.fmu.doStep(t, h)
+            _, terminate, _, last = self.fmu.doStep(t, h)
             self.ended = bool(terminate)
+            self._time = float(last) if self.ended else t + h
             return not self.ended
         try:
             self.fmu.doStep(t, h)
         except FMICallException as exc:
             if exc.status != 2:
                 raise
+            from fmpy.fmi2 import fmi2LastSuccessfulTime
+
             self.ended = True
+            self._time = float(self.fmu.getRealStatus(fmi2LastSuccessfulTime))
             return False
+        self._time = t + h
         return True
+
+    @property
+    def time(self) -> float:
+        """The FMU's time after the last step (where it ended the run, if it did)."""
+        return self._time
+
+    def get_boolean(self, name: str) -> bool:
+        """A Boolean variable."""
+        return bool(self.fmu.getBoolean(self._vr([name]))[0])
 
     def free(self) -> None:
         import shutil
@@ -218,13 +240,24 @@ class FMUController:
         going = self.slave.do_step(t, h)
         ds, dr, X = self.slave.get(ACTUATORS)
         if not going:
-            raise CoupledStopError("the controller ended the run (path end or divergence)")
+            divergence: Divergence | str | None = None
+            if not self.slave.get_boolean("path_end"):
+                x_e, y_e, z_e = self.slave.get(("x_e", "y_e", "z_e"))
+                violation = error_violation(x_e, y_e, z_e)
+                divergence = (Divergence(self.slave.time, *violation) if violation else
+                              f"the controller ended the run at t = {self.slave.time:.6g} s")
+            raise CoupledStopError("the controller ended the run", divergence)
         return ds, dr, X
 
     def close(self) -> None:
         if self.slave is not None:
             self.slave.free()
             self.slave = None
+
+
+def _describe(divergence: Divergence | str, scenario: Scenario) -> str:
+    """``meta["divergence"]``'s text, as the closed loop writes it."""
+    return divergence if isinstance(divergence, str) else divergence.describe(scenario)
 
 
 def _model_variables(path: str | Path) -> list[Any]:
@@ -241,15 +274,21 @@ class CoupledRun:
     step: float
     t: np.ndarray
     signals: dict[str, np.ndarray]
+    #: "duration", "controller ended the run" or "diverged" (as ``meta["stop_reason"]``
+    #: of auvlab.model.loop.simulate)
     stop_reason: str
     seconds: float
+    #: when ``stop_reason == "diverged"``: when and what (else None)
+    divergence: str | None = None
 
     def trajectory(self) -> Trajectory:
         """The run as a [`Trajectory`][auvlab.results.trajectory.Trajectory] (t first, then the
-        plant's outputs and the actuators)."""
-        return Trajectory({"t": self.t, **self.signals},
-                          {"scheme": self.scheme, "step": self.step,
-                           "stop_reason": self.stop_reason})
+        plant's outputs and the actuators); a diverged run has ``meta["divergence"]``."""
+        meta: dict[str, object] = {"scheme": self.scheme, "step": self.step,
+                                   "stop_reason": self.stop_reason}
+        if self.divergence is not None:
+            meta["divergence"] = self.divergence
+        return Trajectory({"t": self.t, **self.signals}, meta)
 
 
 def check_options(scheme: str, step: float, period: float, duration: float) -> None:
@@ -263,8 +302,9 @@ def check_options(scheme: str, step: float, period: float, duration: float) -> N
     ratio = step / period
     if not (abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1) and \
             not abs(period / step - round(period / step)) < 1e-9 * (period / step):
-        raise ParameterError("--step", step, f"a divisor or a multiple of run.T = {period} s "
-                             "(so that the samples at k T can be compared)")
+        raise ParameterError("--step", step, "a divisor or a multiple of "
+                             f"run.guidance_period = {period} s (so that the samples at "
+                             "k T can be compared)")
     if step > duration:
         raise ParameterError("--step", step, f"at most the duration {duration} s")
 
@@ -279,13 +319,15 @@ def cosimulate(plant_fmu: str | Path, controller: str | Path | ControllerProtoco
         controller: the path of a controller FMU, or an object with ``start`` and
             ``step`` ([`ControllerProtocol`][auvlab.fmu.master.ControllerProtocol]).
         scenario: the settings of both (start values of the FMUs' parameters).
-        step: the communication step H (s): a divisor or a multiple of run.T.
+        step: the communication step H (s): a divisor or a multiple of run.guidance_period.
         scheme: ``"jacobi"`` or ``"gauss-seidel"`` (module docstring).
         duration: simulated time (s); default the scenario's ``run.duration``.
 
     Returns the samples at every communication point until the duration, the controller's
-    end (path end, position error beyond 1 km) or a failure (a non-finite state: the
-    coupled loop went unstable), with the reason in ``stop_reason``.
+    end (path end, or leaving the envelope of auvlab.model.envelope) or the coupled loop
+    going unstable (the plant refuses a step, or a value is not finite), with the reason
+    in ``stop_reason``: "duration", "controller ended the run" or "diverged" (then when
+    and what in ``divergence``).
     """
     from fmpy.fmi1 import FMICallException
 
@@ -305,6 +347,7 @@ def cosimulate(plant_fmu: str | Path, controller: str | Path | ControllerProtoco
     rows: list[list[float]] = []
     wall = time.perf_counter()
     reason = "duration"
+    divergence: str | None = None
     try:
         plant.exit_initialization()
         y = plant.get(PLANT_OUTPUTS)
@@ -319,22 +362,36 @@ def cosimulate(plant_fmu: str | Path, controller: str | Path | ControllerProtoco
             try:
                 if scheme == "jacobi":
                     u_next = tuple(float(x) for x in ctrl.step(t, step, measured))
-                    plant.do_step(t, step)              # with u_n held
+                    going = plant.do_step(t, step)      # with u_n held
                     plant.set(ACTUATORS, u_next)
                 else:
                     u_next = tuple(float(x) for x in ctrl.step(t, step, measured))
                     plant.set(ACTUATORS, u_next)
-                    plant.do_step(t, step)              # with u_{n+1} held
+                    going = plant.do_step(t, step)      # with u_{n+1} held
                 y = plant.get(PLANT_OUTPUTS)
-            except CoupledStopError:
-                reason = "controller ended the run"
+            except CoupledStopError as stop:
+                if stop.divergence is None:
+                    reason = "controller ended the run"
+                else:
+                    reason, divergence = "diverged", _describe(stop.divergence, scenario)
                 break
             except FMICallException:
-                reason = f"diverged at t = {t + step:.6g} s (non-finite state)"
+                reason = "diverged"
+                divergence = (f"at t = {t + step:.6g} s the plant FMU refused the step "
+                              "(its state left the envelope or became non-finite)")
                 break
-            if not all(math.isfinite(v) for v in y) or not all(math.isfinite(v)
-                                                               for v in u_next):
-                reason = f"diverged at t = {t + step:.6g} s (non-finite state)"
+            bad = _first_non_finite({**dict(zip(PLANT_OUTPUTS, y, strict=True)),
+                                     **dict(zip(ACTUATORS, u_next, strict=True))})
+            if bad is not None:
+                reason = "diverged"
+                divergence = f"at t = {t + step:.6g} s: {bad} is not finite"
+                break
+            if not going:  # the plant's state left the envelope (outputs: that state)
+                reason = "diverged"
+                violation = state_violation(plant.get(STATE))
+                divergence = (Divergence(plant.time, *violation).describe(scenario)
+                              if violation else
+                              f"the plant ended the run at t = {plant.time:.6g} s")
                 break
             u = u_next
             t = t + step
@@ -348,7 +405,13 @@ def cosimulate(plant_fmu: str | Path, controller: str | Path | ControllerProtoco
     data = np.asarray(rows, dtype=float)
     names = [*PLANT_OUTPUTS, *ACTUATORS]
     signals = {n: data[:, i] for i, n in enumerate(names)}
-    return CoupledRun(scheme, float(step), np.asarray(rows_t), signals, reason, seconds)
+    return CoupledRun(scheme, float(step), np.asarray(rows_t), signals, reason, seconds,
+                      divergence)
+
+
+def _first_non_finite(values: Mapping[str, float]) -> str | None:
+    """The name of the first non-finite value, or None."""
+    return next((name for name, v in values.items() if not math.isfinite(v)), None)
 
 
 def common_samples(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -386,6 +449,8 @@ class ErrorRow:
     samples: int
     stop_reason: str
     seconds: float
+    #: the coupled run's ``divergence`` (when ``stop_reason == "diverged"``)
+    divergence: str | None = None
 
     @property
     def completed(self) -> bool:
@@ -445,7 +510,7 @@ def coupling_errors(fmus: PartFMUs, scenario: Scenario, steps: Sequence[float],
             pp, _ = deviation(run, ref, POSITION)
             ap, _ = deviation(run, ref, ATTITUDE)
             rows.append(ErrorRow(scheme, float(h), pf, af, pp, ap, n, run.stop_reason,
-                                 run.seconds))
+                                 run.seconds, run.divergence))
     return rows
 
 
