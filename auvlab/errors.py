@@ -16,7 +16,7 @@ class ParameterError(ValueError):
     """A setting is outside its allowed range.
 
     Attributes:
-        field: dotted name of the setting, e.g. ``"mpc.Nc"``.
+        field: dotted name of the setting, e.g. ``"guidance.mpc.Nc"`` (its TOML path).
         value: the rejected value.
         allowed: human-readable description of the accepted range.
     """

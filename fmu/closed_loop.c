@@ -65,7 +65,7 @@
 #define I_DS 13
 #define I_DR 14
 #define MAX_SEG (N_path_xi - 1)
-#define MAX_WAVES N_waves_amplitude
+#define MAX_WAVES N_wave_components_amplitude
 #define MAX_NC BOXQP_MAX_N
 #define MAX_NP 200
 #define MIN_FIN_SPEED 0.2
@@ -1245,18 +1245,18 @@ static int cl_setup(CL *cl, ModelValues *v, void *log)
     cl->thrust_limit = p[R_vehicle_thrust_coefficient] * p[R_vehicle_water_density]
                        * pow(p[R_vehicle_prop_diameter], 4.0) * n_rev * n_rev;
     /* waves (WaveField.__init__) */
-    cl->n_waves = v->i[I_waves_n];
+    cl->n_waves = v->i[I_wave_components_n];
     cl->deep = p[R_waves_water_depth] == 0.0;
     cl->depth = cl->deep ? INFINITY : p[R_waves_water_depth];
     cl->cb = cos(p[R_waves_direction]);
     cl->sb = sin(p[R_waves_direction]);
     for (i = 0; i < cl->n_waves; ++i) {
-        double a = p[R_waves_amplitude + i], w = p[R_waves_omega + i];
-        double k = p[R_waves_wavenumber + i];
+        double a = p[R_wave_components_amplitude + i], w = p[R_wave_components_omega + i];
+        double k = p[R_wave_components_wavenumber + i];
         cl->w_aw[i] = a * w;
         cl->w_k[i] = k;
         cl->w_w[i] = w;
-        cl->w_phi[i] = p[R_waves_phase + i];
+        cl->w_phi[i] = p[R_wave_components_phase + i];
         cl->w_kc[i] = k * cl->cb;
         cl->w_ks[i] = k * cl->sb;
         if (!cl->deep) {
@@ -1494,7 +1494,7 @@ int model_check_state(const void *state, const ModelValues *v)
         return -1; /* the parameters themselves (silently: no log handle) */
     }
     if (cl->n_seg < 1 || cl->n_seg > MAX_SEG || cl->n_seg != v->i[I_path_n] - 1 ||
-        cl->n_waves < 0 || cl->n_waves > MAX_WAVES || cl->n_waves != v->i[I_waves_n] ||
+        cl->n_waves < 0 || cl->n_waves > MAX_WAVES || cl->n_waves != v->i[I_wave_components_n] ||
         (cl->law != 0 && cl->law != 1) || (cl->coupled != 0 && cl->coupled != 1) ||
         (cl->deep != 0 && cl->deep != 1) || (cl->done != 0 && cl->done != 1) ||
         (cl->end_stops != 0 && cl->end_stops != 1) ||

@@ -97,7 +97,7 @@ static int part_check_common(const Part *pt, const ModelValues *v)
         return -1;
     }
     if (cl->n_seg < 1 || cl->n_seg > MAX_SEG || cl->n_seg != v->i[I_path_n] - 1 ||
-        cl->n_waves < 0 || cl->n_waves > MAX_WAVES || cl->n_waves != v->i[I_waves_n] ||
+        cl->n_waves < 0 || cl->n_waves > MAX_WAVES || cl->n_waves != v->i[I_wave_components_n] ||
         (cl->law != 0 && cl->law != 1) || (cl->coupled != 0 && cl->coupled != 1) ||
         (cl->deep != 0 && cl->deep != 1) || (pt->on_grid != 0 && pt->on_grid != 1) ||
         (pt->done != 0 && pt->done != 1) || pt->m < 0 || pt->m > (long long)4e15 ||

@@ -128,7 +128,7 @@ def test_start_values_and_capacities(fmu_path: Path) -> None:
     assert fmu_capacities(fmu_path) == (16, 64)
     sv = start_values(paper_scenario("wave_los2"), 16, 64)
     assert sv["guidance.law"] == 1 and sv["guidance.los.lookahead"] == 15.0
-    assert sv["waves.n"] == 1 and sv["waves.amplitude[0]"] == 0.5
+    assert sv["wave_components.n"] == 1 and sv["wave_components.amplitude[0]"] == 0.5
     assert sv["path.n"] == 6 and sv["path.xi[5]"] == 100.0
     many = Scenario().with_changes(waves={"kind": "irregular", "components": 100})
     with pytest.raises(ParameterError, match="waves.components"):
@@ -204,7 +204,8 @@ def test_fmu_state_round_trip_mid_run(unzipped: str) -> None:
     ("path.n", 1, "parameter path.n = 1 is not allowed"),
     ("run.guidance_period", 0.0, "parameter run.guidance_period = 0 is not allowed"),
     ("vehicle.M_uuds", 0.0, "parameter vehicle.M_uuds = 0 is not allowed"),
-    ("waves.omega[0]", -1.0, "parameter waves.omega[0] = -1 is not allowed"),
+    ("wave_components.omega[0]", -1.0,
+     "parameter wave_components.omega[0] = -1 is not allowed"),
     ("gains.k1", -0.6, "parameter gains.k1 = -0.6 is not allowed"),
     ("guidance.law", 7, "parameter guidance.law = 7 is not allowed"),
 ])

@@ -26,12 +26,11 @@ from auvlab.results.trajectory import SIGNAL_INFO  # noqa: E402
 from auvlab.settings.scenario import Scenario, scenario_from_mapping, scenario_to_toml  # noqa: E402,E501
 from auvlab.settings.schema import iter_settings  # noqa: E402
 
-#: Settings whose FMU form is an array named as the setting: the regular wave's phase
-#: is element 0 of the wave components' phases.
-ARRAY_SETTINGS = {"waves.phase"}
-#: FMU parameters that are no setting (fmu_name's docstring lists them).
-FMU_ONLY = {"initial.surge_given", "waves.n", "waves.amplitude", "waves.omega",
-            "waves.wavenumber", "path.n", "path.xi", "path.eta", "path.zeta"}
+#: FMU parameters that are no setting (fmu_name's docstring lists them): none of them
+#: is named by a TOML path.
+FMU_ONLY = {"initial.surge_given", "wave_components.n", "wave_components.amplitude",
+            "wave_components.omega", "wave_components.wavenumber", "wave_components.phase",
+            "path.n", "path.xi", "path.eta", "path.zeta"}
 SETTINGS = list(iter_settings(Scenario))
 
 
@@ -68,10 +67,6 @@ def test_every_setting_in_the_fmu_is_named_by_its_toml_path(variables: dict[str,
             assert path not in bases, path
             continue
         in_fmu += 1
-        if path in ARRAY_SETTINGS:
-            assert f"{path}[0]" in parameters and path not in parameters, path
-            assert float(parameters[f"{path}[0]"].start) == value  # default: regular
-            continue
         assert path in parameters, f"setting {path} is not an FMU parameter of that name"
         v = parameters[path]
         assert v.type == _expected_type(spec), path
@@ -115,7 +110,7 @@ def test_the_parts_take_the_same_parameters(tmp_path: Path) -> None:
 
 def test_a_key_of_scenario_toml_is_set_on_the_fmu_as_it_is(tmp_path: Path) -> None:
     """Every key of a written scenario.toml that the FMU takes (the schema's fmu = ""
-    keys left out, and the waypoints and waves.phase, arrays in the FMU) is given to fmpy
+    keys left out, and the waypoints, arrays in the FMU) is given to fmpy
     as a start value under its own name; the FMU, built for the default scenario, then
     follows the Python reference of that scenario (LOS-2, T = 0.05 s, a changed gain) to
     round-off."""
@@ -136,8 +131,8 @@ def test_a_key_of_scenario_toml_is_set_on_the_fmu_as_it_is(tmp_path: Path) -> No
     keys: dict[str, Any] = {}
     for name, value in flat(data).items():
         spec = specs[name]
-        if spec.fmu == "" or spec.kind == "points" or name in ARRAY_SETTINGS:
-            continue  # not in the FMU, or an array there (waves.phase[0])
+        if spec.fmu == "" or spec.kind == "points":
+            continue  # not in the FMU, or an array there (path.xi[i], ...)
         if spec.choices is not None:
             value = spec.choices.index(value)
         if name == "waves.water_depth" and value == math.inf:

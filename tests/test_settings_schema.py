@@ -96,11 +96,11 @@ def test_the_fmu_table_is_the_schema() -> None:
     by_name = {v.name: v for v in variables if v.causality == "parameter"}
     table = fmu_ranges()
     for name, v in by_name.items():
-        if name in ("waves.n", "path.n") or v.type == "Boolean":
+        if name in ("wave_components.n", "path.n") or v.type == "Boolean":
             continue
         assert (v.min, v.max) == table[name], name
     schema_names = {fmu_name(p, s) for p, s, _ in SETTINGS} | {
-        fmu_name(p, s) for p, s, _ in iter_settings(WaveComponentLimits, "waves")}
+        fmu_name(p, s) for p, s, _ in iter_settings(WaveComponentLimits, "wave_components")}
     assert set(table) <= schema_names | {"path.xi", "path.eta", "path.zeta"}
     assert set(table) <= set(by_name)
 

@@ -86,7 +86,7 @@ def add_parser(subparsers: Any, parents: list[argparse.ArgumentParser]) -> None:
                        help="--parts: coupling scheme (default: both)")
     cosim.add_argument("--step", action="append", type=float, dest="steps", metavar="H",
                        help="--parts: communication step H in s, a divisor or multiple of "
-                            "run.T (repeatable; default "
+                            "run.guidance_period (repeatable; default "
                             + " ".join(f"{h:g}" for h in DEFAULT_STEPS) + ")")
     cosim.add_argument("--duration", type=float,
                        help="--parts: simulated time in s (default: the case's duration)")
@@ -227,4 +227,6 @@ def _cosim_parts(args: argparse.Namespace, cases: list[str], out: Path) -> int:
         for r in rows:
             print(f"  {r.scheme:13s} {r.step:7.4g} {r.position_fmu:15.3e} {r.attitude_fmu:17.3e} "
                   f"{r.position_python:18.3e} {r.samples:8d}  {r.stop_reason}")
+            if r.divergence:
+                log.warning("%s, %s, H = %g s: %s", case, r.scheme, r.step, r.divergence)
     return EXIT_OK

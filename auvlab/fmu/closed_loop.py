@@ -12,11 +12,10 @@ scenario.toml can be set on the FMU as it is. Beside them:
 * ``run.guidance_period`` is the guidance sample period T (FMI 3.0
   ``fixedInternalStepSize``); communication steps may be any h > 0;
 * ``initial.surge_given``: false means u_r(0) = u_rd (the scenario's ``surge = None``);
-* the waves as components (``waves.n`` and the arrays ``waves.amplitude[i]``,
-  ``waves.omega[i]``, ``waves.wavenumber[i]``, ``waves.phase[i]``, from
+* the waves as components (``wave_components.n`` and the arrays
+  ``wave_components.amplitude[i]``, ``.omega[i]``, ``.wavenumber[i]``, ``.phase[i]``, from
   [`auvlab.model.waves.wave_components()`][auvlab.model.waves.wave_components]),
-  ``waves.direction`` and
-  ``waves.water_depth`` (0 = deep water);
+  ``waves.direction`` and ``waves.water_depth`` (0 = deep water);
 * the waypoints (``path.n`` and the arrays ``path.xi[i]``, ``path.eta[i]``,
   ``path.zeta[i]``).
 
@@ -144,13 +143,14 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
 
     depth = 0.0 if comps.water_depth == math.inf else comps.water_depth
     out += [
-        Variable("waves.n", type="Integer", causality="parameter", variability="fixed",
+        Variable("wave_components.n", type="Integer", causality="parameter", variability="fixed",
                  start=nw, description="number of wave components in use", min=0,
                  max=cap_w),
-        _arr("waves.amplitude", padded(comps.amplitude, 0.0), cap_w),
-        _arr("waves.omega", padded(comps.omega, 1.0), cap_w),
-        _arr("waves.wavenumber", padded(comps.wavenumber, 1.0), cap_w),
-        _arr("waves.phase", padded(comps.phase, 0.0), cap_w, "wave component phase phi_i"),
+        _arr("wave_components.amplitude", padded(comps.amplitude, 0.0), cap_w),
+        _arr("wave_components.omega", padded(comps.omega, 1.0), cap_w),
+        _arr("wave_components.wavenumber", padded(comps.wavenumber, 1.0), cap_w),
+        _arr("wave_components.phase", padded(comps.phase, 0.0), cap_w,
+             "wave component phase phi_i"),
         _par("waves.direction", comps.direction),
         _par("waves.water_depth", depth, "water depth h (0 = deep water)"),
     ]

@@ -100,7 +100,7 @@ def fmu_capacities(fmu_path: str | Path) -> tuple[int, int]:
 
     names = [v.name for v in read_model_description(str(fmu_path)).modelVariables]
     n_path = sum(1 for n in names if n.startswith("path.xi["))
-    n_wave = sum(1 for n in names if n.startswith("waves.amplitude["))
+    n_wave = sum(1 for n in names if n.startswith("wave_components.amplitude["))
     if n_path == 0:
         raise ParameterError("fmu", str(fmu_path), "a closed-loop FMU (auvlab_closed_loop)")
     return n_path, n_wave

@@ -57,11 +57,12 @@ def fmu_name(path: str, spec: Any) -> str | None:
     * the coordinates of a list of points name their FMU array in ``fmu``: the TOML
       ``path.waypoints = [[xi, eta, zeta], ...]`` is ``path.n`` and the arrays
       ``path.xi[i]``, ``path.eta[i]``, ``path.zeta[i]`` (FMI structured names);
-    * FMU-only variables (no setting) are named by auvlab.fmu.closed_loop: the wave
-      components ``waves.n``, ``waves.amplitude[i]``, ``waves.omega[i]``,
-      ``waves.wavenumber[i]`` and ``waves.phase[i]`` (the regular wave's setting
-      ``waves.phase`` is ``waves.phase[0]``), ``initial.surge_given``, and the outputs,
-      named as the signals of auvlab.results.trajectory.SIGNAL_INFO (no dot).
+    * FMU-only variables (no setting) are named by auvlab.fmu.closed_loop, under names
+      that are no TOML path: the wave components ``wave_components.n`` and the arrays
+      ``wave_components.amplitude[i]``, ``.omega[i]``, ``.wavenumber[i]``, ``.phase[i]``
+      (the waves reach the FMU only as these components, so ``waves.kind``, ``height``,
+      ``period``, ``phase``, ... are ``fmu = ""``), ``initial.surge_given``, and the
+      outputs, named as the signals of auvlab.results.trajectory.SIGNAL_INFO (no dot).
 
     [`fmu_specs()`][auvlab.settings.limits.fmu_specs] refuses any other ``fmu`` name.
     """
@@ -109,7 +110,7 @@ def fmu_specs() -> dict[str, Any]:
         name = fmu_name(path, spec)
         if name:
             out[name] = spec
-    for path, spec, _ in iter_settings(WaveComponentLimits, "waves"):
+    for path, spec, _ in iter_settings(WaveComponentLimits, "wave_components"):
         name = fmu_name(path, spec)
         if name:
             out[name] = spec

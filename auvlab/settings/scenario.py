@@ -246,7 +246,7 @@ class WaveSettings:
     direction: float = setting(45.0 * DEG, unit="rad", low=-1e3, high=1e3,
                                doc="direction the waves travel to, from the xi axis",
                                source=AUVLAB)
-    phase: float = setting(0.0, unit="rad", low=-1e4, high=1e4,
+    phase: float = setting(0.0, unit="rad", low=-1e4, high=1e4, fmu="",
                            doc="phase of the regular wave", source=AUVLAB)
     spectrum: str = setting("pierson-moskowitz", choices=("pierson-moskowitz", "jonswap"),
                             fmu="", doc="spectrum of irregular waves", source=AUVLAB)
@@ -273,8 +273,9 @@ class WaveSettings:
 
 @dataclass(frozen=True)
 class WaveComponentLimits:
-    """Ranges of the FMU's wave-component arrays (``waves.amplitude[i]``, ...), derived
-    from the wave settings by auvlab.model.waves.wave_components(); not settings."""
+    """Ranges of the FMU's wave-component arrays (``wave_components.amplitude[i]``, ...),
+    derived from the wave settings by auvlab.model.waves.wave_components(); not settings
+    (the waves reach the FMU only as components)."""
 
     amplitude: float = setting(0.5, unit="m", low=0.0, high=20.0,
                                doc="wave component amplitude a_i", source="derived")
@@ -282,6 +283,8 @@ class WaveComponentLimits:
                            doc="wave component angular frequency omega_i", source="derived")
     wavenumber: float = setting(0.1, unit="1/m", low=1e-6, high=1e3,
                                 doc="wave component wavenumber k_i", source="derived")
+    phase: float = setting(0.0, unit="rad", low=-1e4, high=1e4,
+                           doc="wave component phase phi_i", source="derived")
 
 
 @dataclass(frozen=True)
