@@ -23,9 +23,7 @@ Array capacities are fixed when the FMU is built (at least 16 waypoints and 64 w
 components, more if the scenario needs them); unused entries are ignored.
 
 Outputs: every signal of [`auvlab.results.trajectory.SIGNALS`][auvlab.results.trajectory.SIGNALS]
-except ``t``
-(the master's
-time), with the same name, plus ``path_end`` and ``qp_failures``.
+except ``t`` (the master's time), with the same name, plus ``path_end`` and ``qp_failures``.
 """
 
 from __future__ import annotations

@@ -1,23 +1,20 @@
 """Co-simulate the closed-loop FMU with fmpy and compare it with the Python reference.
 
-[`run_fmu()`][auvlab.fmu.cosim.run_fmu] runs a built FMU for a scenario with ``fmpy.simulate_fmu``
-(the scenario's
-settings passed as start values, output interval = guidance period T) and returns a
-[`Trajectory`][auvlab.results.trajectory.Trajectory]; [`compare()`][auvlab.fmu.cosim.compare]
-measures the
-worst deviation of
-every signal against the Python reference
-[`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate];
-[`cosim_case()`][auvlab.fmu.cosim.cosim_case] does both for one paper case and writes the reference
-in the FMI
-cross-check layout ([`write_cross_check()`][auvlab.fmu.cosim.write_cross_check]).
+[`run_fmu()`][auvlab.fmu.cosim.run_fmu] runs a built FMU for a scenario with
+``fmpy.simulate_fmu`` (the scenario's settings passed as start values, output interval =
+guidance period T) and returns a [`Trajectory`][auvlab.results.trajectory.Trajectory];
+[`compare()`][auvlab.fmu.cosim.compare] measures the worst deviation of every signal
+against the Python reference [`auvlab.model.loop.simulate()`][auvlab.model.loop.simulate];
+[`cosim_case()`][auvlab.fmu.cosim.cosim_case] does both for one paper case and writes the
+reference in the FMI cross-check layout
+([`write_cross_check()`][auvlab.fmu.cosim.write_cross_check]).
 
-Tolerances ([`TOLERANCES`][auvlab.fmu.cosim.TOLERANCES]) are absolute, per signal, over the whole
-run. Both sides
-evaluate the same operations in the same order on the same libm, so the measured
-deviations are at round-off level (about 1e-13 m); the tolerances leave room for what is
-not bit-identical (LAPACK's inverse of the mass matrix, numpy's vectorised sums of an
-irregular sea, a different compiler or libm). ``qp_time`` (wall/CPU time) is not compared.
+Tolerances ([`TOLERANCES`][auvlab.fmu.cosim.TOLERANCES]) are absolute, per signal, over the
+whole run. Both sides evaluate the same operations in the same order on the same libm, so
+the measured deviations are at round-off level (about 1e-13 m); the tolerances leave room
+for what is not bit-identical (LAPACK's inverse of the mass matrix, numpy's vectorised sums
+of an irregular sea, a different compiler or libm). ``qp_time`` (wall/CPU time) is not
+compared.
 """
 
 from __future__ import annotations
@@ -206,9 +203,8 @@ def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Pat
 
     Args:
         case: one of
-        [`auvlab.studies.experiments.PAPER_CASES`][auvlab.studies.experiments.PAPER_CASES]
-        (names the scenario unless
-            ``scenario`` is given).
+            [`auvlab.studies.experiments.PAPER_CASES`][auvlab.studies.experiments.PAPER_CASES]
+            (names the scenario unless ``scenario`` is given).
         out_dir: where to write the cross-check files (None: write nothing).
         fmu_path: a built closed-loop FMU (None: build one into ``out_dir`` or a
             temporary folder).

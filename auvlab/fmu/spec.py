@@ -1,14 +1,13 @@
 """The variable table of an FMU: the single source of truth for value references, names,
 units, descriptions, causality, variability and start values.
 
-A [`ModelSpec`][auvlab.fmu.spec.ModelSpec] lists [`Variable`][auvlab.fmu.spec.Variable] entries
-(an entry with ``size`` > 1 is an
-array, expanded to scalars ``name[0]``, ``name[1]``, ... in FMI's structured naming).
-Value references are the positions of the expanded scalars in the table (0, 1, 2, ...),
-so the table's order fixes them; [`expand()`][auvlab.fmu.spec.expand] gives the scalars with their
-references.
-Both the ``modelDescription.xml`` and the C header ``model_vars.h`` are written from it
-(see [`auvlab.fmu.build`][auvlab.fmu.build]), so the two can never disagree.
+A [`ModelSpec`][auvlab.fmu.spec.ModelSpec] lists [`Variable`][auvlab.fmu.spec.Variable]
+entries (an entry with ``size`` > 1 is an array, expanded to scalars ``name[0]``,
+``name[1]``, ... in FMI's structured naming). Value references are the positions of the
+expanded scalars in the table (0, 1, 2, ...), so the table's order fixes them;
+[`expand()`][auvlab.fmu.spec.expand] gives the scalars with their references. Both the
+``modelDescription.xml`` and the C header ``model_vars.h`` are written from it (see
+[`auvlab.fmu.build`][auvlab.fmu.build]), so the two can never disagree.
 """
 
 from __future__ import annotations

@@ -4,10 +4,9 @@ Each axis is interpolated on its own (eq. 1): segment k is
 ``a_k + b_k w + c_k w^2 + d_k w^3`` with w = omega in [0, 1]. The knot slopes D_k solve
 the tridiagonal system (8) (natural end conditions (7)), the coefficients follow from (4).
 
-A point on the path is addressed by the global parameter ``sigma = k + omega`` in
-[0, N_s]; everything here accepts scalar or array ``sigma``. The same code serves the
-planner
-(whole swarms of waypoint sets at once,
+A point on the path is addressed by the global parameter ``sigma = k + omega`` in [0, N_s];
+everything here accepts scalar or array ``sigma``. The same code serves the planner (whole
+swarms of waypoint sets at once,
 [`spline_coefficients()`][auvlab.model.path.spline_coefficients] and
 [`sample_batch()`][auvlab.model.path.sample_batch]) and path following
 ([`NaturalCubicSpline`][auvlab.model.path.NaturalCubicSpline]).

@@ -4,9 +4,8 @@ The target moves along the spline so as to drive the along-track error x_e to ze
 Two choices the paper leaves open, documented here and in docs/theory.md:
 
 * Observer start. (26) started at d_xp = 0 gives d_hat_x(0) = k_xp x_e(0), a large
-  negative "disturbance" when the vehicle starts behind the path start, and the target
-  then runs backwards. auvlab starts the observer at d_xp(0) = -k_xp x_e(0), i.e.
-  d_hat_x(0) = 0
+  negative "disturbance" when the vehicle starts behind the path start, and the target then
+  runs backwards. auvlab starts the observer at d_xp(0) = -k_xp x_e(0), i.e. d_hat_x(0) = 0
   ([`initial_observer_state()`][auvlab.model.virtual_target.initial_observer_state]).
 * Direction. The target never runs backwards: u_F is clamped at >= 0, and it stops at
   the end of the path (sigma = N_s). The observer is fed the clamped u_F, so its model of

@@ -166,8 +166,7 @@ def _energy_quantile(q: FloatArray, settings: WaveSettings) -> FloatArray:
 @dataclass(frozen=True)
 class WaveComponents:
     """The sinusoids of a long-crested sea: everything [`WaveField`][auvlab.model.waves.WaveField]
-    (and the C FMU)
-    needs. Tuples, so the record is immutable, hashable and comparable.
+    (and the C FMU) needs. Tuples, so the record is immutable, hashable and comparable.
 
     amplitude a_i (m), omega omega_i (rad/s), wavenumber k_i (rad/m), phase phi_i (rad);
     direction beta (rad, travelling to, from xi toward eta); water_depth h (m, inf = deep).

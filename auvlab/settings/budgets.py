@@ -1,11 +1,10 @@
 """The stated budgets of one job (memory, run time), and the bounds derived from them.
 
 A setting that scales memory or run time (planner sampling density, sweep grid sizes,
-substeps, wave components, duration / step) is refused before any work when the job it
-asks for would exceed one of these budgets; the message names the field and the budget.
-The per-item costs were measured on the reference machine (2 cores) and rounded to the
-safe side.
-docs/parameters.md lists these numbers (generated from this module).
+substeps, wave components, duration / step) is refused before any work when the job it asks
+for would exceed one of these budgets; the message names the field and the budget. The
+per-item costs were measured on the reference machine (2 cores) and rounded to the safe
+side. docs/parameters.md lists these numbers (generated from this module).
 """
 
 from __future__ import annotations

@@ -5,12 +5,11 @@ scenario, via auvlab.settings.schema.setting); this module holds the constants t
 written with, and [`fmu_ranges()`][auvlab.settings.limits.fmu_ranges], the closed range
 [min, max] of every FMU parameter keyed by its FMU name (the setting's TOML path, see
 [`fmu_name()`][auvlab.settings.limits.fmu_name] for the naming rule), walked from that
-schema. The same
-numbers go into the FMU's modelDescription.xml (min/max) and its generated
+schema. The same numbers go into the FMU's modelDescription.xml (min/max) and its generated
 ``model_vars.h``, where ``closed_loop.c``'s ``validate()`` checks them, so Python and C
 refuse the same values. Relations between parameters (Nc <= Np, Q_min <= Q_max, T1 > T,
-added mass, fin moments non-zero, waypoint spacing, water depth 0 or >= MIN_WATER_DEPTH)
-are checked beside the ranges, by each side.
+added mass, fin moments non-zero, waypoint spacing, water depth 0 or >= MIN_WATER_DEPTH) are
+checked beside the ranges, by each side.
 """
 
 from __future__ import annotations

@@ -7,10 +7,8 @@ the path tangent, which in {SF} gives the desired approach angles
     theta_ed =  atan(z_e / Delta)     (pitch up when deeper than the path, z_e > 0)
 
 clipped to the same bounds (36) as the MPC. It returns a GuidanceCommand like
-[`auvlab.model.guidance.mpc.MPCGuidance`][auvlab.model.guidance.mpc.MPCGuidance], so it plugs in
-where the MPC
-does. The paper's
-LOS-1 and LOS-2 use Delta = 5 m and 15 m.
+[`auvlab.model.guidance.mpc.MPCGuidance`][auvlab.model.guidance.mpc.MPCGuidance], so it
+plugs in where the MPC does. The paper's LOS-1 and LOS-2 use Delta = 5 m and 15 m.
 """
 
 from __future__ import annotations

@@ -184,9 +184,8 @@ class CvxpyBoxQP:
         minimise  sum_squares(Lt @ U) + 2 F @ U   s.t.  lo <= U <= hi
 
     (U^T E U = ||L^T U||^2). ``Lt``, ``F``, ``lo`` and ``hi`` are Parameters; each
-    [`solve()`][auvlab.model.guidance.qp.CvxpyBoxQP.solve] sets their values and re-solves, so cvxpy
-    canonicalises only once.
-    Infinite bounds are replaced by +-1e6.
+    [`solve()`][auvlab.model.guidance.qp.CvxpyBoxQP.solve] sets their values and re-solves,
+    so cvxpy canonicalises only once. Infinite bounds are replaced by +-1e6.
 
     Args:
         n: number of decision variables (2 Nc for the MPC).

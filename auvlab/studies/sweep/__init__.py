@@ -5,16 +5,13 @@
 >>> outcome = run_sweep(spec, "results/sweep", backend=make_backend(2))  # doctest: +SKIP
 
 Modules: [`spec`][auvlab.studies.sweep.spec] (definition, TOML),
-[`cases`][auvlab.studies.sweep.cases]
-(samples, case ids), [`worker`][auvlab.studies.sweep.worker] (one case),
-[`backends`][auvlab.studies.sweep.backends]
-(serial, process pool, Dask), [`table`][auvlab.studies.sweep.table] (CSV),
-[`engine`][auvlab.studies.sweep.engine] (resumable runs),
-[`folder`][auvlab.studies.sweep.folder] (lock, temporaries, durable writes),
-[`lifetime`][auvlab.studies.sweep.lifetime] (workers die with the sweep),
-[`report`][auvlab.studies.sweep.report]
-(summary,
-figures). See docs/sweep.md.
+[`cases`][auvlab.studies.sweep.cases] (samples, case ids),
+[`worker`][auvlab.studies.sweep.worker] (one case),
+[`backends`][auvlab.studies.sweep.backends] (serial, process pool, Dask),
+[`table`][auvlab.studies.sweep.table] (CSV), [`engine`][auvlab.studies.sweep.engine]
+(resumable runs), [`folder`][auvlab.studies.sweep.folder] (lock, temporaries, durable
+writes), [`lifetime`][auvlab.studies.sweep.lifetime] (workers die with the sweep),
+[`report`][auvlab.studies.sweep.report] (summary, figures). See docs/sweep.md.
 """
 
 from auvlab.studies.sweep.backends import (

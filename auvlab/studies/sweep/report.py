@@ -1,11 +1,9 @@
 """Distributions of a sweep: a Markdown summary and box plots, MPC and LOS side by side.
 
-Statistics use the ``ok`` rows with a finite value. The paired reduction of a metric is,
-for each environment (``setting_id``) run with both variants,
-``reduction_percent(mpc, los) = 100 (1 - mpc / los)``
-([`auvlab.results.metrics`][auvlab.results.metrics]),
-summarised
-by its median and IQR over environments, with the share of environments where MPC is lower.
+Statistics use the ``ok`` rows with a finite value. The paired reduction of a metric is, for
+each environment (``setting_id``) run with both variants, ``reduction_percent(mpc, los) =
+100 (1 - mpc / los)`` ([`auvlab.results.metrics`][auvlab.results.metrics]), summarised by
+its median and IQR over environments, with the share of environments where MPC is lower.
 """
 
 from __future__ import annotations

@@ -1,11 +1,10 @@
 """What a sweep is: parameter axes, guidance variants, run and metric settings.
 
-A [`SweepSpec`][auvlab.studies.sweep.spec.SweepSpec] is built from a mapping
-(a TOML file, [`load_sweep()`][auvlab.studies.sweep.spec.load_sweep]) or with
-[`default_spec()`][auvlab.studies.sweep.spec.default_spec]; everything is validated when it is
-built, so a
-bad range fails with a
-[`ParameterError`][auvlab.errors.ParameterError] naming the key before any simulation starts.
+A [`SweepSpec`][auvlab.studies.sweep.spec.SweepSpec] is built from a mapping (a TOML file,
+[`load_sweep()`][auvlab.studies.sweep.spec.load_sweep]) or with
+[`default_spec()`][auvlab.studies.sweep.spec.default_spec]; everything is validated when it
+is built, so a bad range fails with a [`ParameterError`][auvlab.errors.ParameterError]
+naming the key before any simulation starts.
 
 Each parameter of a scenario section (``waves``, ``plant``, ``gains``, ``run``,
 ``initial``, ``vehicle``) is given as

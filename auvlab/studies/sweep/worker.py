@@ -1,13 +1,12 @@
 """What runs on a worker: one case in, one
 [`CaseResult`][auvlab.studies.sweep.worker.CaseResult] out.
 
-[`execute_case()`][auvlab.studies.sweep.worker.execute_case] wraps an *evaluator* -- by default
-[`simulate_case()`][auvlab.studies.sweep.worker.simulate_case], which runs
-the closed loop (on the Python or the C engine, [`auvlab.engine`][auvlab.engine]) and
+[`execute_case()`][auvlab.studies.sweep.worker.execute_case] wraps an *evaluator* -- by
+default [`simulate_case()`][auvlab.studies.sweep.worker.simulate_case], which runs the
+closed loop (on the Python or the C engine, [`auvlab.engine`][auvlab.engine]) and
 [`auvlab.results.metrics.case_metrics()`][auvlab.results.metrics.case_metrics] -- and turns
-any exception into an ``error`` result carrying the message, so a failed case is
-recorded, never dropped.
-Both are module-level functions so that process pools and Dask can ship them.
+any exception into an ``error`` result carrying the message, so a failed case is recorded,
+never dropped. Both are module-level functions so that process pools and Dask can ship them.
 
 Per-case timeout (``auvlab sweep --case-timeout``): a case that runs longer is an
 ``error`` result ``CaseTimeoutError: ...`` and the sweep goes on. It is enforced three
