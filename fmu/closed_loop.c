@@ -89,8 +89,8 @@ typedef struct {
 
 typedef struct {
     double position[3];
-    double theta_F, psi_F, dtheta_dsigma, dpsi_dsigma, speed, curvature;
-} PathPoint;
+    double theta_F, psi_F, dtheta_dsigma, dpsi_dsigma, speed;
+} PathPoint;  /* the loop needs no curvature (the planner's check is in Python) */
 
 typedef struct {
     double x_e, y_e, z_e, theta_e, psi_e;
@@ -232,7 +232,7 @@ static PathPoint path_point(const CL *cl, double sigma)
 {
     PathPoint pp;
     double p[3], d1[3], d2[3];
-    double w, w2, x1, y1, z1, x2, y2, z2, h2, h, speed, dh, cx, cy, cz;
+    double w, w2, x1, y1, z1, x2, y2, z2, h2, h, speed, dh;
     int k, i;
     split(cl, sigma, &k, &w);
     w2 = w * w;
@@ -253,10 +253,6 @@ static PathPoint path_point(const CL *cl, double sigma)
     pp.dpsi_dsigma = h2 > 0.0 ? (x1 * y2 - y1 * x2) / h2 : 0.0;
     dh = h > 0.0 ? (x1 * x2 + y1 * y2) / h : 0.0;
     pp.dtheta_dsigma = speed > 0.0 ? (h * (-z2) - (-z1) * dh) / (speed * speed) : 0.0;
-    cx = y1 * z2 - z1 * y2;
-    cy = z1 * x2 - x1 * z2;
-    cz = x1 * y2 - y1 * x2;
-    pp.curvature = speed > 0.0 ? sqrt(cx * cx + cy * cy + cz * cz) / pow(speed, 3.0) : INFINITY;
     pp.speed = speed;
     pp.position[0] = p[0];
     pp.position[1] = p[1];
