@@ -111,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
 
     def on_case_done(case: str, seconds: float) -> None:
         done.append(case)
-        log.info("[%d/%d] %-11s %5.1f s", len(done), n, case, seconds)
+        took = f"{seconds:5.1f} s" if seconds >= 1.0 else f"{seconds * 1e3:5.0f} ms"
+        log.info("[%d/%d] %-11s %s", len(done), n, case, took)
 
     log.info("auvlab reproduce: %d cases on the %s engine", n, engine)
     result = reproduce(seed=args.seed, fixed_path=args.fixed_path, path=args.path, base=base,
