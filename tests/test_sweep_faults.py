@@ -283,6 +283,26 @@ def test_a_worker_killed_from_outside_ends_the_sweep_with_a_named_error(
     assert (out / "sweep.csv").read_bytes() == fresh_table(tmp_path)
 
 
+def killed_dask_worker(case: Case) -> dict[str, Any]:
+    """Every attempt at the third case kills the Dask worker running it."""
+    if case.index == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_metrics(case)
+
+
+def test_dask_workers_killed_by_a_batch_end_the_sweep_with_a_named_error(
+        tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    from auvlab.studies.sweep import DaskBackend, WorkerLostError
+
+    out = tmp_path / "out"
+    with pytest.raises(WorkerLostError, match="KilledWorker.*resume"):
+        run_sweep(spec(), out, backend=DaskBackend(n_workers=1, batch_size=1),
+                  evaluate=killed_dask_worker)
+    run_sweep(spec(), out, evaluate=fake_metrics)  # resumed without the fault
+    assert (out / "sweep.csv").read_bytes() == fresh_table(tmp_path)
+
+
 def spec_cases(n: int) -> list[Case]:
     from auvlab.studies.sweep.cases import build_cases
 

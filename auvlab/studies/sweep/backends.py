@@ -335,6 +335,7 @@ class DaskBackend:
 
     def run_batches(self, evaluate: Evaluator, cases: Iterable[Case],
                     ) -> Iterator[list[CaseResult]]:
+        from distributed import KilledWorker
         from distributed import wait as dask_wait
 
         cases = list(cases)
@@ -370,7 +371,15 @@ class DaskBackend:
                     continue
                 for fut in done:
                     pending.discard(fut)
-                    yield fut.result()
+                    try:
+                        result = fut.result()
+                    except KilledWorker:
+                        raise WorkerLostError(
+                            "Dask workers died running a batch of cases (distributed gave "
+                            "up on it: KilledWorker; e.g. the out-of-memory killer); the "
+                            "finished cases are kept: run the same command again to "
+                            "resume") from None
+                    yield result
         finally:
             for fut in futures:
                 fut.cancel()
