@@ -191,15 +191,13 @@ class ProcessBackend:
                     break
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
-                    try:
-                        result = fut.result()
-                    except BrokenProcessPool:
-                        raise WorkerLostError(
-                            "a worker process died while running cases (killed from "
-                            "outside, e.g. by the out-of-memory killer); the finished cases "
-                            "are kept: run the same command again to resume") from None
-                    yield result
+                    yield fut.result()
             finished = True
+        except BrokenProcessPool:  # from a result, or from submit once the pool is broken
+            raise WorkerLostError(
+                "a worker process died while running cases (killed from outside, e.g. by "
+                "the out-of-memory killer); the finished cases are kept: run the same "
+                "command again to resume") from None
         finally:
             if not finished:  # interrupted, or the caller stopped: do not wait for batches
                 _stop_workers(pool)
