@@ -422,7 +422,5 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["child"]:
-        if os.environ.get("AUVLAB_FAULT_DELAY") is not None:
-            DELAY = float(os.environ["AUVLAB_FAULT_DELAY"])
         sys.exit(child(sys.argv[2:]))
     sys.exit(main())

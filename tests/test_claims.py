@@ -1,7 +1,6 @@
 """The claims table and its judge: synthetic metrics just above and just below thresholds
 worked out by hand from the paper's statements (so a wrong comparison sign fails)."""
 
-import copy
 import math
 
 import pytest
@@ -49,7 +48,7 @@ def verdicts(data, window=(60.0, 146.0)):
 
 
 def with_change(path, value):
-    data = copy.deepcopy(good())
+    data = good()  # a fresh copy on every call
     node = data
     for key in path[:-1]:
         node = node[key]

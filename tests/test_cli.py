@@ -374,12 +374,9 @@ def test_a_real_diverged_run_writes_its_files_and_exits_3(tmp_path, capsys):
     code = main(["follow", "--config", str(CORPUS / "configs" / "diverging_gains.toml"),
                  "--engine", "python", "--duration", "5", "--out", str(out)])
     stdout, stderr = capsys.readouterr()
-    if not (out / "metrics.json").exists():  # a loop without the divergence stop
-        assert code == EXIT_DIVERGED and "nothing written" in stderr
-        pytest.skip("this loop fails on these settings instead of stopping the run")
+    assert (out / "metrics.json").exists(), stderr  # the loop stopped the run
     meta = json.loads((out / "metrics.json").read_text())["meta"]
-    if not str(meta["stop_reason"]).startswith("diverged"):
-        pytest.skip(f"this loop does not stop these settings as diverged ({meta})")
+    assert meta["stop_reason"] == "diverged", meta
     assert code == EXIT_DIVERGED
     assert {"trajectory.csv", "metrics.json", "scenario.toml"} <= {
         p.name for p in out.iterdir()}

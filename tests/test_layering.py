@@ -4,6 +4,7 @@ cycle between modules at import time, and each layer imports only the layers bel
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -62,6 +63,7 @@ def import_time_imports(path: Path) -> set[str]:
     return found
 
 
+@functools.cache  # one parse of the package for every test here
 def graph() -> dict[str, set[str]]:
     """module -> the auvlab modules it needs loaded; ``from pkg import submodule`` needs the
     submodule, ``from pkg import name`` needs the package."""

@@ -259,10 +259,14 @@ def test_the_papers_path_is_the_feasible_pso_run_of_greatest_curvature():
     assert chosen.max_curvature == pytest.approx(kappa[best], rel=1e-4)
 
 
-def test_cli_reproduce_follows_the_papers_path_and_says_so(tmp_path):
+def _engine():
     from auvlab.engine import engine_status
 
-    engine = "c" if engine_status()[0] else "python"
+    return "c" if engine_status()[0] else "python"
+
+
+def test_cli_reproduce_follows_the_papers_path_and_says_so(tmp_path):
+    engine = _engine()
     out = tmp_path / "paper"
     assert main(["reproduce", "--path", "paper", "--out", str(out), "--duration", "4",
                  "--engine", engine, "--no-figures", "--compare-case", "none"]) == 0
@@ -278,12 +282,6 @@ def test_cli_reproduce_follows_the_papers_path_and_says_so(tmp_path):
 
 
 # ---------------------------------------------------------------- exit codes
-def _engine():
-    from auvlab.engine import engine_status
-
-    return "c" if engine_status()[0] else "python"
-
-
 def test_strict_exits_1_when_a_claim_is_not_reproduced_and_keeps_the_results(tmp_path,
                                                                              capsys):
     out = tmp_path / "strict"

@@ -206,7 +206,6 @@ def test_full_disk_is_an_error_naming_the_folder_and_resumes(tmp_path: Path,
 
 def test_cli_full_disk_exit_1_without_traceback(tmp_path: Path, monkeypatch: Any,
                                                 capsys: Any) -> None:
-    import auvlab.studies.sweep.folder as folder
     import auvlab.studies.sweep.worker as worker
 
     monkeypatch.setattr(worker, "make_evaluator", lambda engine="python": fake_metrics)
@@ -214,7 +213,7 @@ def test_cli_full_disk_exit_1_without_traceback(tmp_path: Path, monkeypatch: Any
     def fsync(fd: int) -> None:
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(folder.os, "fsync", fsync)  # the first fsync'd table write
+    monkeypatch.setattr(os, "fsync", fsync)  # the first fsync of any write
     (tmp_path / "s.toml").write_text(TOML)
     code = main(["sweep", "--config", str(tmp_path / "s.toml"), "--out",
                  str(tmp_path / "out"), "--workers", "1", "--no-report", "--engine", "python"])
@@ -261,7 +260,8 @@ def test_worker_count_is_capped_at_cores_and_cases(caplog: Any) -> None:
 
 
 def killed_by_the_kernel(case: Case) -> dict[str, Any]:
-    """The third case's worker is killed from outside, as the out-of-memory killer does."""
+    """The third case's worker is killed from outside, as the out-of-memory killer does
+    (on Dask: at every attempt, until distributed gives up)."""
     if case.index == 2:
         os.kill(os.getpid(), signal.SIGKILL)
     return fake_metrics(case)
@@ -283,13 +283,6 @@ def test_a_worker_killed_from_outside_ends_the_sweep_with_a_named_error(
     assert (out / "sweep.csv").read_bytes() == fresh_table(tmp_path)
 
 
-def killed_dask_worker(case: Case) -> dict[str, Any]:
-    """Every attempt at the third case kills the Dask worker running it."""
-    if case.index == 2:
-        os.kill(os.getpid(), signal.SIGKILL)
-    return fake_metrics(case)
-
-
 def test_dask_workers_killed_by_a_batch_end_the_sweep_with_a_named_error(
         tmp_path: Path) -> None:
     pytest.importorskip("distributed")
@@ -298,7 +291,7 @@ def test_dask_workers_killed_by_a_batch_end_the_sweep_with_a_named_error(
     out = tmp_path / "out"
     with pytest.raises(WorkerLostError, match="KilledWorker.*resume"):
         run_sweep(spec(), out, backend=DaskBackend(n_workers=1, batch_size=1),
-                  evaluate=killed_dask_worker)
+                  evaluate=killed_by_the_kernel)  # every attempt
     run_sweep(spec(), out, evaluate=fake_metrics)  # resumed without the fault
     assert (out / "sweep.csv").read_bytes() == fresh_table(tmp_path)
 

@@ -29,6 +29,7 @@ name it uses is a measurement.
 from __future__ import annotations
 
 import math
+import operator
 import string
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -57,10 +58,8 @@ COMMAND_BOUND_SLACK = 1e-9
 
 STILL_CASES: tuple[str, ...] = ("still_mpc", "still_los1", "still_los2")
 MPC_CASES: tuple[str, ...] = ("still_mpc", "wave_mpc")
-OPERATORS: dict[str, Any] = {
-    "<": lambda a, b: a < b, "<=": lambda a, b: a <= b,
-    ">": lambda a, b: a > b, ">=": lambda a, b: a >= b,
-}
+OPERATORS: dict[str, Any] = {"<": operator.lt, "<=": operator.le, ">": operator.gt,
+                             ">=": operator.ge}
 RULES = ("all", "paper number")
 
 
@@ -295,6 +294,12 @@ def measurements(metrics: Mapping[str, Mapping[str, float]],
     return out
 
 
+#: Units of the measurements that aggregate several metrics of a case.
+_AGGREGATE_UNITS = {"convergence_time_position": "s", "overshoot_position": "m",
+                    "max_abs_window_position": "m", "max_abs_window_v_r_w_r": "m/s",
+                    "speed_error_u_r": "m/s", "speed_error_u_F": "m/s"}
+
+
 def measurement_unit(name: str) -> str:
     """Unit of a measurement of [`measurements()`][auvlab.studies.claims.measurements]."""
     head, _, rest = name.partition(".")
@@ -304,12 +309,7 @@ def measurement_unit(name: str) -> str:
         return "ms"
     if head == "window":
         return "s"
-    for agg, unit in (("convergence_time_position", "s"), ("overshoot_position", "m"),
-                      ("max_abs_window_position", "m"), ("max_abs_window_v_r_w_r", "m/s"),
-                      ("speed_error_u_r", "m/s"), ("speed_error_u_F", "m/s")):
-        if rest == agg:
-            return unit
-    return metric_unit(rest)
+    return _AGGREGATE_UNITS.get(rest) or metric_unit(rest)
 
 
 # ----------------------------------------------------------------------------- the table

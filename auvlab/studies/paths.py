@@ -14,13 +14,14 @@ only feasible paths. If none passes, the fixed path is followed and the reason g
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from auvlab.errors import ParameterError
+from auvlab.errors import ParameterError, check_int
 from auvlab.model.path import NaturalCubicSpline
 from auvlab.settings.planner import PlannerSettings
 from auvlab.settings.scenario import DEFAULT_WAYPOINTS
@@ -112,8 +113,7 @@ def paper_path(seed: int, runs: int = PAPER_PATH_RUNS,
     """
     from auvlab.planning.planner import plan_many
 
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ParameterError("runs", runs, "an integer >= 1")
+    runs = check_int("runs", runs, 1)
     s = (settings or PlannerSettings(clearance=PATH_CLEARANCE)).with_changes(method="pso")
     seeds = list(range(seed, seed + runs))
     batch = plan_many(s, seeds)
@@ -123,8 +123,7 @@ def paper_path(seed: int, runs: int = PAPER_PATH_RUNS,
     if not feasible:
         fixed = fixed_path(f"fixed path (none of the {runs} PSO runs, {span}, was feasible)",
                            "paper", s)
-        return FollowedPath(fixed.waypoints, fixed.source, "paper", "fixed", None,
-                            fixed.max_curvature, fixed.d_omega, records)
+        return dataclasses.replace(fixed, runs=records)
     best = max(feasible, key=lambda r: r.dense.max_curvature)
     return FollowedPath(
         best.waypoints.tolist(),
@@ -139,11 +138,10 @@ def choose_path(choice: str, seed: int, fixed: bool = False) -> FollowedPath:
     """The path of ``auvlab reproduce --path choice`` (``fixed`` = ``--fixed-path``)."""
     if choice not in PATH_CHOICES:
         raise ParameterError("path", choice, " or ".join(repr(c) for c in PATH_CHOICES))
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise ParameterError("seed", seed, "an integer >= 0")
+    seed = check_int("seed", seed, 0)
     if fixed:
         if choice == "paper":
             raise ParameterError("path", "paper with fixed_path", "one of the two (the fixed "
                                  "path is not planned)")
         return fixed_path()
-    return paper_path(int(seed)) if choice == "paper" else ipso_path(int(seed))
+    return paper_path(seed) if choice == "paper" else ipso_path(seed)

@@ -21,6 +21,8 @@ from auvlab.results.io import save_figure, write_json, write_text
 from auvlab.results.metrics import metric_unit
 from auvlab.studies.claims import (
     CONVERGENCE_BAND,
+    PAPER_IS_REDUCTION,
+    PAPER_MS_REDUCTION,
     QUANTITATIVE_TOLERANCE,
     WAVE_CONVERGENCE_BAND,
     measurement_unit,
@@ -90,8 +92,8 @@ def markdown_report(r: Reproduction) -> str:
     lines += ["", "## MPC against LOS (reduction in percent, positive = MPC lower)", "",
               "| quantity | paper (waves) | waves vs LOS-1 | waves vs LOS-2 | still vs LOS-1 |"
               " still vs LOS-2 |", "|---|---|---|---|---|---|"]
-    paper = {"ms_delta_s": "49", "ms_delta_r": "46", "is_delta_s_whole_run": "73",
-             "is_delta_r_whole_run": "71"}
+    paper = {f"ms_{d}": f"{v:.0f}" for d, v in PAPER_MS_REDUCTION.items()} | {
+        f"is_{d}_whole_run": f"{v:.0f}" for d, v in PAPER_IS_REDUCTION.items()}
     for key in r.reductions["wave_los1"]:
         lines.append(f"| {key} | {paper.get(key, '-')} | "
                      + " | ".join(percent_text(r.reductions[c][key]) for c in

@@ -40,6 +40,7 @@ from auvlab.results.trajectory import Trajectory
 from auvlab.settings.scenario import MPCSettings, Scenario
 from auvlab.studies.claims import (
     CONVERGENCE_BAND,
+    MPC_CASES,
     PAPER_MPC_STEP_MS,
     WAVE_CONVERGENCE_BAND,
     Verdict,
@@ -131,12 +132,12 @@ def run_timing(trajectories: Mapping[str, Trajectory], engine: str,
     """The MPC step time (ms) as the runs measured it (``qp_time`` of the MPC cases:
     wall time of the Python step, CPU time of the C step), in the layout of
     [`time_mpc_backends()`][auvlab.studies.reproduce.time_mpc_backends]; cvxpy is not timed."""
-    times = np.concatenate([trajectories[c]["qp_time"] for c in ("still_mpc", "wave_mpc")]) * 1e3
+    times = np.concatenate([trajectories[c]["qp_time"] for c in MPC_CASES]) * 1e3
     nan = math.nan
     return {"daqp": {"median_ms": float(np.median(times)),
                      "p95_ms": float(np.percentile(times, 95)), "steps": int(times.size),
                      "failures": int(sum(trajectories[c].meta.get("qp_failures", 0)
-                                         for c in ("still_mpc", "wave_mpc"))),
+                                         for c in MPC_CASES)),
                      "source": f"the runs ({engine} engine)"},
             "cvxpy": {"median_ms": nan, "p95_ms": nan, "steps": 0, "failures": 0,
                       "source": "not timed (auvlab reproduce --time-solvers)"},
@@ -310,6 +311,6 @@ def mpc_reductions(metrics: Mapping[str, Mapping[str, float]],
 def _time_on_runs(trajectories: Mapping[str, Trajectory], sc_mpc: Scenario,
                   ) -> dict[str, dict[str, float]]:
     states = [np.column_stack([trajectories[c][s] for s in ("y_e", "z_e", "theta_e", "psi_e")])
-              for c in ("still_mpc", "wave_mpc")]
+              for c in MPC_CASES]
     return time_mpc_backends(np.vstack(states)[::4], sc_mpc.guidance.mpc, sc_mpc.run.u_rd,
                              sc_mpc.run.guidance_period)
