@@ -1127,8 +1127,8 @@ static int validate(const ModelValues *v, void *log)
     int i, k, n;
     c.log = log;
     c.bad = 0;
-    /* every parameter against its declared range: the table RANGES of
-     * auvlab/fmu/closed_loop.py, which also writes min/max into modelDescription.xml */
+    /* every parameter against its declared range: auvlab.settings.limits.fmu_ranges(),
+     * from the settings schema, which also gives the min/max of modelDescription.xml */
     for (k = 0; k < MODEL_N_VARS; ++k) {
         const ModelVarInfo *vi = &MODEL_VARS[k];
         double x;

@@ -90,8 +90,9 @@ def test_the_parameters_page_is_what_the_generator_writes_now() -> None:
 
 
 def test_the_fmu_table_is_the_schema() -> None:
-    """Every ranged FMU parameter has the schema's closed range; the schema's ranges are
-    what Python accepts (probed just inside and just outside each end)."""
+    """Every numeric FMU parameter has a range, and every range comes from a setting of
+    the schema (the probing of both sides at and beyond each end is in
+    tests/test_fmu_ranges.py)."""
     variables = closed_loop_variables(Scenario())
     by_name = {v.name: v for v in variables if v.causality == "parameter"}
     table = fmu_ranges()

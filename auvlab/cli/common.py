@@ -215,22 +215,13 @@ def naming_options(options: Mapping[str, str], values: Mapping[str, object],
     try:
         yield
     except ParameterError as exc:
-        option = _option_for(exc.field, options)
+        option = options.get(exc.field)  # errors name the field's full TOML path
         if option is None:
             raise
         value = values.get(option, exc.value)
         note = (notes or {}).get(option)
         raise CLIError(f"{option} = {value!r} is not allowed ({exc.field}); expected "
                        f"{exc.allowed}" + (f" ({note})" if note else "")) from None
-
-
-def _option_for(field: str, options: Mapping[str, str]) -> str | None:
-    if field in options:
-        return options[field]
-    for name, option in options.items():  # "los.lookahead" for "guidance.los.lookahead"
-        if name.endswith("." + field) or field.endswith("." + name):
-            return option
-    return None
 
 
 def add_engine_option(p: argparse.ArgumentParser) -> None:

@@ -83,7 +83,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
 
 
 def run(args: argparse.Namespace) -> int:
-    from auvlab.errors import ParameterError
+    from auvlab.errors import ParameterError, check_int
     from auvlab.settings.scenario import Scenario, load_scenario
     from auvlab.studies.report import markdown_report, write_outputs
     from auvlab.studies.reproduce import reproduce
@@ -98,8 +98,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.compare_duration >= 0:
         raise ParameterError("--compare-duration", args.compare_duration,
                              "a number of seconds >= 0 (0 = the whole case)")
-    if args.seed < 0:
-        raise ParameterError("--seed", args.seed, "an integer >= 0")
+    check_int("--seed", args.seed, 0)
     if args.fixed_path and args.path == "paper":
         raise CLIError("--fixed-path and --path paper exclude each other (the fixed path is "
                        "not planned); give one")

@@ -31,6 +31,7 @@ from auvlab.cli.common import (
     choose_engine,
     is_quiet,
     prepare_output_dir,
+    verbosity,
 )
 from auvlab.studies.sweep.backends import (
     MissingDependencyError,
@@ -149,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
     spec = spec.with_overrides(samples=args.samples, seed=args.seed, duration=args.duration)
     if args.dashboard is not None and not args.dask:
         raise CLIError("--dashboard needs --dask (a remote cluster has its own)")
-    verbose = int(getattr(args, "verbosity", 0) or 0) > 0
+    verbose = verbosity(args) > 0
     try:
         backend = make_backend(args.workers, dask=args.dask, scheduler=args.scheduler,
                                timeout=args.case_timeout, batch_size=args.batch_size,
@@ -177,9 +178,7 @@ def run(args: argparse.Namespace) -> int:
                 from auvlab.studies.sweep.report import write_report
 
                 paths = write_report(out, outcome.rows, figures=not args.no_figures)
-    except SweepLockedError as exc:
-        raise CLIError(str(exc)) from None
-    except SchedulerUnreachableError as exc:
+    except (SweepLockedError, SchedulerUnreachableError) as exc:
         raise CLIError(str(exc)) from None
     except (OutputWriteError, NoWorkersError, WorkerLostError) as exc:
         log.error("auvlab sweep: %s", exc)

@@ -132,16 +132,3 @@ def range_of(name: str) -> tuple[float, float] | None:
     """The closed range [min, max] of FMU variable ``name`` (arrays: base name), or None."""
     return fmu_ranges().get(name)
 
-
-def vehicle_range(name: str) -> tuple[float, float]:
-    """The range of ``vehicle.<name>``."""
-    rng = range_of(f"vehicle.{name}")
-    if rng is None:
-        raise KeyError(name)
-    return rng
-
-
-def __getattr__(name: str) -> Any:
-    if name == "RANGES":  # the table, computed on first use (the schema imports this module)
-        return fmu_ranges()
-    raise AttributeError(name)

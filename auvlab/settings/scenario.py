@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
+from auvlab.errors import ParameterError, check_waypoints
 from auvlab.settings.budgets import MAX_WAYPOINTS, check_run_work
 from auvlab.settings.limits import (
     DEPTH_RANGE,
@@ -329,10 +329,7 @@ class PathSettings:
         if not 2 <= len(pts) <= MAX_WAYPOINTS:
             raise ParameterError("path.waypoints", len(pts),
                                  f"2 to {MAX_WAYPOINTS} waypoints")
-        for i in range(1, len(pts)):
-            if math.dist(pts[i], pts[i - 1]) < MIN_WAYPOINT_GAP:
-                raise ParameterError(f"path.waypoints[{i}]", pts[i],
-                                     "a point distinct from the previous waypoint")
+        check_waypoints("path.waypoints", pts)  # each distinct from the one before
 
 
 @dataclass(frozen=True)
