@@ -306,7 +306,6 @@ def test_any_step_size_is_accepted_and_off_grid_points_are_partial_rk4(unzipped:
     x = s.fmu.getReal([s.vr["x"]])[0]
     fine = python_oscillator(425, h=1e-4, n_sub=1)[-1, 0]  # t = 0.0425, tiny steps
     assert abs(x - fine) < 1e-9
-    assert x != python_oscillator(4)[-1, 0]
     s.fmu.doStep(currentCommunicationPoint=0.0425, communicationStepSize=0.0075)
     assert s.fmu.getReal([s.vr["x"]])[0] == pytest.approx(python_oscillator(5)[-1, 0],
                                                          abs=1e-9)

@@ -19,9 +19,9 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 
 from auvlab.errors import ParameterError  # noqa: E402
 from auvlab.fmu import build_fmu  # noqa: E402
-from auvlab.fmu.closed_loop import closed_loop_spec, range_of  # noqa: E402
+from auvlab.fmu.closed_loop import closed_loop_spec  # noqa: E402
 from auvlab.fmu.cosim import start_values  # noqa: E402
-from auvlab.settings.limits import fmu_name  # noqa: E402
+from auvlab.settings.limits import fmu_name, range_of  # noqa: E402
 from auvlab.settings.scenario import Scenario  # noqa: E402
 from auvlab.settings.schema import iter_settings  # noqa: E402
 

@@ -66,7 +66,6 @@ def test_huge_steps_and_steps_past_the_stop_time(unzipped: str, h: float, text: 
     with pytest.raises(FMICallException):
         s.step(h)
     assert any(text in m for m in s.errors()), s.messages
-    s.time = 0.0
     s.step(1.0)  # nothing changed
     s.close()
 
@@ -235,7 +234,8 @@ def test_options_without_effect_or_unknown_values_are_refused(
 
 
 def test_every_part_takes_the_scenario_of_case() -> None:
-    # --case reaches every --part: the start values differ between two paper cases
+    # every spec function of MODELS (the --part choices) takes the scenario: the start
+    # values differ between two paper cases (checks the spec functions, not the CLI)
     from auvlab.fmu.models import MODELS
     from auvlab.studies.experiments import paper_scenario
 

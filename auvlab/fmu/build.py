@@ -268,12 +268,6 @@ def compiler_command() -> list[str]:
     raise FMUBuildError("no C compiler found (set CC or install gcc)")
 
 
-def find_compiler() -> str:
-    """The compiler executable alone (the first word of
-    [`compiler_command()`][auvlab.fmu.build.compiler_command]; flags in ``$CC`` are dropped)."""
-    return compiler_command()[0]
-
-
 def compile_shared(sources: Sequence[str | Path], output: str | Path,
                    include_dirs: Iterable[str | Path] = (), *, hide_symbols: bool = True,
                    werror: bool = False, defines: Iterable[str] = ()) -> Path:

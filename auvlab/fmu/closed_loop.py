@@ -35,19 +35,14 @@ from auvlab.errors import MIN_WAYPOINT_GAP, ParameterError
 from auvlab.fmu.spec import UNITS, ModelSpec, Variable
 from auvlab.model.waves import wave_components
 from auvlab.results.trajectory import SIGNAL_INFO, SIGNALS
-from auvlab.settings.limits import (  # noqa: F401 - the FMU's table is auvlab.settings.limits
-    DEPTH_RANGE,
-    MAX_COEFFICIENT,
-    MAX_HORIZONTAL,
+from auvlab.settings.limits import (
     MAX_NC,
     MAX_NP,
     MIN_FIN_MOMENT,
     MIN_WATER_DEPTH,
-    TINY,
     fmu_name,
     fmu_specs,
     range_of,
-    vehicle_range,
 )
 from auvlab.settings.scenario import Scenario
 from auvlab.settings.schema import iter_settings
@@ -178,6 +173,12 @@ def closed_loop_variables(scenario: Scenario, path_capacity: int | None = None,
     return tuple(out)
 
 
+def stop_time(scenario: Scenario) -> float:
+    """The last whole guidance period at or before ``run.duration``."""
+    T = scenario.run.guidance_period
+    return math.floor(scenario.run.duration / T + 1e-9) * T
+
+
 def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
     """The closed-loop FMU for ``scenario`` (default: the package's default scenario).
 
@@ -186,7 +187,6 @@ def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
     """
     sc = scenario if scenario is not None else Scenario()
     T = sc.run.guidance_period
-    n_steps = int(math.floor(sc.run.duration / T + 1e-9))
     return ModelSpec(
         model_identifier=MODEL_IDENTIFIER,
         description="REMUS 100 path following: spline path + virtual target, LTV-MPC or "
@@ -195,7 +195,7 @@ def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
         extra_headers=("boxqp.h", "envelope.h"),
         variables=closed_loop_variables(sc),
         start_time=0.0,
-        stop_time=n_steps * T,
+        stop_time=stop_time(sc),
         step_size=T,
         internal_step_variable="run.guidance_period",
         constants=(("MODEL_MIN_FIN_MOMENT", MIN_FIN_MOMENT),

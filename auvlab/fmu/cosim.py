@@ -28,7 +28,12 @@ import numpy as np
 
 from auvlab.errors import ParameterError
 from auvlab.fmu.build import build_fmu, fmi_version_info
-from auvlab.fmu.closed_loop import MODEL_IDENTIFIER, closed_loop_spec, closed_loop_variables
+from auvlab.fmu.closed_loop import (
+    MODEL_IDENTIFIER,
+    closed_loop_spec,
+    closed_loop_variables,
+    stop_time,
+)
 from auvlab.fmu.spec import ModelSpec, expand
 from auvlab.results.io import atomic_open
 from auvlab.results.trajectory import SIGNALS, Trajectory
@@ -127,7 +132,7 @@ def run_fmu(fmu_path: str | Path, scenario: Scenario) -> Trajectory:
     import fmpy
 
     T = scenario.run.guidance_period
-    stop = math.floor(scenario.run.duration / T + 1e-9) * T
+    stop = stop_time(scenario)
     names = [n for n in SIGNALS if n != "t"]
     res = fmpy.simulate_fmu(str(fmu_path), start_time=0.0, stop_time=stop,
                             output_interval=T, output=[*names, "path_end"],
@@ -230,7 +235,7 @@ def cosim_case(case: str, out_dir: str | Path | None = None, fmu_path: str | Pat
             from fmpy import read_model_description
 
             T = sc.run.guidance_period
-            stop = math.floor(sc.run.duration / T + 1e-9) * T
+            stop = stop_time(sc)
             version = read_model_description(str(fmu_path)).fmiVersion
             result.files = write_cross_check(cross_check_folder(out_dir, case, version), case,
                                              ref, stop, T, fmu_path)

@@ -27,10 +27,8 @@ part uses what it needs. The internal step of both is ``run.guidance_period / ru
 
 from __future__ import annotations
 
-import math
-
 from auvlab.errors import MIN_WAYPOINT_GAP
-from auvlab.fmu.closed_loop import closed_loop_variables
+from auvlab.fmu.closed_loop import closed_loop_variables, stop_time
 from auvlab.fmu.spec import ModelSpec, Variable
 from auvlab.results.trajectory import SIGNAL_INFO
 from auvlab.settings.limits import MIN_FIN_MOMENT, MIN_WATER_DEPTH
@@ -87,9 +85,7 @@ def _constants(part: str) -> tuple[tuple[str, float], ...]:
 
 
 def _experiment(sc: Scenario) -> tuple[float, float]:
-    T = sc.run.guidance_period
-    n_steps = int(math.floor(sc.run.duration / T + 1e-9))
-    return n_steps * T, T / sc.run.substeps
+    return stop_time(sc), sc.run.guidance_period / sc.run.substeps
 
 
 def plant_spec(scenario: Scenario | None = None) -> ModelSpec:
@@ -166,8 +162,3 @@ def controller_spec(scenario: Scenario | None = None) -> ModelSpec:
         start_time=0.0, stop_time=stop, step_size=dt,
         constants=_constants("controller"),
     )
-
-
-#: Part name -> spec function (``auvlab fmu build --part``; ``closed-loop`` is the
-#: monolithic FMU of [`auvlab.fmu.closed_loop`][auvlab.fmu.closed_loop]).
-PARTS = {"plant": plant_spec, "controller": controller_spec}

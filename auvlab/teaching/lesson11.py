@@ -17,7 +17,6 @@ plant's step).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -79,10 +78,6 @@ def _start() -> tuple[ToyPlant, ToyController, dict[str, float]]:
     p, c = ToyPlant(), ToyController()
     p.set_inputs(c.output())
     return p, c, p.outputs()
-
-
-Step = Callable[[ToyPlant, ToyController, float, float, dict[str, float]],
-                tuple[dict[str, float], float]]
 
 
 def _reference(p: ToyPlant, c: ToyController, t: float, H: float,
