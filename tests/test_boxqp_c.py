@@ -199,10 +199,12 @@ def test_matches_cvxpy_clarabel(lib: ctypes.CDLL) -> None:
         assert cost_c <= cost_x + 1e-9 * (1 + abs(cost_x))
 
 
-def test_mpc_channel_qps_match_the_python_guidance(lib: ctypes.CDLL) -> None:
+def test_boxqp_c_on_the_channel_blocks_gives_the_whole_qp_minimiser(lib: ctypes.CDLL) -> None:
     """The C core solves (43) as two Nc-variable channel QPs (theta moves at even, psi
-    moves at odd places of U); their minimisers, side by side, are the DAQP minimiser of
-    the whole QP built by the readable numpy construction."""
+    moves at odd places of U): boxqp.c on the channel blocks of the numpy-built QP,
+    side by side, gives the DAQP minimiser of the whole QP, so the decoupling is exact.
+    (The C core's own construction of the channels is covered by the trajectory
+    comparisons of tests/test_engine.py.)"""
     from auvlab.model.guidance.mpc import build_qp
     from auvlab.model.guidance.qp import solve_box_qp
     from auvlab.settings.scenario import MPCSettings

@@ -284,9 +284,10 @@ def simulate(
     reached_end = False
     qp_failures = 0
     t = 0.0
+    path_length = loop.path.length()
     log.debug("scenario %s: %s guidance, waves %s, %d periods of T = %g s, %d RK4 substeps, "
               "path %.1f m through %d waypoints", scenario.name, scenario.guidance.law,
-              scenario.waves.kind, n_steps, T, n_sub, loop.path.length(),
+              scenario.waves.kind, n_steps, T, n_sub, path_length,
               len(scenario.path.waypoints))
     # the settings keep x(0) inside but for the distance from the path (checked here,
     # before the path-end test: a start far beyond the path's end is no "path end")
@@ -329,7 +330,7 @@ def simulate(
         "scenario": scenario.name, "guidance": scenario.guidance.law,
         "qp_failures": qp_failures, "stop_reason": stop_reason,
         "reached_path_end": reached_end, "final_time": rows[-1][0] if rows else 0.0,
-        "path_length": loop.path.length(),
+        "path_length": path_length,
     }
     if divergence is not None:
         meta["divergence"] = divergence.describe(scenario)

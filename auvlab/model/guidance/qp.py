@@ -256,13 +256,8 @@ class CvxpyBoxQP:
         if status != "optimal":
             out = str(status)
         else:
-            out = "optimal" if res <= CVXPY_KKT_TOLERANCE else "kkt_check_failed"
+            out = "optimal" if res <= KKT_TOLERANCE else "kkt_check_failed"  # as DAQP's
         return QPResult(tuple(x.tolist()), out, iters, time.perf_counter() - t0, res)
-
-
-# The cvxpy answer counts as optimal when its polished KKT residual is below this (the
-# same bound as the DAQP back end's).
-CVXPY_KKT_TOLERANCE = KKT_TOLERANCE
 
 
 def polish_on_active_set(E: np.ndarray, F: np.ndarray, lo: np.ndarray, hi: np.ndarray,
