@@ -64,10 +64,7 @@ def measure(sweep_samples: int, full_sweep: bool = False) -> dict[str, float]:
     from auvlab.studies.sweep.cases import build_cases
 
     load_library()  # the libraries built (or found in the cache) before timing
-    try:
-        load_library(capacities_for(6, 40), sincos_memo=True)
-    except TypeError:  # a revision without the sincos-memo variant
-        load_library(capacities_for(6, 40))
+    load_library(capacities_for(6, 40))
     sc = paper_scenario("wave_mpc").with_changes(run={"duration": 200.0,
                                                       "stop_at_path_end": False})
     m: dict[str, float] = {}

@@ -72,6 +72,10 @@
 /* The physical envelope of a run (bounds, ENV_* codes and the two checks): envelope.h,
  * shared with the parts. The first failure ends the run with its code in cl->diverged. */
 #include "envelope.h"
+/* exp, sin and cos of arrays for the wave sum of an irregular sea (vectorisable, the
+ * same bits at every optimisation level) */
+#include "array_math.h"
+#define WAVE_BLOCK 64
 
 /* ---------------------------------------------------------------- data ------------- */
 
@@ -542,23 +546,46 @@ static void wave_velocity(const CL *cl, double t, double xi, double eta, double 
         return;
     }
     {
-        double uh = 0.0, ww = 0.0;
-        for (i = 0; i < n; ++i) {
-            double chi = cl->w_kc[i] * xi + cl->w_ks[i] * eta + (-cl->w_w[i]) * t + cl->w_phi[i];
-            double e1 = exp(-cl->w_k[i] * z);
+        /* Several components: the phases and exponents of a block of components first,
+         * then their exp, sin and cos in one vectorisable pass each (array_math.h), then
+         * the sums, in four interleaved partial sums added in a fixed order (the Python
+         * reference sums by a BLAS dot product; the two agree to round-off). */
+        double uh[4] = {0.0, 0.0, 0.0, 0.0}, ww[4] = {0.0, 0.0, 0.0, 0.0};
+        double chi[WAVE_BLOCK], e1[WAVE_BLOCK], e2[WAVE_BLOCK], sn[WAVE_BLOCK], cs[WAVE_BLOCK];
+        int start, m;
+        for (start = 0; start < n; start += WAVE_BLOCK) {
+            const double *kc = cl->w_kc + start, *ks = cl->w_ks + start;
+            const double *om = cl->w_w + start, *phi = cl->w_phi + start;
+            const double *k = cl->w_k + start;
+            m = n - start < WAVE_BLOCK ? n - start : WAVE_BLOCK;
+            for (i = 0; i < m; ++i) {
+                chi[i] = kc[i] * xi + ks[i] * eta + (-om[i]) * t + phi[i];
+                e1[i] = -k[i] * z;
+            }
+            array_exp(m, e1, e1);
+            array_sincos(m, chi, sn, cs);
             if (cl->deep) {
-                double b = cl->w_aw[i] * e1;
-                uh += b * cos(chi);
-                ww += b * sin(chi);
+                const double *aw = cl->w_aw + start;
+                for (i = 0; i < m; ++i) {
+                    double b = aw[i] * e1[i];
+                    uh[i & 3] += b * cs[i];
+                    ww[i & 3] += b * sn[i];
+                }
             } else {
-                double e2 = exp(cl->w_k[i] * z + cl->w_off[i]);
-                uh += (cl->w_awd[i] * (e1 + e2)) * cos(chi);
-                ww += (cl->w_awd[i] * (e1 - e2)) * sin(chi);
+                const double *awd = cl->w_awd + start, *off = cl->w_off + start;
+                for (i = 0; i < m; ++i) {
+                    e2[i] = k[i] * z + off[i];
+                }
+                array_exp(m, e2, e2);
+                for (i = 0; i < m; ++i) {
+                    uh[i & 3] += (awd[i] * (e1[i] + e2[i])) * cs[i];
+                    ww[i & 3] += (awd[i] * (e1[i] - e2[i])) * sn[i];
+                }
             }
         }
-        out[0] = uh * cl->cb;
-        out[1] = uh * cl->sb;
-        out[2] = -ww;
+        out[0] = ((uh[0] + uh[1]) + (uh[2] + uh[3])) * cl->cb;
+        out[1] = ((uh[0] + uh[1]) + (uh[2] + uh[3])) * cl->sb;
+        out[2] = -((ww[0] + ww[1]) + (ww[2] + ww[3]));
     }
 }
 
@@ -951,20 +978,14 @@ static double coupling_kz(double theta_e)
     return fabs(theta_e) <= PI / 12 ? 1.0 : sin(theta_e) / theta_e;
 }
 
-/* Seconds on a clock of this step alone (qp_time): the calling thread's CPU time where
- * POSIX provides it, else a monotonic wall clock, else clock(). Never the process's CPU
- * clock shared by every instance and thread. */
+/* Seconds on a monotonic wall clock, for the time of one guidance step (qp_time), as
+ * the Python reference measures it (time.perf_counter). CLOCK_MONOTONIC is read without
+ * a system call on Linux (the vDSO) and to the nanosecond; a thread's CPU clock is a
+ * system call, which cost 5 % of a whole run. clock() where POSIX clocks are missing. */
 static double step_clock(void)
 {
-#if defined(CLOCK_THREAD_CPUTIME_ID) || defined(CLOCK_MONOTONIC)
-    struct timespec ts;
-#endif
-#if defined(CLOCK_THREAD_CPUTIME_ID)
-    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) {
-        return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-    }
-#endif
 #if defined(CLOCK_MONOTONIC)
+    struct timespec ts;
     if (clock_gettime(CLOCK_MONOTONIC, &ts) == 0) {
         return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
     }

@@ -18,61 +18,13 @@
  *                         for a non-finite state, cl->diverged set, no row).
  *
  * Only auvlab_engine_run is exported (the library is compiled with
- * -fvisibility=hidden). Only libc and libm. Built with -DENGINE_SINCOS_MEMO (glibc),
- * the core's sin/cos calls go through a one-angle sincos memo (below): the same bits,
- * fewer libm calls.
+ * -fvisibility=hidden). Only libc and libm.
  */
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <string.h>
 
-#if defined(ENGINE_SINCOS_MEMO) && defined(__GLIBC__) && defined(__GNUC__)
-/*
- * sin(a) and cos(a) of one angle from one glibc sincos() call. The core asks for the
- * cosine and then the sine of the same angle in many places -- above all
- * cos(chi_i), sin(chi_i) of every component of an irregular sea, where the compiler
- * does not merge the two calls -- so the first of the pair computes both and the second
- * is a look-up of the last angle (compared bit for bit). glibc's sincos() runs the same
- * code as its sin() and cos() (the compiler itself turns such pairs into sincos when it
- * can), so every value is bit-identical. A 145 s case in a 40-component sea runs about
- * 20 % faster; with one wave component or none, where the compiler already merges the
- * pairs and the memo would only get in its way, it is about 15 % slower -- so
- * auvlab.engine builds this variant (-DENGINE_SINCOS_MEMO) beside the plain one and
- * runs irregular seas on it. The memo is per thread (ctypes releases the GIL; a sweep
- * may run cases in threads), in the initial-exec TLS model: a plain load from %fs,
- * where the default model would call __tls_get_addr at every sin/cos (that call alone
- * took most of the gain). Should a process have no static TLS left for it, loading this
- * variant fails and auvlab.engine runs the plain library instead.
- */
-extern void sincos(double x, double *s, double *c);
-
-typedef struct {
-    uint64_t bits; /* of the last angle; starts as the bits of +0.0 */
-    double s, c;
-} EngineSinCos;
-
-static __thread EngineSinCos engine_sincos __attribute__((tls_model("initial-exec")))
-    = {0u, 0.0, 1.0}; /* sin(+0) = +0, cos(+0) = 1 */
-
-static inline EngineSinCos *engine_sincos_of(double x)
-{
-    EngineSinCos *m = &engine_sincos;
-    uint64_t b;
-    memcpy(&b, &x, sizeof b);
-    if (b != m->bits) {
-        sincos(x, &m->s, &m->c);
-        m->bits = b;
-    }
-    return m;
-}
-
-static inline double engine_sin(double x) { return engine_sincos_of(x)->s; }
-static inline double engine_cos(double x) { return engine_sincos_of(x)->c; }
-
-#define sin(x) engine_sin(x)
-#define cos(x) engine_cos(x)
-#endif
 
 #include "closed_loop.c"
 

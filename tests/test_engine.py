@@ -181,17 +181,3 @@ def test_concurrent_first_use_builds_once_safely(tmp_path: Path) -> None:
     files = list((tmp_path / "cache" / "engine").rglob("*"))
     libs = [f for f in files if f.is_file()]
     assert len(libs) == 1 and libs[0].name.startswith("libauvlab_engine"), files
-
-
-def test_sincos_memo_variant_gives_the_same_bits(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Irregular seas run on the library built with engine_run.c's sincos memo; it must
-    give exactly the plain library's numbers (qp_time is a clock and differs)."""
-    case = build_cases(default_spec(samples=1, seed=4, duration=30.0))[0]
-    memo = engine.simulate(case.scenario, engine="c")
-    monkeypatch.setattr(engine_core, "MEMO_MIN_WAVES", 10**9)
-    plain = engine.simulate(case.scenario, engine="c")
-    variants = {memo for _, memo in engine_core._LOADED}  # noqa: SLF001
-    assert variants == {True, False}  # both libraries ran
-    for name in SIGNALS:
-        if name != "qp_time":
-            assert np.array_equal(memo[name].view(np.int64), plain[name].view(np.int64)), name

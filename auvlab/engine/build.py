@@ -28,10 +28,6 @@ so the compiler may merge repeated ``sin``/``cos`` of one angle. ``-O3`` and
 only runs on this kind of processor, the cache key then also holds the processor's
 identity (its model name and feature flags from ``/proc/cpuinfo``), so a cache folder
 shared between machines never hands one machine another's library.
-
-Variant. ``plan_build(..., sincos_memo=True)`` adds ``-DENGINE_SINCOS_MEMO``: the same
-sources with engine_run.c's one-angle ``sincos`` memo (see there; bit-identical), which
-[`simulate_c()`][auvlab.engine.core.simulate_c] uses for seas of several components.
 """
 
 from __future__ import annotations
@@ -49,13 +45,11 @@ from pathlib import Path
 
 #: Source files of the library, from fmu/ (the FMU's core and the driver).
 SOURCES: tuple[str, ...] = ("engine_run.c", "closed_loop.c", "boxqp.c", "boxqp.h",
-                            "envelope.h", "model_api.h")
+                            "array_math.h", "envelope.h", "model_api.h")
 #: Translation units compiled (closed_loop.c is included by engine_run.c).
 UNITS: tuple[str, ...] = ("engine_run.c", "boxqp.c")
 FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-O3", "-std=c99", "-ffp-contract=off",
                           "-fno-math-errno", "-fvisibility=hidden", "-Wall", "-Wextra")
-#: The variant that irregular seas run on (engine_run.c: one sincos() per angle).
-SINCOS_MEMO_FLAGS: tuple[str, ...] = ("-DENGINE_SINCOS_MEMO",)
 #: Added on Linux when the processor can be identified (see the module docstring).
 NATIVE_FLAGS: tuple[str, ...] = ("-march=native",)
 NATIVE_ENV = "AUVLAB_ENGINE_NATIVE"
@@ -163,10 +157,8 @@ def _header(capacities: tuple[int, int]) -> str:
     return vars_header(spec, "{auvlab-engine}")
 
 
-def plan_build(capacities: tuple[int, int], *, sincos_memo: bool = False) -> BuildPlan:
-    """The sources, compiler and cache path of the library with ``capacities``
-    (``sincos_memo``: the variant with engine_run.c's sincos memo, for many-component
-    seas; same numbers).
+def plan_build(capacities: tuple[int, int]) -> BuildPlan:
+    """The sources, compiler and cache path of the library with ``capacities``.
 
     Raises:
         EngineUnavailableError: no compiler, or a source file is missing.
@@ -183,8 +175,6 @@ def plan_build(capacities: tuple[int, int], *, sincos_memo: bool = False) -> Bui
     texts["model_vars.h"] = _header(capacities)
     compiler = find_c_compiler()
     flags, machine = build_flags()
-    if sincos_memo:
-        flags = flags + SINCOS_MEMO_FLAGS
     st = os.stat(compiler[0])
     h = hashlib.sha256()
     h.update(f"abi {ABI}\n{sys.platform} {platform.machine()}\n".encode())

@@ -60,11 +60,7 @@ class Library:
     first: dict[str, tuple[str, int]]  # parameter name -> (type, index of element 0)
 
 
-_LOADED: dict[tuple[tuple[int, int], bool], Library] = {}
-#: Seas with at least this many components run on the sincos-memo variant of the
-#: library (engine_run.c; the same numbers, ~20 % faster there, slower for 0 or 1); if
-#: that variant cannot be built or loaded, the plain library runs them.
-MEMO_MIN_WAVES = 2
+_LOADED: dict[tuple[int, int], Library] = {}
 
 
 def _table(scenario: Scenario, capacities: tuple[int, int]) -> list[Any]:  # Scalars
@@ -76,18 +72,17 @@ def _table(scenario: Scenario, capacities: tuple[int, int]) -> list[Any]:  # Sca
     return expand(ModelSpec(MODEL_IDENTIFIER, "", (), variables))
 
 
-def load_library(capacities: tuple[int, int] = capacities_for(0, 0), *,
-                 sincos_memo: bool = False) -> Library:
-    """The engine library with these array capacities (and, with ``sincos_memo``, its
-    variant for many-component seas), built on first use and loaded once per process.
+def load_library(capacities: tuple[int, int] = capacities_for(0, 0)) -> Library:
+    """The engine library with these array capacities, built on first use and loaded
+    once per process.
 
     Raises:
         EngineUnavailableError: it cannot be built (no compiler, compile error) or loaded.
     """
-    lib = _LOADED.get((capacities, sincos_memo))
+    lib = _LOADED.get(capacities)
     if lib is not None:
         return lib
-    plan = plan_build(capacities, sincos_memo=sincos_memo)
+    plan = plan_build(capacities)
     path = build_library(plan)
     try:
         cdll = ctypes.CDLL(str(path))
@@ -107,7 +102,7 @@ def load_library(capacities: tuple[int, int] = capacities_for(0, 0), *,
         if s.causality == "parameter":
             first.setdefault(s.name.partition("[")[0], (s.type, s.index))
     lib = Library(path, capacities, entry, counts, out_index, first)  # type: ignore[arg-type]
-    _LOADED[(capacities, sincos_memo)] = lib
+    _LOADED[capacities] = lib
     return lib
 
 
@@ -172,14 +167,7 @@ def simulate_c(scenario: Scenario, path: NaturalCubicSpline | None = None,
     run = scenario.run
     n_waves = len(wave_components(scenario.waves)) if scenario.waves.kind != "none" else 0
     caps = capacities_for(len(scenario.path.waypoints), n_waves)
-    lib = None
-    if n_waves >= MEMO_MIN_WAVES:
-        try:
-            lib = load_library(caps, sincos_memo=True)
-        except EngineUnavailableError:  # e.g. no static TLS left for its memo: plain
-            lib = None
-    if lib is None:
-        lib = load_library(caps)
+    lib = load_library(caps)
     real, integer, boolean = _values(scenario, lib)
     T = run.guidance_period
     n_steps = int(math.floor(run.duration / T + 1e-9))

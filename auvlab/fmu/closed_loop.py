@@ -192,7 +192,7 @@ def closed_loop_spec(scenario: Scenario | None = None) -> ModelSpec:
         description="REMUS 100 path following: spline path + virtual target, LTV-MPC or "
                     "LOS guidance, ADSMC, waves (auvlab, C core)",
         core_sources=("closed_loop.c", "boxqp.c"),
-        extra_headers=("boxqp.h", "envelope.h"),
+        extra_headers=("boxqp.h", "envelope.h", "array_math.h"),
         variables=closed_loop_variables(sc),
         start_time=0.0,
         stop_time=stop_time(sc),

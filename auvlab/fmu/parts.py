@@ -110,7 +110,7 @@ def plant_spec(scenario: Scenario | None = None) -> ModelSpec:
         description="REMUS 100 plant (15)-(18) in waves: fins and thrust in, pose, "
                     "velocities and accelerations out (auvlab, closed_loop.c core)",
         core_sources=("closed_loop.c", "boxqp.c"),
-        extra_headers=("boxqp.h", "envelope.h", "closed_loop_parts.h"),
+        extra_headers=("boxqp.h", "envelope.h", "array_math.h", "closed_loop_parts.h"),
         variables=tuple(variables),
         start_time=0.0, stop_time=stop, step_size=dt,
         constants=_constants("plant"),
@@ -157,7 +157,7 @@ def controller_spec(scenario: Scenario | None = None) -> ModelSpec:
         description="Virtual target, LTV-MPC or LOS guidance and ADSMC: measured state "
                     "in, fins and thrust out (auvlab, closed_loop.c core)",
         core_sources=("closed_loop.c", "boxqp.c"),
-        extra_headers=("boxqp.h", "envelope.h", "closed_loop_parts.h"),
+        extra_headers=("boxqp.h", "envelope.h", "array_math.h", "closed_loop_parts.h"),
         variables=tuple(variables),
         start_time=0.0, stop_time=stop, step_size=dt,
         constants=_constants("controller"),
