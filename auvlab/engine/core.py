@@ -6,8 +6,9 @@ same cascade (spline (1)-(8), REMUS 100 (15)-(18), waves, Frenet errors (20)-(25
 virtual target (26)-(30), LTV-MPC (31)-(43) or LOS, ADSMC (44)-(55), RK4 with the
 guidance command held over each T), the same stop rules (duration, path end, leaving the
 physical envelope of ``auvlab.model.envelope``) and the same
-[`Trajectory`][auvlab.results.trajectory.Trajectory] with the same ``meta``. Only ``qp_time``
-differs in meaning: the C core measures CPU time of the guidance step.
+[`Trajectory`][auvlab.results.trajectory.Trajectory] with the same ``meta``. ``qp_time`` is
+the wall time of the guidance step on both engines, of different solvers (the C core's
+exact box QP of two channels, the Python engine's DAQP or cvxpy).
 
 Each process loads each library once ([`load_library()`][auvlab.engine.core.load_library]
 keeps a handle per array capacity), so the workers of a sweep pay for loading once.

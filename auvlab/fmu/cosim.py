@@ -13,8 +13,8 @@ Tolerances ([`TOLERANCES`][auvlab.fmu.cosim.TOLERANCES]) are absolute, per signa
 whole run. Both sides evaluate the same operations in the same order on the same libm, so
 the measured deviations are at round-off level (about 1e-13 m); the tolerances leave room
 for what is not bit-identical (LAPACK's inverse of the mass matrix, numpy's vectorised sums
-of an irregular sea, a different compiler or libm). ``qp_time`` (wall/CPU time) is not
-compared.
+of an irregular sea, a different compiler or libm). ``qp_time`` (the wall time of the guidance
+step) is not compared.
 """
 
 from __future__ import annotations
