@@ -94,6 +94,7 @@ typedef struct {
 typedef struct {
     double position[3];
     double theta_F, psi_F, dtheta_dsigma, dpsi_dsigma, speed;
+    double cos_theta_F, sin_theta_F, cos_psi_F, sin_psi_F; /* of the unit tangent */
 } PathPoint;  /* the loop needs no curvature (the planner's check is in Python) */
 
 typedef struct {
@@ -254,6 +255,20 @@ static PathPoint path_point(const CL *cl, double sigma)
     speed = sqrt(h2 + z1 * z1);
     pp.psi_F = atan2(y1, x1);
     pp.theta_F = atan2(-z1, h);
+    /* cos and sin of the two angles are the components of the unit tangent: the same
+     * numbers as cos(atan2(..)) to round-off, without four libm calls per derivative
+     * (libm where the tangent is vertical or zero, so the degenerate cases agree too) */
+    if (h > 0.0) {
+        pp.cos_psi_F = x1 / h;
+        pp.sin_psi_F = y1 / h;
+        pp.cos_theta_F = h / speed;
+        pp.sin_theta_F = -z1 / speed;
+    } else {
+        pp.cos_psi_F = cos(pp.psi_F);
+        pp.sin_psi_F = sin(pp.psi_F);
+        pp.cos_theta_F = cos(pp.theta_F);
+        pp.sin_theta_F = sin(pp.theta_F);
+    }
     pp.dpsi_dsigma = h2 > 0.0 ? (x1 * y2 - y1 * x2) / h2 : 0.0;
     dh = h > 0.0 ? (x1 * x2 + y1 * y2) / h : 0.0;
     pp.dtheta_dsigma = speed > 0.0 ? (h * (-z2) - (-z1) * dh) / (speed * speed) : 0.0;
@@ -339,8 +354,8 @@ static Errors frenet_errors(double px, double py, double pz, double theta, doubl
     double dx = px - t->position[0];
     double dy = py - t->position[1];
     double dz = pz - t->position[2];
-    double ct = cos(t->theta_F), st = sin(t->theta_F);
-    double cp = cos(t->psi_F), sp = sin(t->psi_F);
+    double ct = t->cos_theta_F, st = t->sin_theta_F;
+    double cp = t->cos_psi_F, sp = t->sin_psi_F;
     e.x_e = cp * ct * dx + sp * ct * dy - st * dz;
     e.y_e = -sp * dx + cp * dy;
     e.z_e = cp * st * dx + sp * st * dy + ct * dz;
@@ -655,14 +670,14 @@ static LoopOutput pitch_law(const ModelValues *v, const Nominal *model, double t
 
 static LoopOutput yaw_law(const ModelValues *v, const Nominal *model, double theta, double q,
                           double psi_e, double psi_ed, double r, double r_dot, double q_dot,
-                          double theta_F, double q_F, double r_F, double delta_r,
+                          const PathPoint *target, double q_F, double r_F, double delta_r,
                           double d_hat_r, double u_r, double u_dot)
 {
     LoopOutput o;
     double c3 = G(c3), k9 = G(k9), k10 = G(k10), k11 = G(k11);
     double FN = F_N(model);
-    double a = q_F * tan(theta_F);
-    double b = cos(theta_F);
+    double a = q_F * (target->sin_theta_F / target->cos_theta_F); /* q_F tan theta_F */
+    double b = target->cos_theta_F;
     double ct = cos(theta), st = sin(theta);
     double pt = psi_e - psi_ed;
     double psi_e_dot = -a * psi_e + b * r / ct - r_F;
@@ -765,12 +780,12 @@ static void control_rates(const CL *cl, const ModelValues *v, const double *x,
     sigma_dot = u_F / target.speed;
     d_xp_dot = -k_xp * d_xp - k_xp * (along - u_F + k_xp * e.x_e);
     q_F = target.dtheta_dsigma * sigma_dot;
-    r_F = cos(target.theta_F) * target.dpsi_dsigma * sigma_dot;
+    r_F = target.cos_theta_F * target.dpsi_dsigma * sigma_dot;
 
     surge = surge_law(v, model, u, acc[0], X_tau, d_hat_u, u_rd);
     pitch = pitch_law(v, model, theta, e.theta_e, theta_ed, q, acc[3], q_F, delta_s, d_hat_q,
                       u, acc[0]);
-    yaw = yaw_law(v, model, theta, q, e.psi_e, psi_ed, r, acc[4], acc[3], target.theta_F, q_F,
+    yaw = yaw_law(v, model, theta, q, e.psi_e, psi_ed, r, acc[4], acc[3], &target, q_F,
                   r_F, delta_r, d_hat_r, u, acc[0]);
     lim = cl->fin_limit;
     xlim = cl->thrust_limit;

@@ -20,11 +20,16 @@
  * Only auvlab_engine_run is exported (the library is compiled with
  * -fvisibility=hidden). Only libc and libm.
  */
+/* before any system header, as closed_loop.c asks (clock_gettime of qp_time): defined
+ * only there, it came after <math.h> had fixed the feature set, and the step clock fell
+ * back to clock(), a system call of microsecond resolution */
+#if !defined(_WIN32) && !defined(_POSIX_C_SOURCE)
+#define _POSIX_C_SOURCE 199309L
+#endif
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <string.h>
-
 
 #include "closed_loop.c"
 
