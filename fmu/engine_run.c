@@ -115,8 +115,8 @@ static void engine_row(const ModelValues *v, double t, const int *out_index, int
  *       reason (ENGINE_*), [3] 1 if the target reached the path end (stop reason path
  *       end), [4] the envelope check that ended a diverged run (ENV_*; 0 otherwise).
  * final (3 doubles): [0] sigma of the last state (the one simulate() tests for
- *        reached_path_end), [1] the time the run stopped at (t of the sample that
- *        diverged), [2] the value of the signal that left the envelope.
+ *        reached_path_end); for a diverged run [1] the time it left the envelope and
+ *        [2] the value of the signal that left it (0 otherwise).
  * message: the core's error messages (NUL-terminated) when ENGINE_INIT_FAILED.
  */
 ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *integer,
@@ -164,7 +164,6 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
         return ENGINE_INIT_FAILED;
     }
     T = v.r[R_run_guidance_period];
-    final[1] = 0.0;
     if (cl->diverged != ENV_INSIDE) {
         /* outside the envelope at t = 0 (e.g. a start more than 1 km from the path, even
          * where the target starts at the path end): one row, diverged */
@@ -176,11 +175,12 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
         info[2] = ENGINE_PATH_END;
         info[3] = 1;
     } else {
-        engine_row(&v, (double)cl->k * T, out_index, n_out, rows);
+        engine_row(&v, 0.0, out_index, n_out, rows);
         n = 1;
-        info[2] = cl->done ? ENGINE_DIVERGED : ENGINE_DURATION;
-        final[1] = 0.0;
+        info[2] = ENGINE_DURATION;
         while (!cl->done && n < max_rows) {
+            /* model_do_step fails (-1) or stops early only with cl->diverged set, or
+             * stops (MODEL_STOPPED) at the path end */
             rc = model_do_step(cl, &v, (double)cl->k * T, &lg);
             if (cl->diverged != ENV_INSIDE && rc != MODEL_FINISHED) {
                 /* the state left the envelope inside the period: no row for it */
@@ -192,16 +192,9 @@ ENGINE_EXPORT int auvlab_engine_run(const double *real, int n_real, const int *i
                 info[3] = 1;
                 break;
             }
-            if (rc != 0 && rc != MODEL_FINISHED) { /* not expected: model_do_step fails
-                                                    * only by leaving the envelope */
-                info[2] = ENGINE_DIVERGED;
-                final[1] = (double)cl->k * T;
-                break;
-            }
             engine_row(&v, (double)cl->k * T, out_index, n_out, rows + (size_t)n * width);
             n += 1;
-            final[1] = (double)cl->k * T;
-            if (rc == MODEL_FINISHED) {
+            if (rc == MODEL_FINISHED) { /* a position error left the envelope: row kept */
                 info[2] = ENGINE_DIVERGED;
             }
         }
