@@ -31,6 +31,7 @@ with equal-area (default) or equal-spacing frequency bins and seeded random phas
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -212,17 +213,12 @@ class WaveComponents:
                 for n in ("amplitude", "omega", "wavenumber", "phase")}
 
 
-#: Components already computed, keyed by the identity of the (immutable) settings object
-#: and the binning; the settings object is kept in the value so its id is not reused.
-_COMPONENTS: dict[tuple[int, str], tuple[WaveSettings, WaveComponents]] = {}
-_COMPONENTS_MAX = 256
-
-
 def wave_components(settings: WaveSettings, *, binning: str = "equal-area") -> WaveComponents:
     """The components of the sea described by ``settings``.
 
-    The result (immutable) is remembered for the same settings object, so the several
-    runs of one sea in a sweep, and the C engine's two look-ups per case, compute it once.
+    The result (immutable) is remembered for equal settings (the last 256), so the
+    several runs of one sea in a sweep, and the C engine's two look-ups per case, compute
+    it once.
 
     - "none": no components.
     - "regular": one component, a = H/2, omega = 2 pi / T, phase = ``settings.phase``.
@@ -239,17 +235,10 @@ def wave_components(settings: WaveSettings, *, binning: str = "equal-area") -> W
       99.9 % energy quantiles, omega_i at bin centres, a_i = sqrt(2 S(omega_i) d_omega)
       (Faltinsen 1990, Sec. 2.3); the record repeats every 2 pi / d_omega seconds.
     """
-    key = (id(settings), binning)
-    hit = _COMPONENTS.get(key)
-    if hit is not None and hit[0] is settings:
-        return hit[1]
-    comps = _wave_components(settings, binning)
-    if len(_COMPONENTS) >= _COMPONENTS_MAX:
-        _COMPONENTS.clear()
-    _COMPONENTS[key] = (settings, comps)
-    return comps
+    return _wave_components(settings, binning)
 
 
+@functools.lru_cache(maxsize=256)
 def _wave_components(settings: WaveSettings, binning: str) -> WaveComponents:
     check_choice("waves.binning", binning, BINNINGS)
     depth = settings.water_depth
