@@ -383,3 +383,106 @@ def test_a_real_diverged_run_writes_its_files_and_exits_3(tmp_path, capsys):
     assert stdout.startswith("stopped: diverged")
     [line] = [ln for ln in stderr.splitlines() if "the run diverged" in ln]
     assert "gains.k" in line and "Traceback" not in stderr
+
+
+# ---------------------------------------------------------------- the engine used
+@pytest.mark.parametrize("available", [True, False])
+def test_follow_records_the_engine_that_ran_after_any_fallback(available, tmp_path, capsys,
+                                                               monkeypatch):
+    """Without --engine, follow uses c where it builds, else python with a note: the one
+    that actually ran is in metrics.json (top level and meta) and scenario.toml."""
+    import auvlab.engine
+
+    ran: list[str] = []
+    real = auvlab.engine.simulate
+
+    def simulate(*args, engine, **kwargs):
+        ran.append(engine)
+        return real(*args, engine="python", **kwargs)  # same numbers, whichever asked
+
+    def select_engine(requested=None):
+        return ("c", None) if available else (
+            "python", "auvlab: using the python engine: no C compiler (test)")
+
+    monkeypatch.setattr(auvlab.engine, "simulate", simulate)
+    monkeypatch.setattr(auvlab.engine, "select_engine", select_engine)
+    out = tmp_path / "f"
+    assert main(["follow", "--duration", "0.3", "--no-figures", "--out", str(out)]) == 0
+    expected = "c" if available else "python"
+    assert ran == [expected]
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["engine"] == expected and doc["meta"]["engine"] == expected
+    first = (out / "scenario.toml").read_text().splitlines()[0]
+    assert first == f"# run by auvlab follow on the {expected} engine (--engine {expected})"
+    assert ("no C compiler (test)" in capsys.readouterr().err) == (not available)
+
+
+def test_the_scenario_written_by_follow_reads_back(tmp_path):
+    from auvlab.settings.scenario import load_scenario
+
+    out = tmp_path / "f"
+    assert main(["follow", "--duration", "0.3", "--engine", "python", "--wave-height", "0.5",
+                 "--no-figures", "--out", str(out)]) == 0
+    sc = load_scenario(out / "scenario.toml")  # the engine line is a comment
+    assert sc.waves.height == 0.5 and sc.run.duration == 0.3
+
+
+# ---------------------------------------------------------------- stale figures
+def _earlier_figure(out: Path, name: str) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / name).write_bytes(b"\x89PNG of an earlier run")
+    (out / "other.png").write_bytes(b"\x89PNG not ours")
+    return out / name
+
+
+def test_follow_no_figures_removes_an_earlier_figure(tmp_path, capsys):
+    out = tmp_path / "f"
+    stale = _earlier_figure(out, "follow.png")
+    assert main(["follow", "--duration", "0.3", "--engine", "python", "--no-figures",
+                 "--out", str(out)]) == 0
+    assert not stale.exists() and (out / "other.png").exists()
+    stdout, stderr = capsys.readouterr()
+    [line] = [ln for ln in stderr.splitlines() if "follow.png" in ln]
+    assert line == ("--no-figures: removed follow.png of an earlier run, which would not "
+                    "match the new results")
+    assert stdout.splitlines()[-1] == f"wrote {out}/trajectory.csv, metrics.json, scenario.toml"
+
+
+def test_follow_without_a_figure_to_draw_removes_an_earlier_one(tmp_path, capsys,
+                                                                monkeypatch):
+    """A run that stops after its first sample has no figure: the earlier one goes, in
+    the one warning line that says why."""
+    import auvlab.engine
+    from auvlab.results.trajectory import Trajectory
+
+    real = auvlab.engine.simulate
+
+    def one_sample(*args, **kwargs):
+        tr = real(*args, **kwargs)
+        return Trajectory({k: v[:1] for k, v in tr.signals.items()}, tr.meta)
+
+    monkeypatch.setattr(auvlab.engine, "simulate", one_sample)
+    out = tmp_path / "f"
+    stale = _earlier_figure(out, "follow.png")
+    assert main(["follow", "--duration", "0.3", "--engine", "python", "--out", str(out)]) == 0
+    assert not stale.exists() and (out / "other.png").exists()
+    err = capsys.readouterr().err
+    [line] = [ln for ln in err.splitlines() if "no figure" in ln]
+    assert "the run stopped after its first sample: removed follow.png" in line
+    assert line.startswith("warning: ")
+
+
+def test_plan_no_figures_removes_an_earlier_figure(tmp_path, fast_plan, capsys):
+    out = tmp_path / "p"
+    stale = _earlier_figure(out, "plan.png")
+    assert main(["plan", "--runs", "1", "--config", str(fast_plan), "--no-figures",
+                 "--out", str(out)]) == 0
+    assert not stale.exists() and (out / "other.png").exists()
+    stdout, stderr = capsys.readouterr()
+    assert "--no-figures: removed plan.png of an earlier run" in stderr
+    assert "removed" not in stdout
+    # -q: the results only, nothing on stderr
+    _earlier_figure(out, "plan.png")
+    assert main(["plan", "-q", "--runs", "1", "--config", str(fast_plan), "--no-figures",
+                 "--out", str(out)]) == 0
+    assert not stale.exists() and capsys.readouterr().err == ""

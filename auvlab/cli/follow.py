@@ -11,6 +11,7 @@ import argparse
 import dataclasses
 import logging
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -208,6 +209,26 @@ def run_metrics(sc: Scenario, traj: Trajectory
     return windows[-1], band, None
 
 
+def discard_stale_figures(out: Path, names: Sequence[str], why: str,
+                          logger: logging.Logger = log, level: int = logging.INFO,
+                          ) -> list[str]:
+    """Delete the figures ``names`` that an earlier run left in ``out`` and that this run
+    did not draw (``why``), so that no figure in the folder disagrees with its tables; one
+    stderr line (at ``level``) says so. Returns the names deleted.
+
+    (The commands' shared helper; ``reproduce`` and ``plan`` use it too.)
+    """
+    removed = []
+    for name in names:
+        if (out / name).is_file():
+            (out / name).unlink()
+            removed.append(name)
+    if removed:
+        logger.log(level, "%s: removed %s of an earlier run, which would not match the new "
+                   "results", why, ", ".join(removed))
+    return removed
+
+
 def is_diverged(traj: Trajectory) -> bool:
     return str(traj.meta.get("stop_reason", "")).startswith("diverged")
 
@@ -240,19 +261,25 @@ def run(args: argparse.Namespace) -> int:
         log.error("%s; nothing written", divergence_message(
             sc, None, f"{type(exc).__name__} ({exc})"))
         return EXIT_DIVERGED
+    traj.meta["engine"] = engine  # the one that ran, after any fallback
     log.debug("run finished: %s", traj.meta)
     window, band, metrics = run_metrics(sc, traj)
     with writing_results(out):
         traj.to_csv(out / "trajectory.csv")
         units = None if metrics is None else {k: metric_unit(k) for k in metrics}
-        write_json(out / "metrics.json", {"scenario": sc.name, "window": window,
-                                          "band": band, "metrics": metrics, "units": units,
-                                          "meta": traj.meta})
-        write_text(out / "scenario.toml", scenario_to_toml(sc))
+        write_json(out / "metrics.json", {"scenario": sc.name, "engine": engine,
+                                          "window": window, "band": band, "metrics": metrics,
+                                          "units": units, "meta": traj.meta})
+        write_text(out / "scenario.toml", f"# run by auvlab follow on the {engine} engine "
+                   f"(--engine {engine})\n" + scenario_to_toml(sc))
         written = ["trajectory.csv", "metrics.json", "scenario.toml"]
-        if not args.no_figures and len(traj.t) < 2:
-            log.warning("no figure: the run stopped after its first sample")
-        elif not args.no_figures:
+        if args.no_figures:
+            discard_stale_figures(out, ["follow.png"], "--no-figures")
+        elif len(traj.t) < 2:
+            why = "no figure: the run stopped after its first sample"
+            if not discard_stale_figures(out, ["follow.png"], why, level=logging.WARNING):
+                log.warning("%s", why)
+        else:
             from auvlab.viz.follow import case_figure
 
             save_figure(case_figure({sc.name: traj}, path, sc.name), out / "follow.png",

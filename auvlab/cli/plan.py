@@ -30,6 +30,7 @@ from auvlab.cli.common import (
     reading_settings,
     writing_results,
 )
+from auvlab.cli.follow import discard_stale_figures
 from auvlab.errors import check_int
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
 from auvlab.results.io import save_figure, write_json, write_text
@@ -151,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
     with writing_results(out):
         json_path = write_json(out / "plan.json", plan_record(batch, settings))
         if args.no_figures:
+            discard_stale_figures(out, ["plan.png"], "--no-figures", log)
             print(f"wrote {json_path}")
             return EXIT_OK
         from auvlab.viz.planning import plot_plans
