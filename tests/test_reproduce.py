@@ -2,15 +2,17 @@
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from auvlab.cli import main
 from auvlab.results.io import read_json, write_json
+from auvlab.settings.scenario import Scenario
 from auvlab.studies.claims import CLAIMS, judge
 from auvlab.studies.experiments import PAPER_CASES
-from auvlab.studies.report import results_json
+from auvlab.studies.report import engine_text, markdown_report, results_json
 from auvlab.studies.reproduce import reproduce
 
 
@@ -122,16 +124,93 @@ def test_reproduce_reports_the_engine_difference(short_reproduction):
     if not cmp_["available"]:  # no C compiler here: the reason is reported instead
         assert cmp_["reason"]
         return
-    assert cmp_["engines"] == ["python", "c"] and cmp_["samples"] == 201
+    # the whole case by default: 25 s at T = 0.1 s is 251 samples
+    assert cmp_["engines"] == ["python", "c"] and cmp_["samples"] == 251
+    assert cmp_["whole_case"] and cmp_["span_s"] == cmp_["case_span_s"] == [0.0, 25.0]
     assert cmp_["max_abs_position_difference_m"] <= 1e-6
-    assert "qp_time" not in cmp_["per_signal"]
+    # each engine's own solver and clock are not compared; whether a step failed is
+    assert cmp_["not_compared"] == ["qp_iterations", "qp_time"]
+    assert "qp_time" not in cmp_["per_signal"] and "qp_iterations" not in cmp_["per_signal"]
+    assert "qp_status" in cmp_["per_signal"] and "y_e" in cmp_["per_signal"]
+    assert cmp_["worst_signal"] not in cmp_["not_compared"]
+    assert cmp_["max_abs_difference"] <= 1e-6  # only comparable signals, all within round-off
     doc = results_json(r)
     assert doc["engine_comparison"]["max_abs_position_difference_m"] == \
         cmp_["max_abs_position_difference_m"]
+    md = markdown_report(r)
+    assert "over 0-25 s, the whole case (251 samples)" in md
+    assert "qp_iterations and qp_time not compared" in md
     # without --time-solvers the step time is the runs' own and cvxpy is not timed
-    assert r.mpc_timing["daqp"]["steps"] == len(r.trajectories["still_mpc"]) + \
-        len(r.trajectories["wave_mpc"])
+    steps = len(r.trajectories["still_mpc"]) + len(r.trajectories["wave_mpc"])
+    assert r.mpc_timing["runs"]["steps"] == r.mpc_timing["daqp"]["steps"] == steps
+    assert r.mpc_timing["runs"]["solver"] == r.mpc_timing["daqp"]["solver"] == "daqp"
     assert r.mpc_timing["cvxpy"]["steps"] == 0
+    assert "| daqp, in the runs (python engine) |" in md
+    assert "not timed separately (run with --time-solvers)" in md
+
+
+def test_a_partial_comparison_says_what_span_was_compared(short_reproduction):
+    from auvlab.model.path import NaturalCubicSpline
+    from auvlab.studies.experiments import paper_scenarios
+    from auvlab.studies.reproduce import compare_engines
+
+    r = short_reproduction
+    sc = paper_scenarios(r.waypoints, Scenario().with_changes(run={"duration": 25.0}))
+    cmp_ = compare_engines("wave_mpc", sc["wave_mpc"], NaturalCubicSpline(r.waypoints),
+                           r.trajectories["wave_mpc"], "python", duration=5.0)
+    if not cmp_["available"]:
+        pytest.skip("the C engine cannot be built here")
+    assert cmp_["samples"] == 51 and not cmp_["whole_case"]  # 5 s at T = 0.1 s
+    assert cmp_["span_s"] == [0.0, 5.0] and cmp_["case_span_s"] == [0.0, 25.0]
+    text = engine_text(replace(r, engine_comparison=cmp_))
+    assert "over 0-5 s, of the case's 0-25 s (51 samples)" in text
+
+
+def _timed_runs(qp_time_s, failures):
+    """Trajectories of the two MPC cases with the given qp_time (s) and failure counts."""
+    from auvlab.results.trajectory import Trajectory
+
+    return {case: Trajectory({"t": 0.1 * np.arange(len(q)), "qp_time": np.asarray(q)},
+                             {"qp_failures": f})
+            for case, q, f in zip(("still_mpc", "wave_mpc"), qp_time_s, failures,
+                                  strict=True)}
+
+
+@pytest.mark.parametrize("engine,backend,slot,solver", [
+    ("python", "daqp", "daqp", "daqp"),
+    ("python", "cvxpy", "cvxpy", "cvxpy (Parameters, CLARABEL)"),
+    ("c", "daqp", "daqp", "boxqp (C, two channels)"),
+    ("c", "cvxpy", "daqp", "boxqp (C, two channels)"),  # the C core has its own solver
+])
+def test_the_runs_step_time_is_labelled_with_the_solver_that_ran_it(engine, backend, slot,
+                                                                    solver):
+    from auvlab.studies.reproduce import run_timing
+
+    # 1..8 ms over the two cases: median 4.5 ms; p95 (linear) at rank 0.95 * 7 = 6.65,
+    # 7 + 0.65 * (8 - 7) = 7.65 ms; 1 + 2 failures
+    trajectories = _timed_runs([[1e-3, 2e-3, 3e-3, 4e-3], [8e-3, 7e-3, 6e-3, 5e-3]], [1, 2])
+    timing = run_timing(trajectories, engine, backend)
+    runs = timing["runs"]
+    assert runs["median_ms"] == pytest.approx(4.5)
+    assert runs["p95_ms"] == pytest.approx(7.65)
+    assert runs["steps"] == 8 and runs["failures"] == 3
+    assert runs["solver"] == solver and runs["source"] == f"the runs ({engine} engine)"
+    assert timing[slot] == runs  # the claim of Sec. 6 is judged on this slot
+    other = "cvxpy" if slot == "daqp" else "daqp"
+    assert math.isnan(timing[other]["median_ms"]) and timing[other]["steps"] == 0
+    assert math.isnan(timing["agreement"]["max_abs_first_move_difference"])
+
+
+def test_the_c_engines_step_time_is_not_called_daqp(short_reproduction):
+    from auvlab.studies.reproduce import run_timing
+
+    r = short_reproduction
+    c = replace(r, engine="c", mpc_timing=run_timing(r.trajectories, "c"))
+    md = markdown_report(c)
+    section = md[md.index("## MPC step time"):md.index("## Engines")]
+    assert "| boxqp (C, two channels), in the runs (c engine) |" in section
+    assert "daqp" not in section
+    assert "Wall time of the guidance step" in section
 
 
 def test_cli_reproduce_on_the_c_engine_without_figures(tmp_path):
@@ -145,10 +224,17 @@ def test_cli_reproduce_on_the_c_engine_without_figures(tmp_path):
     assert not list(out.glob("*.png"))
     doc = json.loads((out / "results.json").read_text())
     assert doc["engine"] == "c"
+    assert {case: m["engine"] for case, m in doc["meta"].items()} == dict.fromkeys(
+        PAPER_CASES, "c")
     cmp_ = doc["engine_comparison"]
     assert cmp_["engines"] == ["c", "python"] and cmp_["span_s"] == [0.0, 12.0]
     assert cmp_["max_abs_position_difference_m"] <= 1e-6
-    assert "python engine over 0-12 s" in (out / "results.md").read_text()
+    md = (out / "results.md").read_text()
+    assert "python engine over 0-12 s, the whole case" in md
+    assert doc["mpc_timing"]["runs"]["solver"] == "boxqp (C, two channels)"
+    section = md[md.index("## MPC step time"):md.index("## Engines")]
+    assert "| boxqp (C, two channels), in the runs (c engine) |" in section
+    assert "daqp" not in section
 
 
 def test_figures_drawn_by_a_forked_child_or_here_are_the_same(short_reproduction, tmp_path,
@@ -344,3 +430,78 @@ def test_a_failed_write_is_exit_1_naming_the_folder(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err
     assert "--out" in err and str(out) in err and "No space left" in err
     assert "Traceback" not in err
+
+
+def test_each_case_records_the_engine_that_ran_it(short_reproduction, tmp_path):
+    r = short_reproduction
+    assert {c: tr.meta["engine"] for c, tr in r.trajectories.items()} == dict.fromkeys(
+        PAPER_CASES, "python")
+    doc = read_json(write_json(tmp_path / "r.json", results_json(r)))
+    assert doc["engine"] == "python"
+    assert {c: m["engine"] for c, m in doc["meta"].items()} == dict.fromkeys(
+        PAPER_CASES, "python")
+
+
+# ---------------------------------------------------------------- --time-solvers
+def test_cli_reproduce_times_both_back_ends_on_the_states_met(tmp_path):
+    """--time-solvers: both Python back ends timed on every fourth state of the two MPC
+    runs (4 s at T = 0.1 s: 41 samples each, 82 states, rows 0, 4, ..., 80: 21), both with
+    positive finite times, no failure, the same first moves; the runs' own time kept."""
+    engine = _engine()
+    out = tmp_path / "timed"
+    assert main(["reproduce", "--fixed-path", "--duration", "4", "--engine", engine,
+                 "--time-solvers", "--no-figures", "--compare-case", "none",
+                 "--out", str(out)]) == 0
+    doc = read_json(out / "results.json")
+    timing = doc["mpc_timing"]
+    for backend, solver in (("daqp", "daqp"), ("cvxpy", "cvxpy (Parameters, CLARABEL)")):
+        t = timing[backend]
+        assert math.isfinite(t["median_ms"]) and t["median_ms"] > 0, backend
+        assert math.isfinite(t["p95_ms"]) and t["p95_ms"] >= t["median_ms"], backend
+        assert t["steps"] == 21 and t["failures"] == 0, backend
+        assert t["solver"] == solver
+        assert t["source"].startswith("timed on the states the MPC met")
+    # two exact solvers of one QP (the cvxpy answer polished on its active set)
+    assert 0 <= timing["agreement"]["max_abs_first_move_difference"] <= 1e-6
+    runs = timing["runs"]
+    assert runs["steps"] == 82 and runs["source"] == f"the runs ({engine} engine)"
+    assert runs["solver"] == ("boxqp (C, two channels)" if engine == "c" else "daqp")
+    assert doc["wall_time_s"]["mpc_timing"] > 0
+    # the claim of Sec. 6 is judged on the slower of the two back ends
+    m = doc["measurements"]
+    assert m["timing.daqp_median_ms"] == timing["daqp"]["median_ms"]
+    assert m["timing.cvxpy_median_ms"] == timing["cvxpy"]["median_ms"]
+    assert m["timing.step_ms"] == max(timing["daqp"]["median_ms"],
+                                      timing["cvxpy"]["median_ms"])
+    md = (out / "results.md").read_text()
+    section = md[md.index("## MPC step time"):md.index("## Engines")]
+    rows = [ln for ln in section.splitlines() if ln.startswith("| ") and "solver" not in ln]
+    assert [ln.split(" | ")[0] for ln in rows] == [
+        f"| {runs['solver']}, in the runs ({engine} engine)",
+        "| daqp, timed on the states the MPC met",
+        "| cvxpy (Parameters, CLARABEL), timed on the states the MPC met"]
+    assert all(ln.split(" | ")[3] == str(steps) for ln, steps in
+               zip(rows, (82, 21, 21), strict=True))
+    assert "not timed separately" not in section
+
+
+# ---------------------------------------------------------------- stale figures
+def test_no_figures_removes_the_figures_of_an_earlier_run(tmp_path, capsys):
+    """Figures left by an earlier run would disagree with the new tables: --no-figures
+    removes them (and only them) and says so in one stderr line."""
+    out = tmp_path / "again"
+    out.mkdir()
+    figures = ("fig3_still_water.png", "fig4_waves.png", "rudder_statistics.png")
+    for name in (*figures, "mine.png"):
+        (out / name).write_bytes(b"\x89PNG earlier run")
+    assert main(["reproduce", "--fixed-path", "--duration", "3", "--engine", _engine(),
+                 "--no-figures", "--compare-case", "none", "--out", str(out)]) == 0
+    assert [p.name for p in out.glob("*.png")] == ["mine.png"]  # not ours: kept
+    assert (out / "results.json").exists()
+    err = capsys.readouterr().err
+    [line] = [ln for ln in err.splitlines() if "removed" in ln]
+    assert line.startswith("--no-figures: removed ") and all(n in line for n in figures)
+    # nothing to remove: no line
+    assert main(["reproduce", "--fixed-path", "--duration", "3", "--engine", _engine(),
+                 "--no-figures", "--compare-case", "none", "--out", str(out)]) == 0
+    assert "removed" not in capsys.readouterr().err

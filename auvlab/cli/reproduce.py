@@ -69,13 +69,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
     add_engine_option(p)
     add_figures_option(p)
     p.add_argument("--time-solvers", action="store_true",
-                   help="also time both MPC back ends (daqp, cvxpy) on the states the MPC "
-                        "met (adds seconds); default: the step time measured in the runs")
+                   help="also time both Python MPC back ends (daqp, cvxpy) on the states the "
+                        "MPC met (adds seconds); the step time measured in the runs, by the "
+                        "solver that ran them, is reported either way")
     p.add_argument("--compare-case", choices=(*PAPER_CASES, "none"), default="wave_mpc",
                    help="case also run on the other engine, its largest difference reported "
                         "in results.md (default wave_mpc; none = skip)")
-    p.add_argument("--compare-duration", type=float, default=20.0, metavar="SECONDS",
-                   help="how much of that case to compare (default 20 s; 0 = the whole case)")
+    p.add_argument("--compare-duration", type=float, default=0.0, metavar="SECONDS",
+                   help="how much of that case to compare, from its start (default 0 = the "
+                        "whole case, about a second on the python engine)")
     p.add_argument("--strict", action="store_true",
                    help="exit 1 if any claim is not reproduced (default: exit 0, the verdicts "
                         "are the result)")
@@ -83,9 +85,10 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
 
 
 def run(args: argparse.Namespace) -> int:
+    from auvlab.cli.follow import discard_stale_figures
     from auvlab.errors import ParameterError, check_int
     from auvlab.settings.scenario import Scenario, load_scenario
-    from auvlab.studies.report import markdown_report, write_outputs
+    from auvlab.studies.report import FIGURES, markdown_report, write_outputs
     from auvlab.studies.reproduce import reproduce
 
     base = Scenario()
@@ -123,6 +126,9 @@ def run(args: argparse.Namespace) -> int:
     log.info("writing the results to %s/", out)
     with writing_results(out, "--out"):  # a full disk: exit 1 naming the folder
         files = write_outputs(result, out, figures=not args.no_figures)
+        if args.no_figures:
+            discard_stale_figures(out, [name for name, _ in FIGURES.values()], "--no-figures",
+                                  log)
     print(markdown_report(result))
     claims = result.claims
     direction = sum(c.verdict == "direction only" for c in claims)

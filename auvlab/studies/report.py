@@ -22,6 +22,7 @@ from auvlab.results.metrics import metric_unit
 from auvlab.studies.claims import (
     CONVERGENCE_BAND,
     PAPER_IS_REDUCTION,
+    PAPER_MPC_STEP_MS,
     PAPER_MS_REDUCTION,
     QUANTITATIVE_TOLERANCE,
     WAVE_CONVERGENCE_BAND,
@@ -34,7 +35,7 @@ if TYPE_CHECKING:
     from auvlab.studies.reproduce import Reproduction
 
 #: Version of the layout of results.json (bumped when keys move or change meaning).
-RESULTS_FORMAT = 2
+RESULTS_FORMAT = 3
 
 ROW_METRICS: tuple[tuple[str, str, int], ...] = (
     ("convergence_band", "convergence band (m)", 1),
@@ -99,20 +100,15 @@ def markdown_report(r: Reproduction) -> str:
                      + " | ".join(percent_text(r.reductions[c][key]) for c in
                                   ("wave_los1", "wave_los2", "still_los1", "still_los2"))
                      + " |")
-    f, c = r.mpc_timing["daqp"], r.mpc_timing["cvxpy"]
-    lines += ["", "## MPC step time (build + solve, on the states met in the runs)", ""]
-    if math.isfinite(c["median_ms"]):
-        lines += ["| back end | median (ms) | p95 (ms) | paper |", "|---|---|---|---|",
-                  f"| daqp | {f['median_ms']:.4f} | {f['p95_ms']:.4f} | < 10 |",
-                  f"| cvxpy (Parameters, CLARABEL) | {c['median_ms']:.3f} | {c['p95_ms']:.3f} "
-                  "| < 10 |",
-                  "", "Largest difference of the two back ends' first moves: "
-                  f"{r.mpc_timing['agreement']['max_abs_first_move_difference']:.2e} rad."]
-    else:
-        lines += ["| back end | median (ms) | p95 (ms) | paper |", "|---|---|---|---|",
-                  f"| daqp, as measured in the runs ({r.engine} engine) | "
-                  f"{f['median_ms']:.4f} | {f['p95_ms']:.4f} | < 10 |",
-                  "", "The back ends were not timed separately (run with --time-solvers)."]
+    lines += ["", "## MPC step time", "", step_time_text(r), "",
+              "| solver | median (ms) | p95 (ms) | steps | paper |", "|---|---|---|---|---|"]
+    rows = [("runs", f"in the runs ({r.engine} engine)")]
+    if _timed_separately(r):
+        rows += [(b, "timed on the states the MPC met") for b in ("daqp", "cvxpy")]
+    for key, where in rows:
+        t = r.mpc_timing[key]
+        lines.append(f"| {t['solver']}, {where} | {t['median_ms']:.3g} | {t['p95_ms']:.3g} | "
+                     f"{t['steps']} | < {PAPER_MPC_STEP_MS:g} |")
     lines += ["", "## Engines", "", engine_text(r),
               "", "## Claims", "", "| sec. | claim | paper | measured | reproduced |",
               "|---|---|---|---|---|"]
@@ -127,6 +123,24 @@ def markdown_report(r: Reproduction) -> str:
     return "\n".join(lines)
 
 
+def _timed_separately(r: Reproduction) -> bool:
+    """Whether both Python back ends were timed (``--time-solvers``)."""
+    return all(math.isfinite(r.mpc_timing[b]["median_ms"]) for b in ("daqp", "cvxpy"))
+
+
+def step_time_text(r: Reproduction) -> str:
+    """One paragraph: what the step times are and which solvers they belong to."""
+    text = ("Wall time of the guidance step (building and solving the QP of eq. 43), "
+            "median and 95th percentile over the steps of the MPC cases. ")
+    if _timed_separately(r):
+        agreement = r.mpc_timing["agreement"]["max_abs_first_move_difference"]
+        return text + ("Both Python back ends were also timed on every fourth state the MPC "
+                       "met; the largest difference of their first moves: "
+                       f"{agreement:.2e} rad.")
+    return text + ("The Python back ends were not timed separately (run with "
+                   "--time-solvers).")
+
+
 def engine_text(r: Reproduction) -> str:
     """One paragraph: which engine ran the cases and how far the other one was."""
     cmp_ = r.engine_comparison
@@ -136,12 +150,15 @@ def engine_text(r: Reproduction) -> str:
     other = cmp_["engines"][1]
     if not cmp_.get("available"):
         return head + f" The {other} engine could not run {cmp_['case']}: {cmp_['reason']}"
-    return (head + f" {cmp_['case']} was also run on the {other} engine over "
-            f"{cmp_['span_s'][0]:g}-{cmp_['span_s'][1]:g} s ({cmp_['samples']} samples): "
-            "largest difference of the positions "
+    span = (f"{cmp_['span_s'][0]:g}-{cmp_['span_s'][1]:g} s, "
+            + ("the whole case" if cmp_["whole_case"] else
+               f"of the case's {cmp_['case_span_s'][0]:g}-{cmp_['case_span_s'][1]:g} s"))
+    return (head + f" {cmp_['case']} was also run on the {other} engine over {span} "
+            f"({cmp_['samples']} samples): largest difference of the positions "
             f"{cmp_['max_abs_position_difference_m']:.2e} m, of any signal "
-            f"{cmp_['max_abs_difference']:.2e} ({cmp_['worst_signal']}; qp_time not "
-            "compared).")
+            f"{cmp_['max_abs_difference']:.2e} ({cmp_['worst_signal']}; "
+            f"{' and '.join(cmp_['not_compared'])} not compared: each engine's own solver "
+            "and clock).")
 
 
 def results_units(r: Reproduction) -> dict[str, Any]:
@@ -157,7 +174,8 @@ def results_units(r: Reproduction) -> dict[str, Any]:
         "mpc_timing": {"median_ms": "ms", "p95_ms": "ms", "steps": "", "failures": "",
                        "max_abs_first_move_difference": "rad"},
         "measurements": {k: measurement_unit(k) for k in r.measurements},
-        "engine_comparison": {"span_s": "s", "max_abs_position_difference_m": "m",
+        "engine_comparison": {"span_s": "s", "case_span_s": "s",
+                              "max_abs_position_difference_m": "m",
                               "max_abs_difference": "unit of worst_signal",
                               "per_signal": "unit of each signal (trajectory CSV)",
                               "other_engine_wall_s": "s"},

@@ -8,8 +8,10 @@ fixed path; ``auvlab.studies.paths``), runs the six cases of
 their metrics ([`auvlab.results.metrics`][auvlab.results.metrics]) and hands them to the
 judge of ``auvlab.studies.claims``, where the paper's claims and their thresholds are a
 table of data. One case is also run on the other engine and their largest difference
-reported. The MPC step time is taken from the runs themselves; both MPC back ends are
-timed on the states the MPC actually met only when asked (``time_solvers=True``,
+reported. The MPC step time (the wall time of the guidance step) is taken from the runs
+themselves, labelled with the solver that ran it (the Python engine's configured back
+end, daqp or cvxpy; the C engine's own box-QP solver, ``fmu/boxqp.c``); both Python back
+ends are timed on the states the MPC actually met only when asked (``time_solvers=True``,
 ``auvlab reproduce --time-solvers``). The report (results.md, results.json, CSV,
 figures) is written by ``auvlab.studies.report``.
 
@@ -53,8 +55,8 @@ from auvlab.studies.paths import PATH_CLEARANCE, FollowedPath, choose_path, ipso
 WINDOW_START = 60.0  # s, start of the window of the rudder and RMS statistics
 
 __all__ = ["CONVERGENCE_BAND", "PAPER_MPC_STEP_MS", "PATH_CLEARANCE", "WAVE_CONVERGENCE_BAND",
-           "WINDOW_START", "Reproduction", "compare_engines", "planned_waypoints", "reproduce",
-           "run_timing", "time_mpc_backends"]
+           "SOLVERS", "SOLVER_SIGNALS", "WINDOW_START", "Reproduction", "compare_engines",
+           "planned_waypoints", "reproduce", "run_solver", "run_timing", "time_mpc_backends"]
 
 
 @dataclass
@@ -99,10 +101,11 @@ def planned_waypoints(seed: int) -> tuple[list[list[float]], str]:
 
 
 def time_mpc_backends(states: np.ndarray, settings: MPCSettings, u_rd: float, T: float,
-                      ) -> dict[str, dict[str, float]]:
-    """Median and p95 step time (ms, building + solving) of each back end over ``states``
-    (rows y_e, z_e, theta_e, psi_e), and the largest difference of their first moves."""
-    out: dict[str, dict[str, float]] = {}
+                      ) -> dict[str, dict[str, Any]]:
+    """Median and p95 step time (ms, wall time of building + solving) of each Python back
+    end over ``states`` (rows y_e, z_e, theta_e, psi_e), with its ``solver`` label and
+    ``source``, and the largest difference of their first moves."""
+    out: dict[str, dict[str, Any]] = {}
     moves: dict[str, np.ndarray] = {}
     for backend in ("daqp", "cvxpy"):
         guidance = MPCGuidance(
@@ -114,34 +117,63 @@ def time_mpc_backends(states: np.ndarray, settings: MPCSettings, u_rd: float, T:
             first.append((cmd.theta_ed, cmd.psi_ed))
         out[backend] = {"median_ms": float(np.median(times)),
                         "p95_ms": float(np.percentile(times, 95)), "steps": len(times),
-                        "failures": guidance.failures}
+                        "failures": guidance.failures, "solver": SOLVERS[backend],
+                        "source": "timed on the states the MPC met (Python MPC)"}
         moves[backend] = np.asarray(first)
     out["agreement"] = {"max_abs_first_move_difference": float(
         np.max(np.abs(moves["daqp"] - moves["cvxpy"])))}
     return out
 
 
-#: Case run on both engines by default, and how much of it (s); None = the whole case.
+#: Case run on both engines by default, and how much of it (s); None = the whole case
+#: (about a second on the Python engine for the 146 s of the fixed path, 1 % of that in C).
 COMPARE_CASE = "wave_mpc"
-COMPARE_DURATION = 20.0
+COMPARE_DURATION: float | None = None
 _POSITION_SIGNALS = ("xi", "eta", "zeta", "x_e", "y_e", "z_e", "xi_P", "eta_P", "zeta_P")
+#: Signals each engine's own solver and clock make (the C core's box-QP solver against
+#: DAQP or cvxpy: iteration counts of two algorithms, the time of two programs): not one
+#: quantity on both engines, so the engine comparison leaves them out. ``qp_status``
+#: (solved or failed) is compared: both engines must agree on it.
+SOLVER_SIGNALS = ("qp_iterations", "qp_time")
+#: The QP solver behind each label: the Python back ends and the C engine's own solver.
+SOLVERS = {"daqp": "daqp", "cvxpy": "cvxpy (Parameters, CLARABEL)",
+           "c": "boxqp (C, two channels)"}
 
 
-def run_timing(trajectories: Mapping[str, Trajectory], engine: str,
+def run_solver(engine: str, backend: str = "daqp") -> str:
+    """The solver that ran the MPC step on ``engine``: the configured Python back end
+    (``backend``) on the Python engine; on the C engine its own box-QP solver
+    (``fmu/boxqp.c``, an exact active set on the two decoupled channels), whatever the
+    back end setting says."""
+    return SOLVERS["c"] if engine == "c" else SOLVERS[backend]
+
+
+def run_timing(trajectories: Mapping[str, Trajectory], engine: str, backend: str = "daqp",
                ) -> dict[str, dict[str, Any]]:
-    """The MPC step time (ms) as the runs measured it (``qp_time`` of the MPC cases:
-    wall time of the Python step, CPU time of the C step), in the layout of
-    [`time_mpc_backends()`][auvlab.studies.reproduce.time_mpc_backends]; cvxpy is not timed."""
+    """The MPC step time (ms) as the runs measured it: ``qp_time`` of the MPC cases, the
+    wall time of the guidance step on either engine.
+
+    Returns the layout of [`time_mpc_backends()`][auvlab.studies.reproduce.time_mpc_backends]
+    plus ``runs`` (these numbers, with the ``solver`` that ran them): the runs' numbers
+    also fill the slot of the Python back end that ran them (``backend``; on the C
+    engine, whose own solver has no slot, the ``daqp`` one, labelled with the C solver),
+    the other slot is not timed (NaN)."""
     times = np.concatenate([trajectories[c]["qp_time"] for c in MPC_CASES]) * 1e3
     nan = math.nan
-    return {"daqp": {"median_ms": float(np.median(times)),
-                     "p95_ms": float(np.percentile(times, 95)), "steps": int(times.size),
-                     "failures": int(sum(trajectories[c].meta.get("qp_failures", 0)
-                                         for c in MPC_CASES)),
-                     "source": f"the runs ({engine} engine)"},
-            "cvxpy": {"median_ms": nan, "p95_ms": nan, "steps": 0, "failures": 0,
-                      "source": "not timed (auvlab reproduce --time-solvers)"},
-            "agreement": {"max_abs_first_move_difference": nan}}
+    runs = {"median_ms": float(np.median(times)), "p95_ms": float(np.percentile(times, 95)),
+            "steps": int(times.size),
+            "failures": int(sum(trajectories[c].meta.get("qp_failures", 0)
+                                for c in MPC_CASES)),
+            "solver": run_solver(engine, backend), "source": f"the runs ({engine} engine)"}
+    slot = "daqp" if engine == "c" else backend
+    out: dict[str, dict[str, Any]] = {
+        b: dict(runs) if b == slot else {
+            "median_ms": nan, "p95_ms": nan, "steps": 0, "failures": 0, "solver": SOLVERS[b],
+            "source": "not timed (auvlab reproduce --time-solvers)"}
+        for b in ("daqp", "cvxpy")}
+    out["agreement"] = {"max_abs_first_move_difference": nan}
+    out["runs"] = runs
+    return out
 
 
 def compare_engines(case: str, scenario: Scenario, path: NaturalCubicSpline,
@@ -149,7 +181,9 @@ def compare_engines(case: str, scenario: Scenario, path: NaturalCubicSpline,
                     duration: float | None = COMPARE_DURATION) -> dict[str, Any]:
     """Run ``case`` on the engine other than ``engine`` (for ``duration`` s, None = the
     whole case) and return the largest absolute differences from ``trajectory`` on their
-    common time grid: over the positions (m) and per signal (``qp_time`` excluded).
+    common time grid: over the positions (m) and per signal (``SOLVER_SIGNALS`` excluded,
+    listed in ``not_compared``); ``whole_case`` says whether the span covers all of
+    ``trajectory``.
 
     If the other engine is the C one and cannot be built here, the reason is returned
     instead of the numbers.
@@ -171,9 +205,12 @@ def compare_engines(case: str, scenario: Scenario, path: NaturalCubicSpline,
     if not np.array_equal(ref.t[:n], trajectory.t[:n]):
         raise RuntimeError("the two engines sampled different time grids")
     diffs = {name: float(np.max(np.abs(ref[name][:n] - trajectory[name][:n]))) if n else 0.0
-             for name in trajectory.names if name not in ("t", "qp_time")}
+             for name in trajectory.names if name != "t" and name not in SOLVER_SIGNALS}
     return {"case": case, "engines": [engine, other], "available": True,
             "span_s": [0.0, float(ref.t[n - 1]) if n else 0.0], "samples": n,
+            "whole_case": n == len(trajectory) == len(ref),
+            "case_span_s": [0.0, float(trajectory.t[-1]) if len(trajectory) else 0.0],
+            "not_compared": list(SOLVER_SIGNALS),
             "max_abs_position_difference_m": max(diffs[s] for s in _POSITION_SIGNALS),
             "max_abs_difference": max(diffs.values()),
             "worst_signal": max(diffs, key=lambda k: diffs[k]),
@@ -204,8 +241,9 @@ def reproduce(
         on_case_done: ``on_case_done(case, seconds)`` after each run.
         on_stage: ``on_stage(text)`` when a stage starts (planning, timing, comparing).
         engine: ``"python"`` (the reference) or ``"c"`` (the FMU's core, auvlab.engine).
-        time_solvers: time both MPC back ends on the states the MPC met (seconds);
-            otherwise the step time is the one the runs measured.
+        time_solvers: also time both Python MPC back ends on the states the MPC met
+            (seconds); the step time the runs measured is in ``mpc_timing["runs"]``
+            either way.
         compare_case: the case also run on the other engine (None: no comparison).
         compare_duration: how much of it (s; None = the whole case).
 
@@ -239,6 +277,7 @@ def reproduce(
         t1 = time.perf_counter()
         cb = (lambda t, d, _c=case: progress(_c, t, d)) if progress else None
         trajectories[case] = run_on(sc, spline, progress=cb, engine=engine)
+        trajectories[case].meta["engine"] = engine
         timings[case] = time.perf_counter() - t1
         if on_case_done:
             on_case_done(case, timings[case])
@@ -246,13 +285,12 @@ def reproduce(
     window = (min(window_start, t_end / 2), t_end)  # short runs: the second half
     metrics, statistics = case_table(trajectories, window)
     reductions = mpc_reductions(metrics)
+    timing = run_timing(trajectories, engine, scenarios["wave_mpc"].guidance.mpc.backend)
     if time_solvers:
         stage("timing both MPC back ends on the states the MPC met")
         t2 = time.perf_counter()
-        timing = _time_on_runs(trajectories, scenarios["wave_mpc"])
+        timing = _time_on_runs(trajectories, scenarios["wave_mpc"]) | {"runs": timing["runs"]}
         timings["mpc_timing"] = time.perf_counter() - t2
-    else:
-        timing = run_timing(trajectories, engine)
     comparison: dict[str, Any] = {}
     if compare_case is not None:
         stage(f"running {compare_case} on the other engine")
@@ -309,7 +347,7 @@ def mpc_reductions(metrics: Mapping[str, Mapping[str, float]],
 
 
 def _time_on_runs(trajectories: Mapping[str, Trajectory], sc_mpc: Scenario,
-                  ) -> dict[str, dict[str, float]]:
+                  ) -> dict[str, dict[str, Any]]:
     states = [np.column_stack([trajectories[c][s] for s in ("y_e", "z_e", "theta_e", "psi_e")])
               for c in MPC_CASES]
     return time_mpc_backends(np.vstack(states)[::4], sc_mpc.guidance.mpc, sc_mpc.run.u_rd,
