@@ -13,6 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from auvlab.errors import ParameterError
+from auvlab.settings.budgets import MAX_TOML_BYTES
 
 log = logging.getLogger("auvlab.cli")
 
@@ -31,9 +32,10 @@ EXIT_INTERRUPTED = 130
 #: Stopped by SIGTERM (128 + 15, the shell's convention); finished work is kept.
 EXIT_TERMINATED = 143
 
-#: Largest settings file read (bytes). A file of overrides is a few kB; the bound keeps a
-#: wrong path (a log, a device) from being read whole into memory.
-MAX_CONFIG_BYTES = 4 * 1024 * 1024
+#: Largest settings file read (bytes): the settings reader's own bound
+#: (``auvlab.settings.budgets``), checked before the file is opened, so a wrong path (a
+#: log, a device) is refused with the option's name and never read whole into memory.
+MAX_CONFIG_BYTES = MAX_TOML_BYTES
 
 # Where ``-v`` / ``-q`` given after the subcommand are counted (argparse parses the
 # subcommand's options into a namespace of its own and would overwrite the top level's
