@@ -84,8 +84,21 @@ def _constants(part: str) -> tuple[tuple[str, float], ...]:
     return base + (("MODEL_PART_CONTROLLER", 1.0),)
 
 
-def _experiment(sc: Scenario) -> tuple[float, float]:
-    return stop_time(sc), sc.run.guidance_period / sc.run.substeps
+def _part_spec(sc: Scenario, part: str, identifier: str, description: str,
+               variables: list[Variable]) -> ModelSpec:
+    """The ModelSpec of one part: the closed loop's core built with MODEL_PART_<part>,
+    the default experiment of the scenario's duration with the internal step
+    T / substeps."""
+    return ModelSpec(
+        model_identifier=identifier,
+        description=description,
+        core_sources=("closed_loop.c", "boxqp.c"),
+        extra_headers=("boxqp.h", "envelope.h", "array_math.h", "closed_loop_parts.h"),
+        variables=tuple(variables),
+        start_time=0.0, stop_time=stop_time(sc),
+        step_size=sc.run.guidance_period / sc.run.substeps,
+        constants=_constants(part),
+    )
 
 
 def plant_spec(scenario: Scenario | None = None) -> ModelSpec:
@@ -96,7 +109,6 @@ def plant_spec(scenario: Scenario | None = None) -> ModelSpec:
     duration with the internal step T / substeps.
     """
     sc = scenario if scenario is not None else Scenario()
-    stop, dt = _experiment(sc)
     variables = _parameters(sc)
     for name in PLANT_INPUTS:
         unit, text = _info(name)
@@ -105,16 +117,10 @@ def plant_spec(scenario: Scenario | None = None) -> ModelSpec:
     for name in PLANT_OUTPUTS:
         unit, text = _info(name)
         variables.append(Variable(name, unit=unit, description=text))
-    return ModelSpec(
-        model_identifier=PLANT_IDENTIFIER,
-        description="REMUS 100 plant (15)-(18) in waves: fins and thrust in, pose, "
-                    "velocities and accelerations out (auvlab, closed_loop.c core)",
-        core_sources=("closed_loop.c", "boxqp.c"),
-        extra_headers=("boxqp.h", "envelope.h", "array_math.h", "closed_loop_parts.h"),
-        variables=tuple(variables),
-        start_time=0.0, stop_time=stop, step_size=dt,
-        constants=_constants("plant"),
-    )
+    return _part_spec(sc, "plant", PLANT_IDENTIFIER,
+                      "REMUS 100 plant (15)-(18) in waves: fins and thrust in, pose, "
+                      "velocities and accelerations out (auvlab, closed_loop.c core)",
+                      variables)
 
 
 def _initial_measurement(sc: Scenario) -> dict[str, float]:
@@ -135,7 +141,6 @@ def controller_spec(scenario: Scenario | None = None) -> ModelSpec:
     ``path_end``.
     """
     sc = scenario if scenario is not None else Scenario()
-    stop, dt = _experiment(sc)
     variables = _parameters(sc)
     start = _initial_measurement(sc)
     for name in CONTROLLER_INPUTS:
@@ -152,13 +157,7 @@ def controller_spec(scenario: Scenario | None = None) -> ModelSpec:
         Variable("qp_failures", type="Integer", variability="discrete",
                  description="guidance steps whose QP failed so far"),
     ]
-    return ModelSpec(
-        model_identifier=CONTROLLER_IDENTIFIER,
-        description="Virtual target, LTV-MPC or LOS guidance and ADSMC: measured state "
-                    "in, fins and thrust out (auvlab, closed_loop.c core)",
-        core_sources=("closed_loop.c", "boxqp.c"),
-        extra_headers=("boxqp.h", "envelope.h", "array_math.h", "closed_loop_parts.h"),
-        variables=tuple(variables),
-        start_time=0.0, stop_time=stop, step_size=dt,
-        constants=_constants("controller"),
-    )
+    return _part_spec(sc, "controller", CONTROLLER_IDENTIFIER,
+                      "Virtual target, LTV-MPC or LOS guidance and ADSMC: measured state "
+                      "in, fins and thrust out (auvlab, closed_loop.c core)",
+                      variables)
