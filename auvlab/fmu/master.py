@@ -207,10 +207,9 @@ class FMUController:
     """
 
     def __init__(self, fmu_path: str | Path, scenario: Scenario | None = None) -> None:
-        from fmpy import read_model_description
-
-        causality = {v.name: v.causality
-                     for v in read_model_description(str(fmu_path)).modelVariables}
+        variables = _model_variables(fmu_path)  # read once: checked here, used by start()
+        causality = {v.name: v.causality for v in variables}
+        self._parameters = {v.name for v in variables if v.causality == "parameter"}
         missing = [n for n in CONTROLLER_INPUTS if causality.get(n) != "input"]
         missing += [n for n in ACTUATORS if causality.get(n) != "output"]
         if missing:
@@ -224,9 +223,7 @@ class FMUController:
     def start(self, t0: float, measured: Mapping[str, float]) -> tuple[float, float, float]:
         params: dict[str, object] = {}
         if self.scenario is not None:
-            slave_names = {v.name for v in _model_variables(self.path)
-                           if v.causality == "parameter"}
-            params = _start_values(self.path, self.scenario, slave_names)
+            params = _start_values(self.path, self.scenario, self._parameters)
         self.slave = FMUSlave(self.path, params, t0, instance="controller")
         self.slave.set(CONTROLLER_INPUTS, [measured[n] for n in CONTROLLER_INPUTS])
         self.slave.exit_initialization()
