@@ -179,8 +179,8 @@ def _timed_runs(qp_time_s, failures):
 @pytest.mark.parametrize("engine,backend,slot,solver", [
     ("python", "daqp", "daqp", "daqp"),
     ("python", "cvxpy", "cvxpy", "cvxpy (Parameters, CLARABEL)"),
-    ("c", "daqp", "daqp", "boxqp (C, two channels)"),
-    ("c", "cvxpy", "daqp", "boxqp (C, two channels)"),  # the C core has its own solver
+    ("c", "daqp", None, "boxqp (C, two channels)"),  # the C core has its own solver
+    ("c", "cvxpy", None, "boxqp (C, two channels)"),
 ])
 def test_the_runs_step_time_is_labelled_with_the_solver_that_ran_it(engine, backend, slot,
                                                                     solver):
@@ -195,9 +195,10 @@ def test_the_runs_step_time_is_labelled_with_the_solver_that_ran_it(engine, back
     assert runs["p95_ms"] == pytest.approx(7.65)
     assert runs["steps"] == 8 and runs["failures"] == 3
     assert runs["solver"] == solver and runs["source"] == f"the runs ({engine} engine)"
-    assert timing[slot] == runs  # the claim of Sec. 6 is judged on this slot
-    other = "cvxpy" if slot == "daqp" else "daqp"
-    assert math.isnan(timing[other]["median_ms"]) and timing[other]["steps"] == 0
+    if slot is not None:  # the Python engine's runs timed the back end that ran them
+        assert timing[slot] == runs
+    for other in {"daqp", "cvxpy"} - {slot}:
+        assert math.isnan(timing[other]["median_ms"]) and timing[other]["steps"] == 0
     assert math.isnan(timing["agreement"]["max_abs_first_move_difference"])
 
 
@@ -467,12 +468,13 @@ def test_cli_reproduce_times_both_back_ends_on_the_states_met(tmp_path):
     assert runs["steps"] == 82 and runs["source"] == f"the runs ({engine} engine)"
     assert runs["solver"] == ("boxqp (C, two channels)" if engine == "c" else "daqp")
     assert doc["wall_time_s"]["mpc_timing"] > 0
-    # the claim of Sec. 6 is judged on the slower of the two back ends
+    # the claim of Sec. 6 is judged on the slowest of the runs and the two back ends
     m = doc["measurements"]
     assert m["timing.daqp_median_ms"] == timing["daqp"]["median_ms"]
     assert m["timing.cvxpy_median_ms"] == timing["cvxpy"]["median_ms"]
+    assert m["timing.runs_median_ms"] == runs["median_ms"]
     assert m["timing.step_ms"] == max(timing["daqp"]["median_ms"],
-                                      timing["cvxpy"]["median_ms"])
+                                      timing["cvxpy"]["median_ms"], runs["median_ms"])
     md = (out / "results.md").read_text()
     section = md[md.index("## MPC step time"):md.index("## Engines")]
     rows = [ln for ln in section.splitlines() if ln.startswith("| ") and "solver" not in ln]

@@ -81,7 +81,7 @@ SIGNAL_INFO: dict[str, Signal] = {
     "u_w": Signal("m/s", "wave orbital velocity xi component", r"u_w"),
     "v_w": Signal("m/s", "wave orbital velocity eta component", r"v_w"),
     "w_w": Signal("m/s", "wave orbital velocity zeta component (down)", r"w_w"),
-    "qp_time": Signal("s", "time of the guidance step (Python: wall, C: CPU)", r"t_{QP}"),
+    "qp_time": Signal("s", "wall time of the guidance step", r"t_{QP}"),
     "qp_status": Signal("", "0 = solved, 1 = failed (last command held)", r"\mathrm{status}"),
     "qp_iterations": Signal("", "active-set iterations of the QP (0: LOS)", r"n_{\mathrm{iter}}"),
 }

@@ -256,7 +256,8 @@ def measurements(metrics: Mapping[str, Mapping[str, float]],
         metrics: ``case -> case_metrics(...)`` (plus the ``_whole_run`` rudder entries).
         statistics: ``case -> signal_statistics(...)``.
         reductions: ``los case -> metric -> reduction_percent(mpc, los)``.
-        timing: the MPC step time, ``{"daqp": {"median_ms": ...}, "cvxpy": {...}}``.
+        timing: the MPC step time, ``{"daqp": {"median_ms": ...}, "cvxpy": {...},
+            "runs": {...}}`` (``runs``: as the runs measured it, on either engine).
         window: the statistics window (s).
         u_rd: the desired surge speed the speeds should converge to (m/s).
 
@@ -286,9 +287,10 @@ def measurements(metrics: Mapping[str, Mapping[str, float]],
     for los, red in reductions.items():
         for key, value in red.items():
             out[f"reduction.{los}.{key}"] = float(value)
-    medians = {b: float(timing[b]["median_ms"]) for b in ("daqp", "cvxpy")}
-    out["timing.daqp_median_ms"] = medians["daqp"]
-    out["timing.cvxpy_median_ms"] = medians["cvxpy"]
+    medians = {b: float(timing[b]["median_ms"]) if b in timing else math.nan
+               for b in ("daqp", "cvxpy", "runs")}
+    for b, median in medians.items():
+        out[f"timing.{b}_median_ms"] = median
     timed = [x for x in medians.values() if math.isfinite(x)]
     out["timing.step_ms"] = max(timed) if timed else math.nan
     return out
@@ -403,7 +405,8 @@ CLAIMS: tuple[Claim, ...] = (
     *_rudder_claims(),
     Claim("mpc_step_under_10ms", "6", "The MPC guidance step takes under 10 ms",
           f"< {PAPER_MPC_STEP_MS:.0f} ms (Matlab)",
-          "median: daqp back end {timing.daqp_median_ms:.3f} ms, "
+          "median step in the runs {timing.runs_median_ms!t}; the Python back ends on "
+          "the runs' states: daqp {timing.daqp_median_ms!t}, "
           "cvxpy {timing.cvxpy_median_ms!t}",
           conditions=(Condition("timing.step_ms", "<", PAPER_MPC_STEP_MS),)),
 )

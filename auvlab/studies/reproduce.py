@@ -154,10 +154,10 @@ def run_timing(trajectories: Mapping[str, Trajectory], engine: str, backend: str
     wall time of the guidance step on either engine.
 
     Returns the layout of [`time_mpc_backends()`][auvlab.studies.reproduce.time_mpc_backends]
-    plus ``runs`` (these numbers, with the ``solver`` that ran them): the runs' numbers
-    also fill the slot of the Python back end that ran them (``backend``; on the C
-    engine, whose own solver has no slot, the ``daqp`` one, labelled with the C solver),
-    the other slot is not timed (NaN)."""
+    plus ``runs`` (these numbers, with the ``solver`` that ran them): on the Python engine
+    the runs' numbers also fill the slot of the back end that ran them (``backend``), the
+    other slot is not timed (NaN); on the C engine, whose own solver is neither, both
+    slots are not timed."""
     times = np.concatenate([trajectories[c]["qp_time"] for c in MPC_CASES]) * 1e3
     nan = math.nan
     runs = {"median_ms": float(np.median(times)), "p95_ms": float(np.percentile(times, 95)),
@@ -165,7 +165,7 @@ def run_timing(trajectories: Mapping[str, Trajectory], engine: str, backend: str
             "failures": int(sum(trajectories[c].meta.get("qp_failures", 0)
                                 for c in MPC_CASES)),
             "solver": run_solver(engine, backend), "source": f"the runs ({engine} engine)"}
-    slot = "daqp" if engine == "c" else backend
+    slot = backend if engine == "python" else None
     out: dict[str, dict[str, Any]] = {
         b: dict(runs) if b == slot else {
             "median_ms": nan, "p95_ms": nan, "steps": 0, "failures": 0, "solver": SOLVERS[b],
