@@ -163,6 +163,12 @@ double fmu_time(const FmuCore *c)
     return c->s.initialized ? c->s.t_now : c->s.t_start;
 }
 
+/* A value the model computes (an output or a local variable), not one set from outside. */
+static int is_computed(const ModelVarInfo *vi)
+{
+    return vi->causality != MC_PARAMETER && vi->causality != MC_INPUT;
+}
+
 /* Is every Real output (and local/calculated variable) finite? Logs the first that is not. */
 static int outputs_finite(const FmuCore *c, const char *fn)
 {
@@ -170,7 +176,7 @@ static int outputs_finite(const FmuCore *c, const char *fn)
     for (k = 0; k < MODEL_N_VARS; ++k) {
         const ModelVarInfo *vi = &MODEL_VARS[k];
         double x;
-        if (vi->type != MV_REAL || vi->causality == MC_PARAMETER || vi->causality == MC_INPUT) {
+        if (vi->type != MV_REAL || !is_computed(vi)) {
             continue;
         }
         x = c->s.v.r[vi->index];
@@ -344,7 +350,7 @@ FmuStatus fmu_get(FmuCore *c, const char *fn, ModelVarType type, const FmuValueR
         if (vi == NULL) {
             return FMU_ERROR;
         }
-        if (!c->s.initialized && vi->causality != MC_PARAMETER && vi->causality != MC_INPUT) {
+        if (!c->s.initialized && is_computed(vi)) {
             fmu_log_error(c, "%s: output '%s' has no value before initialisation (phase "
                              "'%s')", fn, vi->name, phase_name(c, c->s.phase));
             return FMU_ERROR;
@@ -509,8 +515,8 @@ static int state_valid(const FmuCore *c, const char *fn, const SavedState *st)
         const ModelVarInfo *vi = &MODEL_VARS[k];
         if (vi->type == MV_BOOLEAN && !is_flag(s->v.b[vi->index])) {
             why = "a Boolean value is neither 0 nor 1";
-        } else if (s->initialized && vi->type == MV_REAL && vi->causality != MC_PARAMETER &&
-                   vi->causality != MC_INPUT && !isfinite(s->v.r[vi->index])) {
+        } else if (s->initialized && vi->type == MV_REAL && is_computed(vi) &&
+                   !isfinite(s->v.r[vi->index])) {
             why = "an output is not finite";
         }
     }
