@@ -155,6 +155,19 @@ class MetricSettings:
                 "Delta_L": repr(self.Delta_L)}
 
 
+#: Start (s) of the default metric window [start, inf] of a sweep: the first 20 s (the
+#: approach to the path) are not judged. A sweep whose definition leaves ``window`` out
+#: starts its window at ``min(DEFAULT_WINDOW_START, shortest run.duration / 2)``, so a
+#: short ``--duration`` still judges its second half.
+DEFAULT_WINDOW_START = 20.0
+
+
+def default_window(duration: float) -> tuple[float, float]:
+    """The metric window of a sweep whose definition does not set one:
+    ``[min(20 s, duration / 2), inf]`` for the shortest ``run.duration`` of the sweep."""
+    return min(DEFAULT_WINDOW_START, duration / 2.0), math.inf
+
+
 DEFAULT_VARIANTS: tuple[GuidanceVariant, ...] = (
     GuidanceVariant("mpc", "mpc", (("Delta_L", WAVE_BOUNDARY_LAYER),)),
     GuidanceVariant("los5", "los", (("lookahead", LOS1_LOOKAHEAD),)),
@@ -175,6 +188,10 @@ class SweepSpec:
     seed: int = 0
     metrics: MetricSettings = field(default_factory=MetricSettings)
     base: Scenario = field(default_factory=Scenario)
+    #: True when the definition left ``metrics.window`` out: the window then follows the
+    #: shortest run.duration ([`default_window()`][auvlab.studies.sweep.spec.default_window]),
+    #: also after [`with_overrides()`][auvlab.studies.sweep.spec.SweepSpec.with_overrides].
+    window_follows_duration: bool = False
 
     def __post_init__(self) -> None:
         for name, kind, item in (("axes", tuple, Axis), ("variants", tuple, GuidanceVariant)):
@@ -201,9 +218,16 @@ class SweepSpec:
         for a in self.axes:
             if a.name == "run.duration":
                 duration = min(a.values)
+        if self.window_follows_duration:
+            object.__setattr__(self, "metrics", dataclasses.replace(
+                self.metrics, window=default_window(duration)))
         if self.metrics.window is not None and self.metrics.window[0] >= duration:
-            raise ParameterError("metrics.window", list(self.metrics.window),
-                                 f"t_start < run.duration = {duration:g} s")
+            t0 = self.metrics.window[0]
+            raise ParameterError(
+                "metrics.window", list(self.metrics.window),
+                f"t_start < run.duration = {duration:g} s: set window = [t_start, inf] "
+                f"under [metrics] in the --config file with t_start < {duration:g}, or give "
+                f"a --duration (run.duration) above t_start = {t0:g} s")
         if self.design == "grid":  # sizes multiply: bound the product, before expanding
             sizes = [len(a.values) if a.kind != "range" else int(a.num or 1)
                      for a in self.axes]
@@ -389,7 +413,9 @@ def spec_from_mapping(data: Mapping[str, Any], *, root: Path | None = None) -> S
         sections.setdefault(section, {}).update(data.get(section, {}))
     axes = tuple(_make_axis(base, s, k, v) for s in SECTIONS for k, v in sections[s].items())
 
-    metrics = from_mapping(MetricSettings(), data.get("metrics", {}), "metrics")
+    metrics_data = data.get("metrics", {})
+    metrics = from_mapping(MetricSettings(), metrics_data, "metrics")
+    follows = isinstance(metrics_data, Mapping) and "window" not in metrics_data
 
     variants_data = data.get("guidance")
     if variants_data is None:
@@ -414,7 +440,7 @@ def spec_from_mapping(data: Mapping[str, Any], *, root: Path | None = None) -> S
                 raise ParameterError(f"{a.name}.num", a.num,
                                      "no value: num is for design = \"grid\"")
     return SweepSpec(axes=axes, variants=variants, design=design, metrics=metrics, base=base,
-                     **kwargs)
+                     window_follows_duration=follows, **kwargs)
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
