@@ -38,6 +38,12 @@ FIGURE_METRICS: tuple[str, ...] = (
 
 Rows = Sequence[Mapping[str, str]]
 
+SUMMARY_FILE = "summary.md"
+DISTRIBUTIONS_FILE = "distributions.png"
+ROBUSTNESS_FILE = "robustness.png"
+#: Every file the report writes into the sweep folder.
+REPORT_FILES: tuple[str, ...] = (SUMMARY_FILE, DISTRIBUTIONS_FILE, ROBUSTNESS_FILE)
+
 
 def variants_of(rows: Rows) -> list[str]:
     """Variant labels in order of first appearance."""
@@ -144,16 +150,40 @@ def distribution_figure(rows: Rows, metrics: Sequence[str] = FIGURE_METRICS) -> 
 
 
 def write_report(out: str | Path, rows: Rows, *, figures: bool = True) -> list[Path]:
-    """Write ``summary.md`` and (unless ``figures=False``) ``distributions.png`` into
-    ``out``; return the paths."""
+    """Write ``summary.md`` and, unless ``figures=False``, ``distributions.png`` and (when
+    an axis of the robustness study varies) ``robustness.png`` into ``out``; return the
+    paths written.
+
+    A figure of an earlier report that this one does not draw is deleted
+    ([`remove_stale_report()`][auvlab.studies.sweep.report.remove_stale_report]), so the
+    folder never shows figures of another table.
+    """
     out = Path(out)
-    paths = [write_text(out / "summary.md", summary_markdown(rows))]
+    paths = [write_text(out / SUMMARY_FILE, summary_markdown(rows))]
     if figures:
         fig = distribution_figure(rows)
-        paths.append(save_figure(fig, out / "distributions.png", dpi=120))
+        paths.append(save_figure(fig, out / DISTRIBUTIONS_FILE, dpi=120))
         if robustness_table(rows):
-            paths.append(save_figure(robustness_figure(rows), out / "robustness.png", dpi=100))
+            paths.append(save_figure(robustness_figure(rows), out / ROBUSTNESS_FILE, dpi=100))
+    remove_stale_report(out, keep=[p.name for p in paths])
     return paths
+
+
+def remove_stale_report(out: str | Path, keep: Sequence[str] = ()) -> list[Path]:
+    """Delete the report files ([`REPORT_FILES`][auvlab.studies.sweep.report.REPORT_FILES])
+    in ``out`` whose name is not in ``keep``: left by an earlier run, they describe another
+    table. Returns the paths deleted."""
+    removed = []
+    for name in REPORT_FILES:
+        if name in keep:
+            continue
+        path = Path(out) / name
+        try:
+            path.unlink()
+        except FileNotFoundError:
+            continue
+        removed.append(path)
+    return removed
 
 
 # ----------------------------------------------------------------------------- robustness
@@ -266,7 +296,10 @@ def robustness_markdown(rows: Rows, n_bins: int = 4) -> str:
         lines += [f"### {label}", "",
                   "| bin | quantity | " + " | ".join(vs) + " |", "|---|---|" + "---|" * len(vs)]
         bins = list(dict.fromkeys(e["bin"] for e in part))
+        empty = [b for b in bins if all(e["n"] == 0 for e in part if e["bin"] == b)]
         for lo_hi in bins:
+            if lo_hi in empty:
+                continue
             cells = {e["variant"]: e for e in part if e["bin"] == lo_hi}
             name = f"{lo_hi[0]:.3g}-{lo_hi[1]:.3g}"
             row = [f"{_fmt(cells[v]['success'])} [{_fmt(cells[v]['success_ci'][0])}, "
@@ -280,6 +313,8 @@ def robustness_markdown(rows: Rows, n_bins: int = 4) -> str:
                     mean, lo, hi = cells[v][m]
                     row.append(f"{_fmt(mean)} [{_fmt(lo)}, {_fmt(hi)}]")
                 lines.append(f"| {name} | {text} | " + " | ".join(row) + " |")
+        if empty:
+            lines += ["", f"{len(empty)} of {len(bins)} bins held no case and are left out."]
         lines.append("")
     return "\n".join(lines)
 
