@@ -4,12 +4,13 @@
     auvlab sweep --config sweep.toml --out results/sweep --workers 1  # serially
     auvlab sweep --config sweep.toml --out results/sweep --scheduler tcp://host:8786
 
-Re-running into the same folder computes only the missing cases (docs/sweep.md). Exit
-codes (docs/guarantees.md): 0 complete (failed cases are recorded in the table), 1 the
-sweep stopped before completing (the output folder could not be written, e.g. a full
-disk; the Dask cluster had no worker), 2 bad input or the folder is in use by another
-sweep or the scheduler did not answer (nothing run), 130 interrupted by SIGINT, 143 by
-SIGTERM (finished cases kept).
+Re-running into the same folder computes only the missing cases (docs/sweep.md), on the
+engine the folder was started with. Exit codes (docs/guarantees.md): 0 complete (failed
+cases are recorded in the table), 1 the sweep stopped before completing (the output
+folder could not be written, e.g. a full disk; the Dask cluster had no worker), 2 bad
+input, the folder is in use by another sweep or holds rows of the other engine, or the
+scheduler did not answer (nothing run), 130 interrupted by SIGINT, 143 by SIGTERM
+(finished cases kept).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import argparse
 import logging
 import sys
 import time
+from pathlib import Path
 from typing import TextIO
 
 from auvlab.cli.common import (
@@ -40,7 +42,7 @@ from auvlab.studies.sweep.backends import (
     WorkerLostError,
     make_backend,
 )
-from auvlab.studies.sweep.engine import SweepProgress, run_sweep
+from auvlab.studies.sweep.engine import EngineMismatchError, SweepProgress, run_sweep
 from auvlab.studies.sweep.folder import FolderLock, OutputWriteError, SweepLockedError
 from auvlab.studies.sweep.lifetime import Terminated, terminate_as_interrupt
 from auvlab.studies.sweep.spec import default_spec, load_sweep
@@ -55,8 +57,11 @@ def add_parser(subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]
         "sweep", parents=parents,
         help="robustness study: MPC vs LOS over sampled seas and uncertainties",
         description="Run a paired sweep (every sampled environment with each guidance "
-                    "variant) and write DIR/sweep.csv, DIR/summary.md and "
-                    "DIR/distributions.png. Resumes into an existing DIR.")
+                    "variant) and write into DIR: sweep.csv (one row per case), "
+                    "sweep.parquet (the same, typed; when pyarrow is installed), "
+                    "timing.csv, sweep.json (the definition and the engine), summary.md, "
+                    "distributions.png and robustness.png. Resumes into an existing DIR "
+                    "(same engine).")
     p.add_argument("--config", metavar="TOML", help="sweep definition (docs/sweep.md); "
                    "default: irregular seas 0.5-1.5 m, 4-8 s, any direction, "
                    "hydro_scale 0.8-1.2; MPC, LOS 5 m, LOS 15 m")
@@ -64,7 +69,9 @@ def add_parser(subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]
                    "(overrides the file; default 8)")
     p.add_argument("--seed", type=int, metavar="S", help="sampling seed (overrides the file)")
     p.add_argument("--duration", type=float, metavar="SECONDS",
-                   help="run.duration of every case (overrides the file)")
+                   help="run.duration of every case (overrides the file); without "
+                        "[metrics] window in the file, the metrics are taken from "
+                        "min(20 s, SECONDS / 2) on")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--workers", type=int, metavar="N",
                    help="local processes (default: all cores; 1 = serial in this process; "
@@ -80,7 +87,8 @@ def add_parser(subparsers: argparse._SubParsersAction,  # type: ignore[type-arg]
     p.add_argument("--retry-failed", action="store_true",
                    help="recompute cases recorded as failed")
     p.add_argument("--no-report", action="store_true",
-                   help="skip the report (summary.md and its figures)")
+                   help="skip the report (summary.md and its two figures; those of an "
+                        "earlier run in DIR are deleted)")
     add_figures_option(p)
     add_engine_option(p)
     p.add_argument("--case-timeout", type=float, metavar="SECONDS",
@@ -144,6 +152,29 @@ class ProgressLine:
             self.stream.flush()
 
 
+def _report(out: Path, rows: list[dict[str, str]], *, report: bool,
+            figures: bool) -> list[Path]:
+    """Write the report the options ask for; the report files of an earlier run that this
+    one does not write are deleted (they would describe another table), with one note on
+    stderr. Returns the paths written."""
+    from auvlab.studies.sweep import report as rep
+
+    before = [name for name in rep.REPORT_FILES if (out / name).is_file()]
+    if report:
+        paths = rep.write_report(out, rows, figures=figures)  # deletes what it did not draw
+        why = "--no-figures" if not figures else "no sampled axis of the robustness study"
+    else:
+        paths = []
+        rep.remove_stale_report(out)
+        why = "--no-report"
+    removed = [name for name in before if not (out / name).exists()]
+    if removed:
+        log.info("auvlab sweep: deleted %s of an earlier run from %s (not written this time: "
+                 "%s), so the folder shows no report of another table", ", ".join(removed),
+                 out, why)
+    return paths
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the sweep the options describe; the exit codes are in the module docstring."""
     spec = load_sweep(args.config) if args.config else default_spec(samples=8, seed=0)
@@ -169,16 +200,13 @@ def run(args: argparse.Namespace) -> int:
             try:
                 outcome = run_sweep(spec, out, backend=backend, progress=line,
                                     retry_failed=args.retry_failed,
-                                    evaluate=make_evaluator(engine))
+                                    evaluate=make_evaluator(engine), engine=engine)
             finally:
                 if line:
                     line.close()
-            paths = []
-            if not args.no_report:
-                from auvlab.studies.sweep.report import write_report
-
-                paths = write_report(out, outcome.rows, figures=not args.no_figures)
-    except (SweepLockedError, SchedulerUnreachableError) as exc:
+            paths = _report(out, outcome.rows, report=not args.no_report,
+                            figures=not args.no_figures)
+    except (SweepLockedError, SchedulerUnreachableError, EngineMismatchError) as exc:
         raise CLIError(str(exc)) from None
     except (OutputWriteError, NoWorkersError, WorkerLostError) as exc:
         log.error("auvlab sweep: %s", exc)

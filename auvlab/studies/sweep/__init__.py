@@ -25,9 +25,14 @@ from auvlab.studies.sweep.backends import (
     make_backend,
 )
 from auvlab.studies.sweep.cases import Case, build_cases, settings
-from auvlab.studies.sweep.engine import SweepOutcome, SweepProgress, run_sweep
+from auvlab.studies.sweep.engine import (
+    EngineMismatchError,
+    SweepOutcome,
+    SweepProgress,
+    run_sweep,
+)
 from auvlab.studies.sweep.folder import FolderLock, OutputWriteError, SweepLockedError
-from auvlab.studies.sweep.report import summary_markdown, write_report
+from auvlab.studies.sweep.report import remove_stale_report, summary_markdown, write_report
 from auvlab.studies.sweep.spec import (
     Axis,
     GuidanceVariant,
@@ -40,6 +45,7 @@ from auvlab.studies.sweep.spec import (
 from auvlab.studies.sweep.worker import (
     CaseResult,
     CaseTimeoutError,
+    evaluator_engine,
     execute_batch,
     execute_case,
     make_evaluator,
@@ -47,11 +53,12 @@ from auvlab.studies.sweep.worker import (
 )
 
 __all__ = [
-    "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "FolderLock",
-    "GuidanceVariant", "MetricSettings", "MissingDependencyError", "NoWorkersError",
-    "OutputWriteError", "ProcessBackend", "SchedulerUnreachableError", "SerialBackend",
-    "SweepLockedError", "SweepOutcome", "WorkerLostError",
-    "SweepProgress", "SweepSpec", "build_cases", "default_spec", "execute_batch", "execute_case",
-    "load_sweep", "make_backend", "make_evaluator", "run_sweep", "settings", "simulate_case",
-    "spec_from_mapping", "summary_markdown", "write_report",
+    "Axis", "Case", "CaseResult", "CaseTimeoutError", "DaskBackend", "EngineMismatchError",
+    "FolderLock", "GuidanceVariant", "MetricSettings", "MissingDependencyError",
+    "NoWorkersError", "OutputWriteError", "ProcessBackend", "SchedulerUnreachableError",
+    "SerialBackend", "SweepLockedError", "SweepOutcome", "SweepProgress", "SweepSpec",
+    "WorkerLostError", "build_cases", "default_spec", "evaluator_engine", "execute_batch",
+    "execute_case", "load_sweep", "make_backend", "make_evaluator", "remove_stale_report",
+    "run_sweep", "settings", "simulate_case", "spec_from_mapping", "summary_markdown",
+    "write_report",
 ]

@@ -10,8 +10,10 @@
   definition whatever the backend, batch size or history;
 * ``out/sweep.parquet`` -- the same table with typed columns, when pyarrow is installed
   (``pip install 'auvlab[parquet]'``), written when the sweep completes;
-* ``out/timing.csv`` -- wall times per case (kept out of sweep.csv), appended likewise;
-* ``out/sweep.json`` -- the definition, for the record;
+* ``out/timing.csv`` -- wall times per case (kept out of sweep.csv), with the backend
+  and the engine that ran it, appended likewise;
+* ``out/sweep.json`` -- the definition and the engine (``"c"`` or ``"python"``; null when
+  the evaluator is not one of auvlab's), for the record;
 * ``out/errors/<case_id>.txt`` -- the traceback of each failed case.
 
 Resuming: rows already in ``sweep.csv`` whose ``case_id`` belongs to the sweep are kept
@@ -32,11 +34,18 @@ folder. Rows whose id is *not* part of the sweep -- the definition,
 base scenario, metric settings or package version changed -- are never reused: they are
 moved to ``out/sweep.stale.csv`` and counted in
 [`SweepOutcome.stale`][auvlab.studies.sweep.engine.SweepOutcome.stale].
+
+One engine per folder: the C and the Python engine agree only to round-off, so a sweep
+that would reuse rows of a folder whose ``sweep.json`` names the other engine is refused
+with [`EngineMismatchError`][auvlab.studies.sweep.engine.EngineMismatchError] before any
+case runs or any file changes. A folder whose ``sweep.json`` names no engine (written
+before the engine was recorded, or by an evaluator of unknown engine) is resumed.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import time
 import zlib
 from collections.abc import Callable, Iterator, Sequence
@@ -44,6 +53,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+from auvlab.errors import check_choice
 from auvlab.results.io import atomic_open, write_json
 from auvlab.studies.sweep.backends import Backend, SerialBackend
 from auvlab.studies.sweep.cases import Case, build_cases, parameter_columns
@@ -58,7 +68,7 @@ from auvlab.studies.sweep.table import (
     write_parquet,
     write_rows,
 )
-from auvlab.studies.sweep.worker import CaseResult, Evaluator, simulate_case
+from auvlab.studies.sweep.worker import CaseResult, Evaluator, evaluator_engine, simulate_case
 
 CSV_NAME = "sweep.csv"
 PARQUET_NAME = "sweep.parquet"
@@ -68,6 +78,33 @@ SPEC_NAME = "sweep.json"
 #: Last column of a table while it is being appended to (dropped when complete).
 CHECK_COLUMN = "row_check"
 STATUSES = ("ok", "error")
+ENGINES = ("c", "python")
+
+
+class EngineMismatchError(RuntimeError):
+    """The folder's rows were computed on another engine than this sweep's."""
+
+    def __init__(self, folder: Path, recorded: str, engine: str, rows: int) -> None:
+        self.folder = folder
+        self.recorded = recorded
+        self.engine = engine
+        super().__init__(
+            f"--engine {engine}: --out {str(folder)!r} was started on the {recorded} "
+            f"engine ({rows} case(s) in {CSV_NAME}, engine recorded in {SPEC_NAME}); the "
+            f"two engines agree only to round-off, so their rows are not mixed: run again "
+            f"with --engine {recorded} to resume it, or give a new --out for a {engine}-"
+            "engine sweep")
+
+
+def recorded_engine(out: str | Path) -> str | None:
+    """The engine ``out/sweep.json`` names; None when the file, or the field, is missing
+    or unreadable (a folder of an earlier version: unknown)."""
+    try:
+        data = json.loads((Path(out) / SPEC_NAME).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    engine = data.get("engine") if isinstance(data, dict) else None
+    return engine if engine in ENGINES else None
 
 
 def row_check(cells: Sequence[str]) -> str:
@@ -99,6 +136,7 @@ class SweepOutcome:
     errors: int
     elapsed: float  # s
     parquet_path: Path | None = None
+    engine: str | None = None  # "c", "python", or None (unknown evaluator)
 
 
 def _move_stale(out: Path, stale: list[dict[str, str]]) -> None:
@@ -231,7 +269,8 @@ def _batches(backend: Backend, evaluate: Evaluator, cases: list[Case],
 def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = None,
               evaluate: Evaluator = simulate_case,
               progress: Callable[[SweepProgress], None] | None = None,
-              retry_failed: bool = False, parquet: bool = True) -> SweepOutcome:
+              retry_failed: bool = False, parquet: bool = True,
+              engine: str | None = None) -> SweepOutcome:
     """Run every case of ``spec`` not already in ``out/sweep.csv`` and return the table.
 
     Args:
@@ -248,7 +287,21 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
         progress: called after each finished case (and once before the first).
         retry_failed: recompute cases recorded as failed.
         parquet: also write ``sweep.parquet`` at the end if pyarrow is installed.
+        engine: the engine the cases run on, ``"c"`` or ``"python"``, recorded in
+            ``sweep.json`` and ``timing.csv``; default: the engine of ``evaluate`` when it
+            is one of [`make_evaluator()`][auvlab.studies.sweep.worker.make_evaluator]'s,
+            else unknown (None).
+
+    Raises:
+        EngineMismatchError: rows of the folder would be reused and its ``sweep.json``
+            names another engine (nothing is run or changed).
+        SweepLockedError: another sweep holds the folder.
+        OutputWriteError: a write into the folder failed.
     """
+    if engine is None:
+        engine = evaluator_engine(evaluate)
+    else:
+        check_choice("engine", engine, ENGINES)
     cases = build_cases(spec)
     backend = backend or SerialBackend()
     out = Path(out)
@@ -259,7 +312,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
         with disk_errors(out):
             remove_temporaries(out)
         return _run_locked(spec, cases, out, backend, evaluate, progress, retry_failed,
-                           parquet)
+                           parquet, engine)
     finally:
         try:
             remove_temporaries(out)
@@ -274,7 +327,7 @@ def _write_error(out: Path, case: Case, result: CaseResult) -> None:
 
 def _run_locked(spec: SweepSpec, cases: list[Case], out: Path, backend: Backend,
                 evaluate: Evaluator, progress: Callable[[SweepProgress], None] | None,
-                retry_failed: bool, parquet: bool) -> SweepOutcome:
+                retry_failed: bool, parquet: bool, engine: str | None) -> SweepOutcome:
     csv_path = out / CSV_NAME
     params = parameter_columns(spec)
     by_id: dict[str, Case] = {c.case_id: c for c in cases}
@@ -288,12 +341,15 @@ def _run_locked(spec: SweepSpec, cases: list[Case], out: Path, backend: Backend,
                 rows[cid] = row
             elif cid not in by_id:
                 stale.append(row)
+        before = recorded_engine(out)
+        if rows and engine is not None and before is not None and before != engine:
+            raise EngineMismatchError(out, before, engine, len(rows))
         _move_stale(out, stale)
         reused = len(rows)
         timings = {r["case_id"]: r for r in read_table(out / TIMING_NAME)
                    if r.get("case_id") in rows}
 
-        write_json(out / SPEC_NAME, spec.to_dict())
+        write_json(out / SPEC_NAME, {**spec.to_dict(), "engine": engine})
         ordered = [rows[c.case_id] for c in cases if c.case_id in rows]
         table = AppendedTable(csv_path, columns(ordered, params), ordered)
         timed = [timings[c.case_id] for c in cases if c.case_id in timings]
@@ -314,7 +370,7 @@ def _run_locked(spec: SweepSpec, cases: list[Case], out: Path, backend: Backend,
                     row = make_row(case, result)
                     rows[case.case_id] = row
                     new_rows.append(row)
-                    new_timings.append(timing_row(case, result, backend.name))
+                    new_timings.append(timing_row(case, result, backend.name, engine))
                     if result.status != "ok":
                         errors += 1
                         _write_error(out, case, result)
@@ -342,4 +398,4 @@ def _run_locked(spec: SweepSpec, cases: list[Case], out: Path, backend: Backend,
         if parquet:
             parquet_path = write_parquet(out / PARQUET_NAME, ordered, columns(ordered, params))
     return SweepOutcome(ordered, csv_path, computed, reused, len(stale), errors,
-                        time.perf_counter() - start, parquet_path)
+                        time.perf_counter() - start, parquet_path, engine)

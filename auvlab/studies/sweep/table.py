@@ -22,8 +22,15 @@ from auvlab.studies.sweep.worker import CaseResult
 
 ID_COLUMNS: tuple[str, ...] = ("case_id", "setting_id", "sample", "variant")
 STATUS_COLUMNS: tuple[str, ...] = ("status", "error")
-TIMING_COLUMNS: tuple[str, ...] = ("case_id", "variant", "backend", "wall_time_s",
+TIMING_COLUMNS: tuple[str, ...] = ("case_id", "variant", "backend", "engine", "wall_time_s",
                                    "mpc_step_median_ms", "mpc_step_p95_ms")
+#: Columns whose Parquet type is fixed whatever their cells look like (a case id of 16
+#: hex digits may happen to read as a number).
+FIXED_TYPES: dict[str, str] = {
+    "case_id": "string", "setting_id": "string", "sample": "int64", "variant": "string",
+    "status": "string", "error": "string", "stop_reason": "string", "divergence": "string",
+    "guidance.law": "string", "waves.kind": "string",
+}
 
 
 def format_value(value: Any) -> str:
@@ -98,14 +105,23 @@ def read_rows(path: str | Path) -> list[dict[str, str]]:
                 for row in csv.DictReader(fh)]
 
 
-def timing_row(case: Case, result: CaseResult, backend: str) -> dict[str, str]:
+def timing_row(case: Case, result: CaseResult, backend: str,
+               engine: str | None = None) -> dict[str, str]:
+    """The timing.csv row of a finished case (``engine`` empty when unknown)."""
     row = {"case_id": case.case_id, "variant": case.variant, "backend": backend}
+    if engine:
+        row["engine"] = engine
     row.update((k, format_value(v)) for k, v in result.timing.items())
     return row
 
 
-def _typed(cells: list[str | None]) -> tuple[str, list[Any]]:
-    """A column's type (bool, int64, float64 or string) and values (None = empty)."""
+def _typed(cells: list[str | None], kind: str | None = None) -> tuple[str, list[Any]]:
+    """A column's type (bool, int64, float64 or string; ``kind`` if given) and values
+    (None = empty)."""
+    if kind == "string":
+        return kind, cells
+    if kind == "int64":
+        return kind, [None if c is None else int(c) for c in cells]
     present = [c for c in cells if c is not None]
     if present and all(c in ("true", "false") for c in present):
         return "bool", [None if c is None else c == "true" for c in cells]
@@ -123,8 +139,13 @@ def _typed(cells: list[str | None]) -> tuple[str, list[Any]]:
 
 def write_parquet(path: str | Path, rows: Sequence[Mapping[str, str]],
                   header: Sequence[str]) -> Path | None:
-    """Write ``rows`` as Parquet with typed columns (bool, int64, float64, string; empty
-    cells are nulls), atomically; None (nothing written) when pyarrow is not installed."""
+    """Write ``rows`` as Parquet with typed columns, atomically; None (nothing written)
+    when pyarrow is not installed.
+
+    A column is bool when every cell is ``true``/``false``, int64 when every cell is an
+    integer, float64 when every cell is a number (``nan``, ``inf`` included), else string;
+    the columns of [`FIXED_TYPES`][auvlab.studies.sweep.table.FIXED_TYPES] keep their type.
+    Empty cells are nulls."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -132,7 +153,7 @@ def write_parquet(path: str | Path, rows: Sequence[Mapping[str, str]],
         return None
     arrays, names = [], []
     for name in header:
-        kind, values = _typed([r.get(name) for r in rows])
+        kind, values = _typed([r.get(name) for r in rows], FIXED_TYPES.get(name))
         arrays.append(pa.array(values, type={"bool": pa.bool_(), "int64": pa.int64(),
                                              "float64": pa.float64(),
                                              "string": pa.string()}[kind]))

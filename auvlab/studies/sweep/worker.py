@@ -94,6 +94,18 @@ def make_evaluator(engine: str = "python") -> Evaluator:
     return functools.partial(simulate_case, engine=engine)
 
 
+def evaluator_engine(evaluate: Evaluator) -> str | None:
+    """The engine ``evaluate`` runs cases on: ``"python"`` or ``"c"`` for the evaluators of
+    [`make_evaluator()`][auvlab.studies.sweep.worker.make_evaluator], None (unknown) for
+    any other."""
+    if evaluate is simulate_case:
+        return "python"
+    if isinstance(evaluate, functools.partial) and evaluate.func is simulate_case \
+            and not evaluate.args and set(evaluate.keywords) <= {"engine"}:
+        return str(evaluate.keywords.get("engine", "python"))
+    return None
+
+
 def _on_alarm(signum: int, frame: Any) -> None:  # noqa: ARG001
     if getattr(_deadline, "active", False):  # only while the evaluator runs
         check_deadline()
