@@ -418,20 +418,77 @@ def test_appending_survives_a_first_batch_of_failures(tmp_path: Path) -> None:
     assert lines[2] == f"b,ok,0.5,{zlib.crc32(b'b' + us + b'ok' + us + b'0.5'):08x}"
 
 
-def test_parquet_beside_the_csv(tmp_path: Path) -> None:
-    pq = pytest.importorskip("pyarrow.parquet")
-    out = run_sweep(small_spec(), tmp_path, evaluate=fake_metrics)
-    assert out.parquet_path == tmp_path / "sweep.parquet"
+def typed_metrics(case: Case) -> dict[str, Any]:
+    """Outputs of every cell type: a bool, an int, floats with nan and inf, a string;
+    sample 1's LOS case fails (its metric cells are empty: nulls in Parquet)."""
+    if case.sample == 1 and case.law == "los":
+        raise RuntimeError("injected, with a comma, in the message")
+    h = case.scenario.waves.height
+    return {"stop_reason": "path end" if case.law == "mpc" else "duration",
+            "reached_path_end": case.law == "mpc", "n_steps": 150 + case.sample,
+            "ms_delta_r": h / 3.0, "settling_time_y_e": math.nan if case.sample else 4.5,
+            "max_abs_window_z_e": math.inf if case.sample == 2 else 0.25}
+
+
+def test_parquet_holds_the_csv_with_typed_columns(tmp_path: Path) -> None:
+    """Not skipped: pyarrow is in the test extra. Every cell of sweep.parquet against the
+    same cell of sweep.csv, read with the csv module."""
+    import csv
+
+    import pyarrow.parquet as pq
+
+    out = run_sweep(small_spec(samples=3), tmp_path, evaluate=typed_metrics)
+    assert out.parquet_path == tmp_path / "sweep.parquet" and out.errors == 1
     table = pq.read_table(out.parquet_path)
-    assert table.num_rows == 4
-    assert table.column_names == list(read_rows_header(tmp_path / "sweep.csv"))
-    assert str(table.schema.field("ms_delta_r").type) == "double"
-    assert str(table.schema.field("sample").type) == "int64"
-    assert table.column("ms_delta_r").to_pylist() == [float(r["ms_delta_r"]) for r in out.rows]
+    with open(tmp_path / "sweep.csv", newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader)
+        cells = list(reader)
+    assert table.column_names == header and table.num_rows == len(cells) == 6
+    types = {f.name: str(f.type) for f in table.schema}
+    expected = {"case_id": "string", "setting_id": "string", "sample": "int64",
+                "variant": "string", "waves.kind": "string", "waves.height": "double",
+                "waves.seed": "int64", "guidance.law": "string",
+                "guidance.los.lookahead": "double", "guidance.mpc.Delta_L": "double",
+                "status": "string", "error": "string", "stop_reason": "string",
+                "reached_path_end": "bool", "n_steps": "int64", "ms_delta_r": "double",
+                "settling_time_y_e": "double", "max_abs_window_z_e": "double"}
+    assert {k: types[k] for k in expected} == expected
+    assert set(types.values()) <= {"string", "int64", "double", "bool"}
+    parse = {"string": str, "int64": int, "double": float, "bool": lambda c: c == "true"}
+    for j, name in enumerate(header):
+        got = table.column(name).to_pylist()
+        for i, row in enumerate(cells):
+            cell = row[j]
+            if cell == "":
+                assert got[i] is None, (name, i)
+                continue
+            want = parse[types[name]](cell)
+            if isinstance(want, float) and math.isnan(want):
+                assert math.isnan(got[i]), (name, i)
+            else:
+                assert got[i] == want and type(got[i]) is type(want), (name, i)
+    # the spot checks the loop cannot make wrong together with the writer
+    assert table.column("sample").to_pylist() == [0, 0, 1, 1, 2, 2]
+    assert table.column("reached_path_end").to_pylist() == [True, False, True, None,
+                                                             True, False]
+    assert table.column("max_abs_window_z_e").to_pylist()[4:] == [math.inf, math.inf]
+    assert table.column("error").to_pylist()[3] == \
+        "RuntimeError: injected, with a comma, in the message"
 
 
-def read_rows_header(path: Path) -> list[str]:
-    return path.read_text().splitlines()[0].split(",")
+def test_parquet_keeps_ids_as_strings_when_they_look_like_numbers(tmp_path: Path) -> None:
+    import pyarrow.parquet as pq
+
+    from auvlab.studies.sweep.table import write_parquet
+
+    rows = [{"case_id": "1234567890123456", "setting_id": "12e4567890123456", "sample": "0",
+             "variant": "1", "status": "ok", "x": "1.5"}]
+    header = ["case_id", "setting_id", "sample", "variant", "status", "x"]
+    table = pq.read_table(write_parquet(tmp_path / "t.parquet", rows, header))
+    assert table.to_pylist() == [{"case_id": "1234567890123456",
+                                  "setting_id": "12e4567890123456", "sample": 0,
+                                  "variant": "1", "status": "ok", "x": 1.5}]
 
 
 def test_dask_runs_batches_on_a_local_cluster(tmp_path: Path) -> None:
@@ -439,7 +496,11 @@ def test_dask_runs_batches_on_a_local_cluster(tmp_path: Path) -> None:
     spec = small_spec(samples=30)
     backend = DaskBackend(n_workers=2, processes=False)
     out = run_sweep(spec, tmp_path / "dask", backend=backend, evaluate=fake_metrics)
-    assert out.computed == 60 and backend.last_batch_size == 4  # ceil(60 / (8 * 2))
+    assert out.computed == 60
+    assert backend.first_batch_size == 4  # ceil(60 / (8 * 2))
+    # 2 x 2 batches of 4 go first; a fake case takes microseconds, far below
+    # MIN_TASK_SECONDS / 22, so the other 44 cases go in batches of ceil(44 / 2) = 22
+    assert backend.last_batch_size == 22
     serial = run_sweep(spec, tmp_path / "serial", evaluate=fake_metrics)
     assert (tmp_path / "dask" / "sweep.csv").read_bytes() == \
         (tmp_path / "serial" / "sweep.csv").read_bytes()
@@ -525,3 +586,178 @@ def test_robustness_section_bins_the_sampled_axes(tmp_path: Path) -> None:
     assert top["n"] == len(inside) and top["successes"] == sum(h <= 1.25 for h in inside)
     assert top["success"] < 1.0 and height[1]["success"] == 1.0  # lowest bin, LOS
     assert sum(e["n"] for e in table if e["axis"] == "waves.height") == 80
+
+
+def test_empty_robustness_bins_are_left_out_and_counted(tmp_path: Path) -> None:
+    """Two environments: each sampled axis has its two values at the ends of its range of
+    values, so of four equal-width bins the first and the last hold one case each (per
+    variant) and the middle two none."""
+    out = run_sweep(small_spec(samples=2), tmp_path, evaluate=fake_metrics)
+    text = summary_markdown(out.rows)
+    assert "(n=0)" not in text
+    sections = text.split("### ")[1:]
+    assert [s.splitlines()[0] for s in sections] == [
+        "wave height H (m)", "wave period T (s)", "model-uncertainty scale (plant / model)"]
+    for section in sections:
+        success = [line for line in section.splitlines() if "| success |" in line]
+        assert len(success) == 2  # the two single-case bins are kept
+        assert all(line.count("(n=1)") == 2 for line in success)  # mpc and los5
+        assert "2 of 4 bins held no case and are left out." in section
+    # enough environments to fill every bin: no note
+    many = run_sweep(small_spec(samples=40), tmp_path / "many", evaluate=fake_metrics)
+    assert "left out" not in summary_markdown(many.rows)
+
+
+def test_report_without_figures_deletes_the_earlier_ones(tmp_path: Path) -> None:
+    from auvlab.studies.sweep import remove_stale_report
+
+    out = run_sweep(small_spec(samples=3), tmp_path, evaluate=fake_metrics)
+    write_report(tmp_path, out.rows)
+    assert (tmp_path / "distributions.png").is_file() and (tmp_path / "robustness.png").is_file()
+    paths = write_report(tmp_path, out.rows, figures=False)
+    assert [p.name for p in paths] == ["summary.md"]
+    assert not (tmp_path / "distributions.png").exists()
+    assert not (tmp_path / "robustness.png").exists()
+    # nothing varies along the robustness axes: no robustness.png, an old one goes
+    fixed = spec_from_mapping({**SMALL, "waves": {"direction": {"min": 0.0, "max": 3.0}},
+                               "plant": {}})
+    fixed_rows = run_sweep(fixed, tmp_path / "fixed", evaluate=fake_metrics).rows
+    (tmp_path / "fixed" / "robustness.png").write_bytes(b"old")
+    names = [p.name for p in write_report(tmp_path / "fixed", fixed_rows)]
+    assert "robustness.png" not in names and not (tmp_path / "fixed" / "robustness.png").exists()
+    # the whole report
+    assert [p.name for p in remove_stale_report(tmp_path)] == ["summary.md"]
+    assert not (tmp_path / "summary.md").exists() and (tmp_path / "sweep.csv").is_file()
+
+
+def _fake_cli(tmp_path: Path, monkeypatch: Any, *extra: str) -> list[str]:
+    import auvlab.studies.sweep.worker as worker
+
+    monkeypatch.setattr(worker, "make_evaluator", lambda engine="python": fake_metrics)
+    return ["sweep", "--samples", "3", "--duration", "15", "--out", str(tmp_path / "out"),
+            "--workers", "1", "--engine", "python", *extra]
+
+
+def test_cli_no_figures_and_no_report_delete_the_stale_report(tmp_path: Path,
+                                                              monkeypatch: Any,
+                                                              capsys: Any) -> None:
+    out = tmp_path / "out"
+    assert main(_fake_cli(tmp_path, monkeypatch)) == 0
+    assert {p.name for p in out.glob("*.png")} == {"distributions.png", "robustness.png"}
+    assert "deleted" not in capsys.readouterr().err
+    assert main(_fake_cli(tmp_path, monkeypatch, "--no-figures")) == 0
+    err = capsys.readouterr().err
+    assert not list(out.glob("*.png")) and (out / "summary.md").is_file()
+    notes = [line for line in err.splitlines() if "deleted" in line]
+    assert len(notes) == 1
+    assert "distributions.png, robustness.png" in notes[0] and "--no-figures" in notes[0]
+    assert main(_fake_cli(tmp_path, monkeypatch, "--no-figures")) == 0  # nothing to delete
+    assert "deleted" not in capsys.readouterr().err
+    assert main(_fake_cli(tmp_path, monkeypatch, "--no-report")) == 0
+    err = capsys.readouterr().err
+    assert not (out / "summary.md").exists() and (out / "sweep.csv").is_file()
+    notes = [line for line in err.splitlines() if "deleted" in line]
+    assert len(notes) == 1 and "summary.md" in notes[0] and "--no-report" in notes[0]
+
+
+def test_default_window_follows_a_short_duration() -> None:
+    from auvlab.studies.sweep import default_spec
+
+    assert default_spec().metrics.window == (20.0, math.inf)  # 200 s runs
+    assert default_spec(duration=40.0).metrics.window == (20.0, math.inf)
+    assert default_spec(duration=10.0).metrics.window == (5.0, math.inf)
+    assert default_spec(duration=30.0).metrics.window == (15.0, math.inf)
+    # an override re-derives it; the shortest of a swept duration counts
+    assert default_spec().with_overrides(duration=10.0).metrics.window == (5.0, math.inf)
+    swept = spec_from_mapping({"sweep": {"samples": 3}, "run": {"duration": [12.0, 50.0]}})
+    assert swept.metrics.window == (6.0, math.inf)
+    # a window the file gives is kept as given
+    given = spec_from_mapping({"sweep": {"samples": 3}, "run": {"duration": 30.0},
+                               "metrics": {"window": [20.0, math.inf]}})
+    assert given.metrics.window == (20.0, math.inf)
+
+
+def test_cli_short_duration_runs_with_the_default_window(tmp_path: Path, monkeypatch: Any,
+                                                         capsys: Any) -> None:
+    import json
+
+    args = _fake_cli(tmp_path, monkeypatch, "--no-report")
+    args[args.index("--duration") + 1] = "10"
+    assert main(args) == 0
+    data = json.loads((tmp_path / "out" / "sweep.json").read_text())
+    assert data["metrics"]["window"] == ["5.0", "inf"]
+
+
+def test_window_after_the_duration_says_how_to_fix_it(tmp_path: Path, capsys: Any) -> None:
+    cfg = tmp_path / "s.toml"
+    cfg.write_text("[sweep]\nsamples = 2\n[metrics]\nwindow = [20.0, inf]\n")
+    out = tmp_path / "out"
+    assert main(["sweep", "--config", str(cfg), "--duration", "10", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "metrics.window = [20.0, inf] is not allowed" in err
+    assert "t_start < run.duration = 10 s" in err
+    assert "window = [t_start, inf] under [metrics]" in err and "t_start < 10" in err
+    assert "--duration" in err and "above t_start = 20 s" in err
+    assert not out.exists()  # refused before any work
+
+
+def test_help_names_every_output_file(capsys: Any) -> None:
+    assert main(["sweep", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for name in ("sweep.csv", "sweep.parquet", "timing.csv", "sweep.json", "summary.md",
+                 "distributions.png", "robustness.png"):
+        assert name in text, name
+    assert "pyarrow" in text
+
+
+# The sizing rule of Dask batches with numbers (not timed). A case of the default sweep
+# (200 s, stopping at the path end, 40-component sea) on the C engine took 17.9-21.5 ms,
+# the cheapest variant 17.9 ms, one process alone on the 2-core machine (two busy workers
+# take about twice that each, which only helps); benchmarks/bench_sweep.py --dask-overhead
+# measured 3-5 ms between two tasks on a worker (docs/sweep.md).
+CASE_COST_C = 0.018  # s
+CASE_COST_PYTHON = 1.0  # s, far below the Python engine's 4 s for a 200 s case
+TASK_OVERHEAD = 0.005  # s
+
+
+@pytest.mark.parametrize(("samples", "case_cost"), [
+    (8, CASE_COST_C),  # auvlab sweep's default: 24 cases
+    (3334, CASE_COST_C),  # the 10,000-case robustness study
+    (8, CASE_COST_PYTHON),
+])
+def test_dask_batches_of_the_default_sweep_outweigh_the_task_cost_20_times(
+        samples: int, case_cost: float) -> None:
+    from auvlab.studies.sweep.backends import (
+        DASK_BATCH_CAP,
+        DASK_TASKS_PER_WORKER,
+        MIN_TASK_SECONDS,
+        adapted_batch_size,
+        batch_size_for,
+    )
+
+    assert MIN_TASK_SECONDS >= 20 * TASK_OVERHEAD
+    workers, n = 2, samples * 3  # MPC, LOS-5, LOS-15 per environment
+    first = batch_size_for(n, workers, DASK_TASKS_PER_WORKER, DASK_BATCH_CAP)
+    assert first == {24: 2, 10002: 256}[n]  # ceil(n / 16), at most 256
+    rest = n - 2 * workers * first  # the first 2 x 2 batches go at the first size
+    if rest <= 0:
+        return
+    size = adapted_batch_size(first, rest, workers, [case_cost, 1.5 * case_cost])
+    assert size * case_cost >= 20 * TASK_OVERHEAD
+    tasks = math.ceil(rest / size)
+    assert tasks >= workers  # every worker still gets work
+    if n == 24 and case_cost == CASE_COST_C:
+        assert size == 6  # ceil(0.1 / 0.018): 3 tasks for the 16 cases left
+    if case_cost == CASE_COST_PYTHON:
+        assert size == first  # slow cases: the count-based size is already enough
+
+
+def test_adapted_batch_size_bounds() -> None:
+    from auvlab.studies.sweep.backends import adapted_batch_size
+
+    assert adapted_batch_size(2, 100, 2, []) == 2  # nothing measured yet
+    assert adapted_batch_size(2, 100, 2, [math.nan, 0.0]) == 2  # no usable time
+    assert adapted_batch_size(2, 100, 2, [0.01, 0.5]) == 10  # the cheapest: 0.1 / 0.01
+    assert adapted_batch_size(2, 100, 2, [1e-6]) == 50  # every worker keeps a batch
+    assert adapted_batch_size(2, 10_000, 2, [1e-6], cap=256) == 256
+    assert adapted_batch_size(8, 100, 2, [0.05]) == 8  # never below the first size

@@ -8,12 +8,19 @@ same table. Dask (``pip install auvlab[dask]``) is imported only by
 
 Batching. A pool or Dask task runs a batch of cases
 ([`execute_batch()`][auvlab.studies.sweep.worker.execute_batch]), so the per-task cost of the
-scheduler (pickling, a round trip, bookkeeping: about 1-5 ms on Dask) is paid once per
-batch: with the C engine a case takes tens of ms, which one task per case would make a
-large share. The default batch size is ``ceil(cases / (tasks_per_worker * workers))``
-capped at 64 (pool) or 256 (Dask), at least 1, with 16 (pool) or 8 (Dask) tasks per
-worker so the load still balances; ``batch_size`` fixes it. An interrupted sweep loses
-at most the batches in flight.
+scheduler (pickling, a round trip, bookkeeping: 3-5 ms per task on a local Dask cluster,
+measured by ``benchmarks/bench_sweep.py --dask-overhead``) is paid once per batch: with
+the C engine a case takes 4-40 ms, which one task per case would make a large share. The
+default batch size is ``ceil(cases / (tasks_per_worker * workers))`` capped at 64 (pool)
+or 256 (Dask), at least 1, with 16 (pool) or 8 (Dask) tasks per worker so the load still
+balances ([`batch_size_for()`][auvlab.studies.sweep.backends.batch_size_for]). On Dask that
+size is only the start: the first ``2 * workers`` batches are sent at it, and once more
+than ``workers`` of them are back the rest are sent in batches of at least
+``MIN_TASK_SECONDS / c`` cases, ``c`` the cheapest case measured so far
+([`adapted_batch_size()`][auvlab.studies.sweep.backends.adapted_batch_size]), so each task
+computes at least 20 times the per-task cost (the scheduler's share stays under 5 %)
+whatever the engine and the run length. ``batch_size`` fixes the size. An interrupted
+sweep loses at most the batches in flight.
 
 Processes. The worker count is capped at the number of cases and of usable cores (a note
 is logged when it is). Pool workers die with the sweep, whatever signal ends it
@@ -120,9 +127,40 @@ class Backend(Protocol):
         ...
 
 
+#: Tasks per worker and the largest batch of the default batch size, process pool.
+POOL_TASKS_PER_WORKER, POOL_BATCH_CAP = 16, 64
+#: The same on Dask.
+DASK_TASKS_PER_WORKER, DASK_BATCH_CAP = 8, 256
+#: Dask's cost per task (s): serialising, the scheduler's round trip, sending the result;
+#: 3-5 ms measured on a local cluster (``benchmarks/bench_sweep.py --dask-overhead``).
+DASK_TASK_OVERHEAD = 0.005
+#: Least compute per Dask task (s) once the case cost is known: 20 x the per-task cost, so
+#: that the scheduler's share of the work stays under 5 %.
+MIN_TASK_SECONDS = 20 * DASK_TASK_OVERHEAD
+
+
 def batch_size_for(n_cases: int, workers: int, tasks_per_worker: int, cap: int) -> int:
     """Cases per task: about ``tasks_per_worker`` tasks per worker, at most ``cap``."""
     return max(1, min(cap, math.ceil(n_cases / max(1, tasks_per_worker * workers))))
+
+
+def adapted_batch_size(size: int, remaining: int, workers: int, case_seconds: Iterable[float],
+                       cap: int = DASK_BATCH_CAP,
+                       min_task: float = MIN_TASK_SECONDS) -> int:
+    """The batch size for the ``remaining`` cases once some cases took ``case_seconds``.
+
+    At least ``size`` (the count-based size of
+    [`batch_size_for()`][auvlab.studies.sweep.backends.batch_size_for]); raised to
+    ``ceil(min_task / c)``, ``c`` the cheapest finite case time given (the first case on
+    a fresh worker also pays its imports, so the minimum is the warm cost; the cheapest
+    case also makes the dearest batch count), but to no more than ``cap`` and no more than
+    ``ceil(remaining / workers)``, so every worker still gets a batch.
+    """
+    times = [t for t in case_seconds if math.isfinite(t) and t > 0]
+    if not times or remaining <= 0:
+        return size
+    want = math.ceil(min_task / min(times))
+    return max(size, min(cap, want, math.ceil(remaining / max(1, workers))))
 
 
 def _chunks(cases: list[Case], size: int) -> Iterator[list[Case]]:
@@ -175,7 +213,8 @@ class ProcessBackend:
         if workers < self.workers:
             log.info("--workers %d capped at %d (%d cases)", self.workers, workers, len(cases))
         self.name = f"process:{workers}"
-        size = self.batch_size or batch_size_for(len(cases), workers, 16, 64)
+        size = self.batch_size or batch_size_for(len(cases), workers,
+                                                 POOL_TASKS_PER_WORKER, POOL_BATCH_CAP)
         todo = _chunks(cases, size)
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=self.mp_context,
                                    initializer=init_pool_worker, initargs=(os.getpid(),))
@@ -282,7 +321,8 @@ class DaskBackend:
         self.no_worker_timeout = float(no_worker_timeout)
         self.dashboard_address = dashboard_address
         self.log_level = log_level
-        self.last_batch_size = 0  # of the last run (for the record)
+        self.first_batch_size = 0  # of the last run: the size it started with
+        self.last_batch_size = 0  # of the last run: the size of its last batches
         self.name = f"dask:{address}" if address else "dask:local"
 
     def _client(self, n_cases: int) -> tuple[Any, Any]:
@@ -343,11 +383,22 @@ class DaskBackend:
         futures: list[Any] = []
         try:
             workers = self._workers(client) or self.n_workers or 1
-            size = self.batch_size or batch_size_for(len(cases), workers, 8, 256)
-            self.last_batch_size = size
-            futures = [client.submit(execute_batch, evaluate, batch, self.timeout, pure=False)
-                       for batch in _chunks(cases, size)]
-            pending = set(futures)
+            size = self.batch_size or batch_size_for(len(cases), workers,
+                                                     DASK_TASKS_PER_WORKER, DASK_BATCH_CAP)
+            self.first_batch_size = self.last_batch_size = size
+            # the default size is adapted to the case cost after the first batches
+            head = cases if self.batch_size else cases[:2 * workers * size]
+            rest = cases[len(head):]
+
+            def submit(part: list[Case], per_task: int) -> set[Any]:
+                new = [client.submit(execute_batch, evaluate, batch, self.timeout, pure=False)
+                       for batch in _chunks(part, per_task)]
+                futures.extend(new)
+                return set(new)
+
+            pending = submit(head, size)
+            back = 0
+            seconds: list[float] = []
             alone_since: float | None = None
             while pending:
                 try:
@@ -377,6 +428,15 @@ class DaskBackend:
                             "up on it: KilledWorker; e.g. the out-of-memory killer); the "
                             "finished cases are kept: run the same command again to "
                             "resume") from None
+                    if rest:
+                        back += 1
+                        seconds += [r.timing.get("wall_time_s", math.nan) for r in result
+                                    if r.status == "ok"]
+                        if back > workers or not pending:  # one at least from a warm worker
+                            size = adapted_batch_size(size, len(rest), workers, seconds)
+                            self.last_batch_size = size
+                            pending |= submit(rest, size)
+                            rest = []
                     yield result
         finally:
             for fut in futures:
