@@ -713,8 +713,8 @@ def test_help_names_every_output_file(capsys: Any) -> None:
 # The sizing rule of Dask batches with numbers (not timed). A case of the default sweep
 # (200 s, stopping at the path end, 40-component sea) on the C engine took 17.9-21.5 ms,
 # the cheapest variant 17.9 ms, one process alone on the 2-core machine (two busy workers
-# take about twice that each, which only helps); benchmarks/bench_sweep.py --dask-overhead
-# measured 3-5 ms between two tasks on a worker (docs/sweep.md).
+# take longer each, which only helps); benchmarks/bench_sweep.py --dask-overhead measured
+# 1 ms (idle machine) to 3-5 ms (loaded) between two tasks on a worker (docs/sweep.md).
 CASE_COST_C = 0.018  # s
 CASE_COST_PYTHON = 1.0  # s, far below the Python engine's 4 s for a 200 s case
 TASK_OVERHEAD = 0.005  # s

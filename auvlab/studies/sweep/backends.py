@@ -8,14 +8,15 @@ same table. Dask (``pip install auvlab[dask]``) is imported only by
 
 Batching. A pool or Dask task runs a batch of cases
 ([`execute_batch()`][auvlab.studies.sweep.worker.execute_batch]), so the per-task cost of the
-scheduler (pickling, a round trip, bookkeeping: 3-5 ms per task on a local Dask cluster,
+scheduler (pickling, a round trip, bookkeeping: 1-5 ms per task on a local Dask cluster,
 measured by ``benchmarks/bench_sweep.py --dask-overhead``) is paid once per batch: with
 the C engine a case takes 4-40 ms, which one task per case would make a large share. The
 default batch size is ``ceil(cases / (tasks_per_worker * workers))`` capped at 64 (pool)
 or 256 (Dask), at least 1, with 16 (pool) or 8 (Dask) tasks per worker so the load still
 balances ([`batch_size_for()`][auvlab.studies.sweep.backends.batch_size_for]). On Dask that
-size is only the start: the first ``2 * workers`` batches are sent at it, and once more
-than ``workers`` of them are back the rest are sent in batches of at least
+size is only the start: the first ``2 * workers`` batches are sent at it, and once one
+of them is back with two cases or more (or more than ``workers`` are back) the rest are
+sent in batches of at least
 ``MIN_TASK_SECONDS / c`` cases, ``c`` the cheapest case measured so far
 ([`adapted_batch_size()`][auvlab.studies.sweep.backends.adapted_batch_size]), so each task
 computes at least 20 times the per-task cost (the scheduler's share stays under 5 %)
@@ -132,7 +133,8 @@ POOL_TASKS_PER_WORKER, POOL_BATCH_CAP = 16, 64
 #: The same on Dask.
 DASK_TASKS_PER_WORKER, DASK_BATCH_CAP = 8, 256
 #: Dask's cost per task (s): serialising, the scheduler's round trip, sending the result;
-#: 3-5 ms measured on a local cluster (``benchmarks/bench_sweep.py --dask-overhead``).
+#: 1 ms measured on an idle 2-core machine and 3-5 ms on a loaded one, for a local cluster
+#: (``benchmarks/bench_sweep.py --dask-overhead``): the high end.
 DASK_TASK_OVERHEAD = 0.005
 #: Least compute per Dask task (s) once the case cost is known: 20 x the per-task cost, so
 #: that the scheduler's share of the work stays under 5 %.
@@ -430,9 +432,12 @@ class DaskBackend:
                             "resume") from None
                     if rest:
                         back += 1
-                        seconds += [r.timing.get("wall_time_s", math.nan) for r in result
-                                    if r.status == "ok"]
-                        if back > workers or not pending:  # one at least from a warm worker
+                        ok = [r.timing.get("wall_time_s", math.nan) for r in result
+                              if r.status == "ok"]
+                        seconds += ok
+                        # a warm case is known once a batch had two (its first case may
+                        # pay the worker's imports) or a worker ran two batches
+                        if len(ok) >= 2 or back > workers or not pending:
                             size = adapted_batch_size(size, len(rest), workers, seconds)
                             self.last_batch_size = size
                             pending |= submit(rest, size)
