@@ -626,7 +626,7 @@ def test_report_without_figures_deletes_the_earlier_ones(tmp_path: Path) -> None
     names = [p.name for p in write_report(tmp_path / "fixed", fixed_rows)]
     assert "robustness.png" not in names and not (tmp_path / "fixed" / "robustness.png").exists()
     # the whole report
-    assert [p.name for p in remove_stale_report(tmp_path)] == ["summary.md"]
+    assert remove_stale_report(tmp_path) == ["summary.md"]
     assert not (tmp_path / "summary.md").exists() and (tmp_path / "sweep.csv").is_file()
 
 

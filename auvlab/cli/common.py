@@ -255,3 +255,19 @@ def choose_engine(args: argparse.Namespace) -> str:
         log.warning("%s", note)
     log.debug("engine: %s", engine)
     return engine
+
+
+def discard_stale_figures(out: Path, names: Sequence[str], why: str,
+                          logger: logging.Logger = log, level: int = logging.INFO,
+                          ) -> list[str]:
+    """Delete the figures ``names`` that an earlier run left in ``out`` and that this run
+    did not draw (``why``), so that no figure in the folder disagrees with its tables; one
+    stderr line (at ``level``) says so. Returns the names deleted."""
+    from auvlab.results.io import remove_stale
+
+    removed = remove_stale(out, names)
+    if removed:
+        logger.log(level, "%s: removed %s of an earlier run, which would not match the new "
+                   "results", why, ", ".join(removed))
+    return removed
+

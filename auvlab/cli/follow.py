@@ -11,7 +11,6 @@ import argparse
 import dataclasses
 import logging
 import math
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +21,7 @@ from auvlab.cli.common import (
     add_figures_option,
     check_input_file,
     choose_engine,
+    discard_stale_figures,
     naming_options,
     path_option,
     prepare_output_dir,
@@ -207,26 +207,6 @@ def run_metrics(sc: Scenario, traj: Trajectory
             log.debug("no metrics over %s: %s", window, exc)
     log.warning("no metrics: the run has %d sample(s)", len(traj.t))
     return windows[-1], band, None
-
-
-def discard_stale_figures(out: Path, names: Sequence[str], why: str,
-                          logger: logging.Logger = log, level: int = logging.INFO,
-                          ) -> list[str]:
-    """Delete the figures ``names`` that an earlier run left in ``out`` and that this run
-    did not draw (``why``), so that no figure in the folder disagrees with its tables; one
-    stderr line (at ``level``) says so. Returns the names deleted.
-
-    (The commands' shared helper; ``reproduce`` and ``plan`` use it too.)
-    """
-    removed = []
-    for name in names:
-        if (out / name).is_file():
-            (out / name).unlink()
-            removed.append(name)
-    if removed:
-        logger.log(level, "%s: removed %s of an earlier run, which would not match the new "
-                   "results", why, ", ".join(removed))
-    return removed
 
 
 def is_diverged(traj: Trajectory) -> bool:

@@ -25,12 +25,12 @@ from auvlab.cli.common import (
     EXIT_OK,
     add_figures_option,
     check_input_file,
+    discard_stale_figures,
     path_option,
     prepare_output_dir,
     reading_settings,
     writing_results,
 )
-from auvlab.cli.follow import discard_stale_figures
 from auvlab.errors import check_int
 from auvlab.planning.planner import PlanBatch, PlanResult, plan_many
 from auvlab.results.io import save_figure, write_json, write_text

@@ -85,7 +85,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser],
 
 
 def run(args: argparse.Namespace) -> int:
-    from auvlab.cli.follow import discard_stale_figures
+    from auvlab.cli.common import discard_stale_figures
     from auvlab.errors import ParameterError, check_int
     from auvlab.settings.scenario import Scenario, load_scenario
     from auvlab.studies.report import FIGURES, markdown_report, write_outputs

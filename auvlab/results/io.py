@@ -15,7 +15,7 @@ import json
 import math
 import os
 import secrets
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -146,3 +146,21 @@ def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
     with atomic_open(path, "wb") as fh:
         fig.savefig(fh, format=fmt, **kwargs)
     return path
+
+
+def remove_stale(folder: str | Path, names: Iterable[str], keep: Iterable[str] = ()) -> list[str]:
+    """Delete the files ``names`` in ``folder`` that are not in ``keep``: results an
+    earlier run left there that this run did not write, so that nothing in the folder
+    describes another run. Returns the names deleted (missing files are skipped)."""
+    kept = set(keep)
+    removed = []
+    for name in names:
+        if name in kept:
+            continue
+        try:
+            (Path(folder) / name).unlink()
+        except FileNotFoundError:
+            continue
+        removed.append(name)
+    return removed
+

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from auvlab.results.io import save_figure, write_text
+from auvlab.results.io import remove_stale, save_figure, write_text
 from auvlab.results.metrics import reduction_percent
 from auvlab.studies.sweep.table import parse_float
 
@@ -169,21 +169,11 @@ def write_report(out: str | Path, rows: Rows, *, figures: bool = True) -> list[P
     return paths
 
 
-def remove_stale_report(out: str | Path, keep: Sequence[str] = ()) -> list[Path]:
+def remove_stale_report(out: str | Path, keep: Sequence[str] = ()) -> list[str]:
     """Delete the report files ([`REPORT_FILES`][auvlab.studies.sweep.report.REPORT_FILES])
     in ``out`` whose name is not in ``keep``: left by an earlier run, they describe another
-    table. Returns the paths deleted."""
-    removed = []
-    for name in REPORT_FILES:
-        if name in keep:
-            continue
-        path = Path(out) / name
-        try:
-            path.unlink()
-        except FileNotFoundError:
-            continue
-        removed.append(path)
-    return removed
+    table. Returns the names deleted."""
+    return remove_stale(out, REPORT_FILES, keep)
 
 
 # ----------------------------------------------------------------------------- robustness
