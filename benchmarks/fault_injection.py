@@ -296,7 +296,7 @@ def concurrent(work: Path, config: Path, reference_bytes: bytes,
     first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=slow)
     _wait_for(lambda: (out / ".sweep.lock").is_file(), 60.0)
     second = subprocess.run(cmd, capture_output=True, env=env, timeout=600)
-    first.communicate(timeout=600)
+    _, first_err = first.communicate(timeout=600)
     problems = []
     err = second.stderr.decode(errors="replace")
     if second.returncode != 2:
@@ -306,7 +306,8 @@ def concurrent(work: Path, config: Path, reference_bytes: bytes,
     if "Traceback" in err:
         problems.append("traceback")
     if first.returncode != 0:
-        problems.append(f"first sweep exit code {first.returncode}")
+        problems.append(f"first sweep exit code {first.returncode}: "
+                        f"{first_err.decode(errors='replace')[-2000:]!r}")
     if (out / "sweep.csv").read_bytes() != reference_bytes:
         problems.append("first sweep's table differs from the reference")
     if litter(out):
