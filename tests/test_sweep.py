@@ -557,6 +557,14 @@ def test_confidence_intervals_against_hand_values() -> None:
     lo, hi = wilson_interval(8, 10)  # Wilson (1927) score interval, z = 1.96
     assert (lo, hi) == (pytest.approx(0.4902, abs=1e-4), pytest.approx(0.9433, abs=1e-4))
     assert wilson_interval(0, 5)[0] == 0.0 and wilson_interval(5, 5)[1] == 1.0
+    # the interval always holds the observed share, exactly 0 or 1 at the ends (rounding
+    # of centre +- half used to miss 1 by an ulp: a 10,000-case sweep's figure then
+    # failed on a negative error bar)
+    for n in range(1, 400):
+        for k in (0, 1, n // 2, n - 1, n):
+            lo, hi = wilson_interval(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0, (k, n, lo, hi)
+        assert wilson_interval(0, n)[0] == 0.0 and wilson_interval(n, n)[1] == 1.0
     mean, lo, hi = t_interval(np.array([1.0, 2.0, 3.0, 4.0, 5.0]))
     # 3 +- t_{0.975, 4} * sqrt(2.5) / sqrt(5) = 3 +- 2.776445 * 0.707107
     assert mean == 3.0 and lo == pytest.approx(1.03676, abs=1e-5)

@@ -201,7 +201,9 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     d = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / d
     half = z / d * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # the interval holds p (exactly 0 or 1 at p = 0 or 1), which the rounding of
+    # centre -/+ half can miss by an ulp
+    return min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half))
 
 
 def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float, float]:
