@@ -14,18 +14,21 @@
  * or reassociate (no -ffast-math). The FMU (-O2, portable) and the engine (-O3
  * -march=native) therefore still compute the same numbers.
  *
- * Accuracy (tests/test_array_math.py, against mpmath on 6000 arguments each): exp within
- * 0.9 ulp of the exact value, sin and cos within 0.75 ulp (glibc's are within about 0.5
- * ulp), so the wave sum differs from one built on libm at round-off level only.
+ * Accuracy (tests/test_array_math.py, against mpmath): below 1 ulp of the exact value
+ * (the largest errors measured: exp 0.93 ulp over 120,000 arguments in [-700, 700], sin
+ * and cos 0.75 ulp, also on the arguments closest to multiples of pi/2; glibc's are
+ * within about 0.5 ulp), so the wave sum differs from one built on libm at round-off
+ * level only.
  *
  *   exp(x): x = k ln2 + r, |r| <= ln2/2, with k = round(x / ln2) and ln2 split in a
  *           32-bit head (k * head is exact) and a tail; e^r by its Taylor series to
  *           r^13/13! (truncation < 5e-18 relative); the result times 2^k as two exact
  *           powers of two, so a subnormal result is rounded once. x < -746 gives +0,
  *           x > 710 gives +inf, NaN stays NaN.
- *   sin, cos: x = j pi/2 + r, |r| <= pi/4, with j = round(x 2/pi) and pi/2 in three
- *           parts (Cody and Waite): two 33-bit heads (j times each is exact for
- *           |j| < 2^20) and a 53-bit tail; sin r to r^17/17!, cos r to r^18/18!
+ *   sin, cos: x = j pi/2 + r, |r| <= pi/4, with j = round(x 2/pi) and pi/2 in four
+ *           parts (Cody and Waite): three 33-bit heads (j times each is exact for
+ *           |j| < 2^20) and a 53-bit tail, r carried as a double-double; sin r to
+ *           r^17/17!, cos r to r^18/18!
  *           (truncation < 2e-19); the quadrant j mod 4 picks sin or cos r and the signs.
  *           Arguments beyond AM_TRIG_LIMIT, infinities and NaN are left to libm.
  *
@@ -49,9 +52,10 @@
 #define AM_TWO_OVER_PI 6.36619772367581382433e-01
 #define AM_PIO2_1 1.57079632673412561417e+00  /* 0x3ff921fb54400000, 33 bits */
 #define AM_PIO2_2 6.07710050630396597660e-11  /* 0x3dd0b4611a600000, 33 bits */
-#define AM_PIO2_2T 2.02226624879595063154e-21 /* pi/2 - AM_PIO2_1 - AM_PIO2_2 */
-/* |x| up to which the reduction above is used: |j| < 2^19, so j * AM_PIO2_1 and
- * j * AM_PIO2_2 stay exact with room to spare. */
+#define AM_PIO2_3 2.02226624871116645580e-21  /* 0x3ba3198a2e000000, 33 bits */
+#define AM_PIO2_3T 8.47842766036889956997e-32 /* pi/2 - the three heads */
+/* |x| up to which the reduction above is used: |j| < 2^19, so j times each head stays
+ * exact with room to spare. */
 #define AM_TRIG_LIMIT 5.0e5
 
 static inline uint64_t am_bits(double x)
@@ -109,13 +113,20 @@ static void array_sincos(int n, const double *x, double *s, double *c)
         double jd = a * AM_TWO_OVER_PI + AM_SHIFT;
         double j = jd - AM_SHIFT;
         uint64_t q = am_bits(jd); /* its low two bits are j mod 4 */
-        /* r + rl = a - j pi/2 to about 2^-100 relative: t and w are exact, r1 + e1 is
-         * t - w exactly (Fast2Sum), and the tail is folded in by a second Fast2Sum */
-        double t = a - j * AM_PIO2_1, w = j * AM_PIO2_2;
+        /* r + rl = a - j pi/2 with pi/2 to 152 bits, so that an argument next to a
+         * multiple of pi/2 (r tiny) keeps its relative accuracy too: the products of j
+         * with the heads are exact, r1 + e1 = t - w and s2 + e2 = r1 - w3 exactly
+         * (Fast2Sum; TwoSum for the second, where w3 may exceed r1), the rest is folded
+         * in by a last Fast2Sum */
+        double t = a - j * AM_PIO2_1, w = j * AM_PIO2_2, w3 = j * AM_PIO2_3;
         double r1 = t - w;
-        double tail = ((t - r1) - w) - j * AM_PIO2_2T;
-        double r = r1 + tail;
-        double rl = (r1 - r) + tail;
+        double e1 = (t - r1) - w;
+        double s2 = r1 - w3;
+        double v = s2 - r1;
+        double e2 = (r1 - (s2 - v)) + (-w3 - v);
+        double tail = (e1 + e2) - j * AM_PIO2_3T;
+        double r = s2 + tail;
+        double rl = (s2 - r) + tail;
         double r2 = r * r;
         double ps = -1.0 / 355687428096000.0;
         double pc = -1.0 / 6402373705728000.0;

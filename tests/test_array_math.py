@@ -44,11 +44,13 @@ def _engine_like(out: Path) -> Path:
 def builds(tmp_path_factory: pytest.TempPathFactory) -> tuple[ctypes.CDLL, ctypes.CDLL]:
     folder = tmp_path_factory.mktemp("array_math")
     try:
-        fmu_like = compile_shared([FIXTURES / "array_math_shim.c"], folder / "o2.so",
-                                  [sources_dir()], hide_symbols=False, werror=True)
-        engine_like = _engine_like(folder / "o3.so")
+        compiler_command()
     except FMUBuildError as exc:
         pytest.skip(f"no C compiler: {exc}")
+    # a compile error of the header fails the tests (FMUBuildError), it is not a skip
+    fmu_like = compile_shared([FIXTURES / "array_math_shim.c"], folder / "o2.so",
+                              [sources_dir()], hide_symbols=False, werror=True)
+    engine_like = _engine_like(folder / "o3.so")
     return ctypes.CDLL(str(fmu_like)), ctypes.CDLL(str(engine_like))
 
 
@@ -94,8 +96,8 @@ def test_the_split_constants_are_ln2_and_half_pi() -> None:
     # the tails are doubles, so each sum is exact to half an ulp of its tail
     lo = const("AM_LN2_LO")
     assert abs(mpmath.mpf(const("AM_LN2_HI")) + lo - ln2) <= math.ulp(lo) / 2
-    parts = const("AM_PIO2_1"), const("AM_PIO2_2"), const("AM_PIO2_2T")
-    assert abs(sum(mpmath.mpf(p) for p in parts) - half_pi) <= math.ulp(parts[2]) / 2
+    parts = const("AM_PIO2_1"), const("AM_PIO2_2"), const("AM_PIO2_3"), const("AM_PIO2_3T")
+    assert abs(sum(mpmath.mpf(p) for p in parts) - half_pi) <= math.ulp(parts[3]) / 2
     assert const("AM_LOG2E") == float(1 / ln2)
     assert const("AM_TWO_OVER_PI") == float(2 / mpmath.pi)
 
@@ -106,17 +108,38 @@ def test_the_split_constants_are_ln2_and_half_pi() -> None:
     assert significant_bits(const("AM_LN2_HI")) <= 32  # k <= 1077: k * head exact
     assert significant_bits(const("AM_PIO2_1")) <= 33  # j < 2^20: j * head exact
     assert significant_bits(const("AM_PIO2_2")) <= 33
+    assert significant_bits(const("AM_PIO2_3")) <= 33
+
+
+def closest_to_multiples_of_half_pi(count: int, j_max: int = 318309) -> np.ndarray:
+    """The ``count`` doubles in (0, j_max pi/2] nearest (relatively) to a multiple of
+    pi/2: where the reduction cancels most, so r is tiny and its relative error shows.
+    Exact residuals with integers: pi/2 to 240 bits, each candidate as m / 2^e."""
+    bits = 240
+    with mpmath.workprec(300):
+        half_pi = int(mpmath.floor(mpmath.pi / 2 * 2**bits))
+    near = float(mpmath.pi / 2)
+    scored = []
+    for j in range(1, j_max + 1):
+        x = j * near
+        for cand in (math.nextafter(x, 0.0), x, math.nextafter(x, math.inf)):
+            m, e = cand.as_integer_ratio()
+            scored.append((abs(m * (1 << bits) - j * half_pi * e) / (e << bits) / cand, cand))
+    scored.sort()
+    return np.array([c for _, c in scored[:count]])
 
 
 def test_exp_within_one_ulp(builds: tuple[ctypes.CDLL, ctypes.CDLL]) -> None:
-    x = arguments(np.random.default_rng(11))["exp"]
+    x = np.concatenate([arguments(np.random.default_rng(11))["exp"],
+                        np.random.default_rng(14).uniform(-700.0, 700.0, 20000)])
     e, _, _ = kernels(builds[1], x)
     worst = max(ulp_error(g, mpmath.exp(mpmath.mpf(v))) for g, v in zip(e, x, strict=True))
     assert worst < 1.0, worst
 
 
 def test_sin_and_cos_within_one_ulp(builds: tuple[ctypes.CDLL, ctypes.CDLL]) -> None:
-    x = arguments(np.random.default_rng(12))["trig"]
+    x = np.concatenate([arguments(np.random.default_rng(12))["trig"],
+                        closest_to_multiples_of_half_pi(200)])
     _, s, c = kernels(builds[1], x)
     worst_s = max(ulp_error(g, mpmath.sin(mpmath.mpf(v))) for g, v in zip(s, x, strict=True))
     worst_c = max(ulp_error(g, mpmath.cos(mpmath.mpf(v))) for g, v in zip(c, x, strict=True))
