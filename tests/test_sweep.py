@@ -769,3 +769,7 @@ def test_adapted_batch_size_bounds() -> None:
     assert adapted_batch_size(2, 100, 2, [1e-6]) == 50  # every worker keeps a batch
     assert adapted_batch_size(2, 10_000, 2, [1e-6], cap=256) == 256
     assert adapted_batch_size(8, 100, 2, [0.05]) == 8  # never below the first size
+    # the lower quartile, not the minimum: one run that stopped at once (5 ms) among
+    # 1 s cases leaves the batches as they were (it would have made 20 cases of 1 s)
+    assert adapted_batch_size(2, 100, 2, [0.005] + [1.0] * 20) == 2
+    assert adapted_batch_size(2, 100, 2, [0.02, 0.01, 0.04, 0.05, 0.03]) == 5  # 0.1 / 0.02

@@ -127,21 +127,46 @@ def test_same_engine_resumes(tmp_path: Path) -> None:
     assert {r["engine"] for r in read_rows(tmp_path / "timing.csv")} == {"c"}
 
 
-def test_folder_without_the_field_is_resumed(tmp_path: Path) -> None:
-    """A folder of an earlier version (sweep.json without "engine"): unknown, accepted."""
-    run_sweep(spec(), tmp_path, evaluate=fake_metrics, engine="python")
-    data = json.loads((tmp_path / "sweep.json").read_text())
+def _forget_engine(out: Path, *, timing_too: bool) -> None:
+    """Make ``out`` look like a folder of an earlier version: no "engine" in sweep.json
+    (and, with ``timing_too``, no engine column in timing.csv either)."""
+    data = json.loads((out / "sweep.json").read_text())
     del data["engine"]
-    (tmp_path / "sweep.json").write_text(json.dumps(data))
+    (out / "sweep.json").write_text(json.dumps(data))
+    if timing_too:
+        lines = (out / "timing.csv").read_text().splitlines()
+        col = lines[0].split(",").index("engine")
+        kept = [",".join(c for i, c in enumerate(ln.split(",")) if i != col) for ln in lines]
+        (out / "timing.csv").write_text("\n".join(kept) + "\n")
+
+
+def test_folder_without_the_field_is_resumed(tmp_path: Path) -> None:
+    """A folder of an earlier version (neither sweep.json nor timing.csv name the engine):
+    unknown, accepted, and it stays unknown (its rows' engine cannot be claimed)."""
+    run_sweep(spec(), tmp_path, evaluate=fake_metrics, engine="python")
+    _forget_engine(tmp_path, timing_too=True)
     counter = Counter()
     out = run_sweep(spec(), tmp_path, evaluate=counter, engine="c")
-    assert (out.reused, counter.calls) == (4, 0) and recorded(tmp_path) == "c"
+    assert (out.reused, counter.calls) == (4, 0) and recorded(tmp_path) is None
 
 
-def test_unknown_engine_of_this_run_is_accepted(tmp_path: Path) -> None:
+def test_the_timing_rows_name_the_engine_when_sweep_json_does_not(tmp_path: Path) -> None:
+    run_sweep(spec(), tmp_path, evaluate=fake_metrics, engine="python")
+    _forget_engine(tmp_path, timing_too=False)
+    with pytest.raises(EngineMismatchError, match="--engine python to resume"):
+        run_sweep(spec(), tmp_path, evaluate=Counter(), engine="c")
+
+
+def test_unknown_engine_of_this_run_keeps_the_record(tmp_path: Path) -> None:
+    """A run of unknown engine (a custom evaluator) resumes, and does not erase the
+    folder's engine: a later resume on the other engine is still refused."""
     run_sweep(spec(), tmp_path, evaluate=fake_metrics, engine="c")
-    out = run_sweep(spec(), tmp_path, evaluate=Counter())  # engine unknown
-    assert out.reused == 4 and recorded(tmp_path) is None
+    out = run_sweep(spec(sweep={**SMALL["sweep"], "samples": 3}), tmp_path,
+                    evaluate=Counter())  # engine unknown
+    assert (out.reused, out.computed) == (4, 2) and recorded(tmp_path) == "c"
+    with pytest.raises(EngineMismatchError, match="started on the c engine"):
+        run_sweep(spec(sweep={**SMALL["sweep"], "samples": 4}), tmp_path,
+                  evaluate=Counter(), engine="python")
 
 
 def test_no_reusable_row_lets_the_other_engine_start_afresh(tmp_path: Path) -> None:

@@ -17,7 +17,7 @@ balances ([`batch_size_for()`][auvlab.studies.sweep.backends.batch_size_for]). O
 size is only the start: the first ``2 * workers`` batches are sent at it, and once one
 of them is back with two cases or more (or more than ``workers`` are back) the rest are
 sent in batches of at least
-``MIN_TASK_SECONDS / c`` cases, ``c`` the cheapest case measured so far
+``MIN_TASK_SECONDS / c`` cases, ``c`` the lower quartile of the case times measured so far
 ([`adapted_batch_size()`][auvlab.studies.sweep.backends.adapted_batch_size]), so each task
 computes at least 20 times the per-task cost (the scheduler's share stays under 5 %)
 whatever the engine and the run length. ``batch_size`` fixes the size. An interrupted
@@ -153,15 +153,17 @@ def adapted_batch_size(size: int, remaining: int, workers: int, case_seconds: It
 
     At least ``size`` (the count-based size of
     [`batch_size_for()`][auvlab.studies.sweep.backends.batch_size_for]); raised to
-    ``ceil(min_task / c)``, ``c`` the cheapest finite case time given (the first case on
-    a fresh worker also pays its imports, so the minimum is the warm cost; the cheapest
-    case also makes the dearest batch count), but to no more than ``cap`` and no more than
-    ``ceil(remaining / workers)``, so every worker still gets a batch.
+    ``ceil(min_task / c)``, ``c`` the lower quartile of the finite case times given (the
+    first case on a fresh worker also pays its imports, so a low quantile is the warm
+    cost; not the minimum, so that one cheap outlier, a run that stopped at once, does
+    not turn a sweep of slow cases into one huge batch per worker), but to no more than
+    ``cap`` and no more than ``ceil(remaining / workers)``, so every worker still gets a
+    batch.
     """
-    times = [t for t in case_seconds if math.isfinite(t) and t > 0]
+    times = sorted(t for t in case_seconds if math.isfinite(t) and t > 0)
     if not times or remaining <= 0:
         return size
-    want = math.ceil(min_task / min(times))
+    want = math.ceil(min_task / times[(len(times) - 1) // 4])
     return max(size, min(cap, want, math.ceil(remaining / max(1, workers))))
 
 

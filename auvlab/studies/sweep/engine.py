@@ -48,7 +48,7 @@ import csv
 import json
 import time
 import zlib
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
@@ -320,6 +320,20 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, backend: Backend | None = Non
             lock.release()
 
 
+def _engine_of_rows(out: Path, rows: Mapping[str, Mapping[str, str]],
+                    timings: Mapping[str, Mapping[str, str]]) -> str | None:
+    """The engine the reused ``rows`` were computed on: the one ``sweep.json`` records,
+    else the one their ``timing.csv`` rows name (when they name one), else None (a folder
+    of an older version, or of a custom evaluator)."""
+    if not rows:
+        return None
+    recorded = recorded_engine(out)
+    if recorded is not None:
+        return recorded
+    named = {t.get("engine", "") for t in timings.values()} - {""}
+    return named.pop() if len(named) == 1 else None
+
+
 def _write_error(out: Path, case: Case, result: CaseResult) -> None:
     with atomic_open(out / "errors" / f"{case.case_id}.txt", "w") as fh:
         fh.write(f"case {case.index} ({case.scenario.name})\n{result.traceback}")
@@ -341,15 +355,18 @@ def _run_locked(spec: SweepSpec, cases: list[Case], out: Path, backend: Backend,
                 rows[cid] = row
             elif cid not in by_id:
                 stale.append(row)
-        before = recorded_engine(out)
+        timings = {r["case_id"]: r for r in read_table(out / TIMING_NAME)
+                   if r.get("case_id") in rows}
+        before = _engine_of_rows(out, rows, timings)
         if rows and engine is not None and before is not None and before != engine:
             raise EngineMismatchError(out, before, engine, len(rows))
         _move_stale(out, stale)
         reused = len(rows)
-        timings = {r["case_id"]: r for r in read_table(out / TIMING_NAME)
-                   if r.get("case_id") in rows}
 
-        write_json(out / SPEC_NAME, {**spec.to_dict(), "engine": engine})
+        # the folder's engine: this run's for a fresh table; with reused rows the one they
+        # were computed on, which a run of unknown engine (a custom evaluator) never erases
+        write_json(out / SPEC_NAME, {**spec.to_dict(),
+                                     "engine": before if rows else engine})
         ordered = [rows[c.case_id] for c in cases if c.case_id in rows]
         table = AppendedTable(csv_path, columns(ordered, params), ordered)
         timed = [timings[c.case_id] for c in cases if c.case_id in timings]
