@@ -115,3 +115,101 @@ def test_a_numpy_vector_counts_as_a_tuple_of_its_items():
     assert bad is not None and bad.mistake == "pair"
     _, bad = as_pair(3.0, "(omega_n, zeta)")
     assert bad is not None and bad.mistake == "pair"
+
+
+def _square_by_library(x):
+    """Stands in for the package's own implementation of a step a learner should write."""
+    return x * x
+
+
+@pytest.fixture()
+def refusing():
+    """An exercise that declares its library: counts the calls of its checker and of its
+    library factory."""
+    calls = {"checker": 0, "library": 0}
+
+    def library():
+        calls["library"] += 1
+        return (_square_by_library,)
+
+    @core.exercise("zz_core_refusing", lesson=99, title="square a number by hand",
+                   hints=("general",), library=library, writes="the square of x")
+    def _check(answer, **context):
+        calls["checker"] += 1
+        calls["context"] = context
+        value, bad = call(answer, "your function", 3.0)
+        if bad:
+            return bad
+        return core.right("f(3) = 9.") if value == 9.0 else core.wrong("no", "other")
+
+    core.exercises()
+    yield "zz_core_refusing", calls
+    core._REGISTRY.pop("zz_core_refusing", None)
+
+
+def test_a_declared_library_is_refused_before_the_checker_runs(refusing):
+    from auvlab.teaching.answers import library_hints
+
+    name, calls = refusing
+    assert calls["library"] == 0                  # the factory runs at check time only
+    tiers = library_hints("the square of x")
+    for answer in (_square_by_library, lambda x: _square_by_library(x)):
+        r = check(name, answer)
+        assert not r.passed and r.mistake == "library", str(r)
+        assert "zz_core_refusing" in r.message and "_square_by_library" in r.message
+        assert r.hint == tiers[0] and r.levels == len(tiers) == 2
+    assert calls["checker"] == 0 and calls["library"] == 2
+    assert tiers[1] in hint(name, 2)
+    assert core.get_exercise(name).mistakes["library"] == tiers
+    r = check(name, lambda x: x * x, extra=1)     # written by hand: the checker decides
+    assert r.passed and calls["checker"] == 1 and calls["context"] == {"extra": 1}
+
+
+def test_library_and_writes_come_together_and_library_hints_have_one_source():
+    def checker(answer):
+        return core.right("ok")
+
+    lib = lambda: (_square_by_library,)  # noqa: E731
+    bad = [dict(library=lib), dict(writes="the square"),
+           dict(library=lib, writes="the square", mistakes={"library": ("mine",)})]
+    for kwargs in bad:
+        with pytest.raises(ValueError, match="zz_core_half"):
+            core.exercise("zz_core_half", lesson=99, title="t", hints=("h",), **kwargs)(checker)
+        assert "zz_core_half" not in core._REGISTRY
+
+
+def test_a_refusing_exercise_still_detects_double_registration(refusing):
+    name, _ = refusing
+    ex = core.get_exercise(name)
+    assert ex.checker.__qualname__.endswith("refusing.<locals>._check")
+
+    def other(answer):
+        return core.right("ok")
+
+    with pytest.raises(ValueError, match="registered twice"):
+        core.exercise(name, lesson=99, title="t", hints=("h",),
+                      library=lambda: (), writes="w")(other)
+
+
+_REFUSING_EXERCISES = {
+    "spline_tangents", "segment_coefficients",                       # lesson 1
+    "path_fitness", "roulette_probabilities",                        # lesson 2
+    "trim_thrust", "pitch_mode",                                     # lesson 3
+    "guidance_model_matrices", "guidance_poles", "mpc_feedback_gain",
+    "closed_loop_time_constants",                                    # lesson 4
+    "mpc_prediction_matrices", "mpc_weights", "mpc_first_move",      # lesson 5
+}
+
+
+def test_every_exercise_with_a_library_refuses_its_first_library_object():
+    """The registry says, per exercise, what it refuses; the first object of each is
+    refused. (Progress goes to the temporary store of tests/conftest.py.)"""
+    declared = {n: ex for n, ex in core.exercises().items() if ex.library is not None}
+    assert set(declared) >= _REFUSING_EXERCISES
+    for name, ex in declared.items():
+        objects = ex.library()
+        assert len(objects) >= 1, name
+        r = check(name, objects[0])
+        assert not r.passed and r.mistake == "library", f"{name}: {r}"
+        assert r.hint == ex.mistakes["library"][0]
+    assert str(store.progress_file()).startswith(os.environ["AUVLAB_DATA_DIR"])

@@ -8,6 +8,12 @@ computation and returns [`right()`][auvlab.teaching.core.right] or
 mistake key has its own tiered hints: level 1 names the idea behind the mistake, the
 last level is close to a recipe, and none of them is the answer.
 
+An exercise that asks the learner to *write* a step the package already implements
+declares that implementation with ``library=`` (a function returning the library objects,
+called at check time so that expensive imports stay lazy) and ``writes=`` (what the
+learner writes): an answer that is, or calls, one of them is refused as the mistake
+``"library"`` before the checker runs.
+
 Learners use four functions (re-exported by [`auvlab.teaching`][auvlab.teaching]):
 ``check(name, answer)``, ``hint(name, level)``, ``reveal(name)`` and ``progress()``.
 A checker never raises on a bad answer: a wrong shape, a NaN, a function that raises all
@@ -16,10 +22,11 @@ come back as a diagnosed mistake.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import pkgutil
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
@@ -87,6 +94,9 @@ class Exercise:
         checker: ``checker(answer, **context) -> Outcome``.
         hints: general tiered hints, given before any wrong answer was diagnosed.
         mistakes: tiered hints per mistake key the checker can return.
+        library: ``library() -> objects``, the package's own implementation of the step
+            the learner writes, refused as the mistake ``"library"`` (None when the
+            exercise refuses nothing).
     """
 
     name: str
@@ -95,6 +105,7 @@ class Exercise:
     checker: Callable[..., Outcome]
     hints: tuple[str, ...]
     mistakes: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    library: Callable[[], Sequence[Any]] | None = None
 
     def hints_for(self, mistake: str | None) -> tuple[str, ...]:
         """The tiered hints that follow a diagnosed mistake (general ones if none)."""
@@ -145,7 +156,9 @@ _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
 def exercise(name: str, lesson: int, title: str, hints: tuple[str, ...],
-             mistakes: Mapping[str, tuple[str, ...]] | None = None,
+             mistakes: Mapping[str, tuple[str, ...]] | None = None, *,
+             library: Callable[[], Sequence[Any]] | None = None,
+             writes: str | None = None,
              ) -> Callable[[Callable[..., Outcome]], Callable[..., Outcome]]:
     """Register the decorated checker as exercise ``name`` of lesson ``lesson``.
 
@@ -153,20 +166,55 @@ def exercise(name: str, lesson: int, title: str, hints: tuple[str, ...],
     [`COMMON_MISTAKES`][auvlab.teaching.core.COMMON_MISTAKES]; its solution is the text
     file ``solutions/<name>.txt`` of this package (Python source, kept as text so
     that it is not an importable module).
+
+    With ``library`` (a function returning the package's own implementation of the step,
+    called at every check so that its imports stay lazy) and ``writes`` (what the learner
+    writes, e.g. ``"the gain K"``), the registered checker first refuses an answer that
+    is, or calls, one of those objects
+    ([`library_mistake()`][auvlab.teaching.answers.library_mistake]), and the mistake
+    ``"library"`` gets the hints of
+    [`library_hints(writes)`][auvlab.teaching.answers.library_hints]. Give both or
+    neither, and leave ``"library"`` out of ``mistakes``.
     """
     if not _NAME.match(name):
         raise ValueError(f"exercise name {name!r} must be lower_snake_case")
     if not hints:
         raise ValueError(f"exercise {name!r} needs at least one general hint")
+    if (library is None) != (writes is None):
+        raise ValueError(f"exercise {name!r}: give both library= and writes=, or neither")
+    tiers = dict(mistakes or {})
+    if library is not None:
+        if "library" in tiers:
+            raise ValueError(f"exercise {name!r}: the hints of mistake 'library' come from "
+                             "writes=, not from mistakes")
+        from auvlab.teaching.answers import library_hints  # answers imports this module
+
+        assert writes is not None
+        tiers = {"library": library_hints(writes), **tiers}
 
     def register(checker: Callable[..., Outcome]) -> Callable[..., Outcome]:
         if name in _REGISTRY and _REGISTRY[name].checker.__qualname__ != checker.__qualname__:
             raise ValueError(f"exercise {name!r} is registered twice")
-        _REGISTRY[name] = Exercise(name, lesson, title, checker, tuple(hints),
-                                   dict(mistakes or {}))
-        return checker
+        run = checker if library is None else _refusing(name, library, checker)
+        _REGISTRY[name] = Exercise(name, lesson, title, run, tuple(hints), tiers, library)
+        return run
 
     return register
+
+
+def _refusing(name: str, library: Callable[[], Sequence[Any]],
+              checker: Callable[..., Outcome]) -> Callable[..., Outcome]:
+    """``checker`` preceded by the refusal of the objects ``library()`` returns."""
+    from auvlab.teaching.answers import library_mistake  # answers imports this module
+
+    @functools.wraps(checker)
+    def run(answer: Any, **context: Any) -> Outcome:
+        refused = library_mistake(answer, name, *library())
+        if refused is not None:
+            return refused
+        return checker(answer, **context)
+
+    return run
 
 
 def _load_all() -> None:

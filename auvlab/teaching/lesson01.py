@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from auvlab.model.path import solve_tangents, spline_coefficients
-from auvlab.teaching.answers import as_array, call, library_hints, library_mistake
+from auvlab.teaching.answers import as_array, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 FloatArray = NDArray[np.float64]
@@ -63,6 +63,8 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
 @exercise(
     "spline_tangents", lesson=1,
     title="Build and solve the tangent system (8) for the knot slopes D_k",
+    library=lambda: (solve_tangents, CubicSpline, _scipy_slopes, _tangent_system),
+    writes="the tangent system (8) and its solution",
     hints=(
         "One unknown D_k per waypoint, so the matrix is (N_s + 1) x (N_s + 1). The inner "
         "rows come from (6), the first and last from the natural end conditions (7).",
@@ -74,7 +76,6 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
         "Test it on three waypoints (0, 1, 0) by hand.",
     ),
     mistakes={
-        "library": library_hints("the tangent system (8) and its solution"),
         "size": (
             "D needs one slope per waypoint -- N_s + 1 values, the end knots included: the "
             "ends have slopes too, fixed by the natural end conditions (7).",
@@ -117,10 +118,6 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
     },
 )
 def _check_tangents(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "spline_tangents", solve_tangents, CubicSpline,
-                          _scipy_slopes, _tangent_system)
-    if lib:
-        return lib
     variants: dict[str, Callable[[FloatArray], FloatArray]] = {
         "not_natural": lambda xi: _tangent_system(xi, end_diag=4.0),
         "rhs_neighbours": lambda xi: _tangent_system(xi, rhs="neighbours"),
@@ -165,6 +162,8 @@ def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
 @exercise(
     "segment_coefficients", lesson=1,
     title="The coefficients (4) of every segment from the waypoints and slopes",
+    library=lambda: (spline_coefficients, CubicSpline, _hermite_coefficients),
+    writes="the coefficients (4) of each segment",
     hints=(
         "Each segment is a cubic in omega on [0, 1] with four coefficients; the four "
         "conditions (2) -- value and slope at omega = 0 and at omega = 1 -- fix them.",
@@ -174,7 +173,6 @@ def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
         "conditions at omega = 1 (eq. 3).",
     ),
     mistakes={
-        "library": library_hints("the coefficients (4) of each segment"),
         "column_order": (
             "Your columns are in the reverse order: the lesson's convention is the constant "
             "coefficient a_k first (np.polyval and scipy store the highest power first).",
@@ -202,10 +200,6 @@ def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
     },
 )
 def _check_coefficients(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "segment_coefficients", spline_coefficients, CubicSpline,
-                          _hermite_coefficients)
-    if lib:
-        return lib
     for xi in _CASES:
         D = _scipy_slopes(xi)
         n_s = xi.size - 1

@@ -21,7 +21,7 @@ from auvlab.model.path import NaturalCubicSpline
 from auvlab.planning import fitness as _lib_fitness
 from auvlab.planning import pso as _lib_pso
 from auvlab.settings.seabed import Seabed
-from auvlab.teaching.answers import as_array, as_float, call, library_hints, library_mistake
+from auvlab.teaching.answers import as_array, as_float, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 FloatArray = NDArray[np.float64]
@@ -134,6 +134,9 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
 @exercise(
     "path_fitness", lesson=2,
     title="The fitness (14), F = L (1 + N1 + N2), from sampled points",
+    library=lambda: (_lib_fitness.score_samples, _lib_fitness.evaluate_paths,
+                     _lib_fitness.swarm_fitness, _fitness),
+    writes="the fitness (14)",
     hints=(
         "Three ingredients: the length L of the polyline through the samples, the number "
         "N1 of samples inside the seabed, the number N2 of samples curved more than c_max.",
@@ -184,7 +187,6 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
             "n_i^o = 1 only when zeta_i^s is strictly greater than zeta_i^e (a sample on the "
             "seabed is not inside it); n_i^c likewise with c_max.",
         ),
-        "library": library_hints("the fitness (14)"),
         "other": (
             "The fitness does not match eq. (14). Compute L, N1 and N2 separately for one "
             "path and print them.",
@@ -194,10 +196,6 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
     },
 )
 def _check_fitness(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "path_fitness", _lib_fitness.score_samples,
-                          _lib_fitness.evaluate_paths, _lib_fitness.swarm_fitness, _fitness)
-    if lib:
-        return lib
     cases = fitness_cases()
     suspects = set(_FITNESS_VARIANTS)
     first_bad: str | None = None
@@ -232,6 +230,8 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
 @exercise(
     "roulette_probabilities", lesson=2,
     title="The IPSO selection probability (10) of every global particle",
+    library=lambda: (_lib_pso.roulette_probabilities, _lib_pso.roulette_pick),
+    writes="the selection probabilities (10)",
     hints=(
         "Two requirements fix (10): P_i is proportional to 1 - f_i / S (S the total "
         "fitness of the n particles), and the n probabilities add up to 1.",
@@ -242,7 +242,6 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
         "that the lowest fitness gets the largest probability.",
     ),
     mistakes={
-        "library": library_hints("the selection probabilities (10)"),
         "rewards_worse": (
             "Your probabilities grow with the fitness, but the fitness (14) is minimised: a "
             "*lower* value is better and must be picked more often.",
@@ -275,10 +274,6 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
     },
 )
 def _check_roulette(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "roulette_probabilities", _lib_pso.roulette_probabilities,
-                          _lib_pso.roulette_pick)
-    if lib:
-        return lib
     variants: dict[str, Callable[[FloatArray], FloatArray]] = {
         "rewards_worse": lambda f: f / f.sum(),
         "not_normalised": lambda f: 1.0 - f / f.sum(),

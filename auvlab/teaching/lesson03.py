@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 
 from auvlab.model.vehicle import CoupledPlant, NominalModel
 from auvlab.settings.scenario import Remus100
-from auvlab.teaching.answers import as_float, as_floats, call, library_hints, library_mistake
+from auvlab.teaching.answers import as_float, as_floats, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 FloatArray = NDArray[np.float64]
@@ -55,6 +55,8 @@ _TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
 @exercise(
     "trim_thrust", lesson=3,
     title="The trim thrust that holds a surge speed in model (18)",
+    library=lambda: (NominalModel.trim_thrust, _trim_by_root, _surge_acceleration),
+    writes="the trim thrust",
     hints=(
         "Trim means the surge speed does not change: set u_r' = 0 in the first line of "
         "(18) (with d_u = 0) and solve for X_tau.",
@@ -65,7 +67,6 @@ _TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
         "vehicle.X_uu. Check the sign of your result at u > 0 and at u < 0.",
     ),
     mistakes={
-        "library": library_hints("the trim thrust"),
         "sign": (
             "Your thrust has the wrong sign: it pushes backwards at forward speed. X_uu is "
             "negative -- it is a drag coefficient -- so which way must the thrust push to "
@@ -95,10 +96,6 @@ _TRIM_CASES: tuple[tuple[Remus100, float], ...] = (
     },
 )
 def _check_trim(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "trim_thrust", NominalModel.trim_thrust, _trim_by_root,
-                          _surge_acceleration)
-    if lib:
-        return lib
     for vehicle, u in _TRIM_CASES:
         out, bad = call(answer, "trim_thrust", vehicle, u)
         if bad:
@@ -186,6 +183,8 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
 @exercise(
     "pitch_mode", lesson=3,
     title="Natural frequency and damping of the linearised pitch channel of (18)",
+    library=lambda: (pitch_state_space, _mode_from_eigenvalues, _jacobian),
+    writes="the linearisation of the pitch line and its standard form",
     hints=(
         "Linearise the pitch line of (18) about theta = 0, q = 0 at the design speed: with "
         "theta' = q it is a second-order system in theta. Compare it with "
@@ -198,8 +197,6 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
         "vehicle.weight. Return the pair (omega_n in rad/s, zeta).",
     ),
     mistakes={
-        "library": library_hints("the linearisation of the pitch line and its standard "
-                                 "form"),
         "added_inertia": (
             "Your frequency uses the rigid-body inertia I_yy alone. Water moves with the "
             "vehicle when it pitches: (18) divides by I_y - M_qdot (the paper prints "
@@ -247,10 +244,6 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
     },
 )
 def _check_pitch(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "pitch_mode", pitch_state_space, _mode_from_eigenvalues,
-                          _jacobian)
-    if lib:
-        return lib
     for vehicle, u in _PITCH_CASES:
         out, bad = call(answer, "pitch_mode", vehicle, u)
         if bad:

@@ -17,19 +17,13 @@ Four exercises, each checked against an independent computation:
 from __future__ import annotations
 
 import math
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from auvlab.teaching.answers import (
-    as_array,
-    as_pair,
-    call,
-    library_hints,
-    library_mistake,
-    match_sets,
-)
+from auvlab.teaching.answers import as_array, as_pair, call, match_sets
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 __all__ = [
@@ -37,6 +31,14 @@ __all__ = [
     "jacobian_32",
     "cost_41_by_simulation",
 ]
+
+
+def _mpc() -> ModuleType:
+    """The library's MPC module, imported when a check needs it (it is not cheap)."""
+    from auvlab.model.guidance import mpc
+
+    return mpc
+
 
 _SWITCH = math.pi / 12  # text below (32)
 _NAMES = ("y_e", "z_e", "theta_e", "psi_e")
@@ -205,6 +207,9 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
 @exercise(
     "guidance_model_matrices", lesson=4,
     title="A_k and B_k of the discretised guidance model (34)",
+    library=lambda: (_mpc().model_matrices, _mpc().coupling_gains, euler_step_32,
+                     _ab_variant, _k_gains),
+    writes="A_k and B_k of (34)",
     hints=(
         "Forward Euler: x_{k+1} = x_k + T f(x_k, u_k). Write f of (32) with k_y, k_z frozen, "
         "then read A_k and B_k off as the coefficients of x_k and u_k.",
@@ -214,7 +219,6 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
         "when |a| <= pi/12), then fill the identity plus T times the couplings and lags.",
     ),
     mistakes={
-        "library": library_hints("A_k and B_k of (34)"),
         "z_row_sign": (
             "Look at the z_e row of (32): pitching nose-up (theta_e > 0) makes the vehicle "
             "climb, and z_e is positive *down*.",
@@ -268,12 +272,6 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
     },
 )
 def _check_model_matrices(answer: Any) -> Outcome:
-    from auvlab.model.guidance import mpc as _lib
-
-    lib = library_mistake(answer, "guidance_model_matrices", _lib.model_matrices,
-                          _lib.coupling_gains, euler_step_32, _ab_variant, _k_gains)
-    if lib:
-        return lib
     rng = np.random.default_rng(34)
     suspects = set(_AB_MISTAKES)  # a mistake is named only if it explains *every* case
     first_bad: str | None = None
@@ -332,6 +330,8 @@ _POLE_CASES: tuple[_Case, ...] = (
 @exercise(
     "guidance_poles", lesson=4,
     title="poles of the linearised guidance model (32), continuous and exact discrete",
+    library=lambda: (jacobian_32,),
+    writes="the linearisation of (32)",
     hints=(
         "Linearise (32) at the operating point: the Jacobians df/dx and df/du, with the "
         "commands equal to the angles so that the lags are at rest. Build control.ss "
@@ -341,7 +341,6 @@ _POLE_CASES: tuple[_Case, ...] = (
         "Return a pair: (poles of the continuous system, poles of its zoh sampling).",
     ),
     mistakes={
-        "library": library_hints("the linearisation of (32)"),
         "euler_poles": (
             "Your discrete poles are those of the forward-Euler model (34), which maps a "
             "continuous pole s to 1 + sT. The exact sampling of a mode e^{st} is e^{sT}.",
@@ -382,9 +381,6 @@ _POLE_CASES: tuple[_Case, ...] = (
     },
 )
 def _check_poles(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "guidance_poles", jacobian_32)
-    if lib:
-        return lib
     for case in _POLE_CASES:
         th, ps, u_r, T, T1, T2 = case
         out, bad = call(answer, "guidance_poles", *case)
@@ -459,6 +455,9 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
 @exercise(
     "mpc_feedback_gain", lesson=4,
     title="the state-feedback gain of the unconstrained MPC, from (35) and (41)",
+    library=lambda: (_mpc().unconstrained_feedback_gain, _mpc().unconstrained_solution,
+                     cost_41_by_simulation, _gain_variant),
+    writes="the gain K",
     hints=(
         "Without constraints the minimiser of U^T E U + 2 U^T F is U* = -E^{-1} F, and "
         "F = Theta^T Qbar Psi x is linear in x. Only the first move is applied.",
@@ -470,7 +469,6 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
         "nu rows, with the sign that makes u_k = -K x_k.",
     ),
     mistakes={
-        "library": library_hints("the gain K"),
         "feedback_sign": (
             "The lesson writes the law as u_k = -K x_k. Your matrix is the gain of "
             "u_k = +K x_k.",
@@ -521,12 +519,6 @@ _GAIN_MISTAKES = ("no_R", "held_moves", "no_inverse", "last_move")
     },
 )
 def _check_gain(answer: Any) -> Outcome:
-    from auvlab.model.guidance import mpc as _lib
-
-    lib = library_mistake(answer, "mpc_feedback_gain", _lib.unconstrained_feedback_gain,
-                          _lib.unconstrained_solution, cost_41_by_simulation, _gain_variant)
-    if lib:
-        return lib
     for A, B, Q, R, Np, Nc in _gain_cases():
         nx, nu = B.shape
         out, bad = call(answer, "mpc_feedback_gain", A, B, Q, R, Np, Nc)
@@ -607,6 +599,8 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
 @exercise(
     "closed_loop_time_constants", lesson=4,
     title="time constants of the loop closed by the unconstrained MPC gain",
+    library=lambda: (_taus,),
+    writes="the time constants",
     hints=(
         "Close the loop: x_{k+1} = (A - B K) x_k. Each pole z of it is a mode z^k = "
         "e^{k ln z}; written as e^{-t/tau} with t = k T, that defines tau.",
@@ -617,7 +611,6 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
         "seconds), one per pole.",
     ),
     mistakes={
-        "library": library_hints("the time constants"),
         "samples_not_seconds": (
             "A time constant is a time: your numbers count *samples* (the mode z^k decays "
             "by e after that many steps), and each sample lasts T seconds.",
@@ -656,9 +649,6 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
     },
 )
 def _check_taus(answer: Any) -> Outcome:
-    lib = library_mistake(answer, "closed_loop_time_constants", _taus)
-    if lib:
-        return lib
     for A, B, K, T in _tau_cases():
         out, bad = call(answer, "closed_loop_time_constants", A, B, K, T)
         if bad:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -22,10 +23,25 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from auvlab.settings.scenario import MPCSettings
-from auvlab.teaching.answers import as_array, as_pair, call, library_hints, library_mistake
+from auvlab.teaching.answers import as_array, as_pair, call
 from auvlab.teaching.core import Outcome, exercise, right, wrong
 
 __all__ = ["exact_box_qp", "reference_qp"]
+
+
+def _mpc() -> ModuleType:
+    """The library's MPC module, imported when a check needs it (it is not cheap)."""
+    from auvlab.model.guidance import mpc
+
+    return mpc
+
+
+def _qp() -> ModuleType:
+    """The library's QP backends, imported when a check needs them."""
+    from auvlab.model.guidance import qp
+
+    return qp
+
 
 Array = NDArray[np.float64]
 
@@ -189,6 +205,9 @@ def _pred_variant(A: Array, B: Array, Np: int, Nc: int, kind: str) -> tuple[Arra
 @exercise(
     "mpc_prediction_matrices", lesson=5,
     title="the prediction matrices Psi and Theta of (35)",
+    library=lambda: (_mpc().prediction_matrices, _prediction_by_simulation,
+                     _pred_variant, _simulate),
+    writes="Psi and Theta",
     hints=(
         "Write x_{k+1}, x_{k+2}, x_{k+3} by substituting (34) into itself, as the paper "
         "does above (35); Psi collects the terms in x_k, Theta those in the moves.",
@@ -198,7 +217,6 @@ def _pred_variant(A: Array, B: Array, Np: int, Nc: int, kind: str) -> tuple[Arra
         "columns j nu .. (j+1) nu; leave every other block zero.",
     ),
     mistakes={
-        "library": library_hints("Psi and Theta"),
         "psi_from_identity": (
             "Y starts at x_{k+1}, one step ahead: the first block of Psi already carries "
             "one power of A.",
@@ -226,12 +244,6 @@ def _pred_variant(A: Array, B: Array, Np: int, Nc: int, kind: str) -> tuple[Arra
     },
 )
 def _check_prediction(answer: Any) -> Outcome:
-    from auvlab.model.guidance import mpc as _lib
-
-    lib = library_mistake(answer, "mpc_prediction_matrices", _lib.prediction_matrices,
-                          _prediction_by_simulation, _pred_variant, _simulate)
-    if lib:
-        return lib
     rng = np.random.default_rng(35)
     for nx, nu, Np, Nc in _PRED_CASES:
         A = rng.normal(scale=0.6, size=(nx, nx))
@@ -293,6 +305,8 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
 @exercise(
     "mpc_weights", lesson=5,
     title="the state weight Q of (41) with the boundary-layer switch (42)",
+    library=lambda: (_mpc().weight_matrices, _weights),
+    writes="the weights (42)",
     hints=(
         "Q = diag(Q11, Q22, Q33, Q44): the position weights switch with the size of their "
         "own error, the attitude weights Q33, Q44 are fixed.",
@@ -300,7 +314,6 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
         "Read Delta_L, Q_max, Q_min, Q33, Q44 from the settings; np.diag builds Q.",
     ),
     mistakes={
-        "library": library_hints("the weights (42)"),
         "layer_inverted": (
             "Inside the boundary layer the paper *relaxes* the position weights so that the "
             "vehicle rides the waves rather than chasing every metre.",
@@ -328,11 +341,6 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
     },
 )
 def _check_weights(answer: Any) -> Outcome:
-    from auvlab.model.guidance import mpc as _lib
-
-    lib = library_mistake(answer, "mpc_weights", _lib.weight_matrices, _weights)
-    if lib:
-        return lib
     got = []
     for s, y_e, z_e in _W_CASES:
         out, bad = call(answer, "mpc_weights", y_e, z_e, s)
@@ -412,6 +420,11 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
 @exercise(
     "mpc_first_move", lesson=5,
     title="the cvxpy problem (43) with the bounds (36)-(37) and the stability condition (40)",
+    library=lambda: (_mpc().build_qp, _mpc().MPCGuidance, _mpc().qp_matrices,
+                     _mpc().move_bounds, _mpc().unconstrained_solution,
+                     _qp().solve_box_qp, _qp().CvxpyBoxQP, reference_qp,
+                     exact_box_qp, _variant_move),
+    writes="the QP (43) in cvxpy",
     hints=(
         "Build E and F of (43) at the state, a cvxpy Variable U of size 2 Nc, the cost "
         "U^T E U + 2 F^T U and the constraints; solve and return the first move only.",
@@ -484,7 +497,6 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
             "move for *now*.",
             "The first two entries of U are the move applied at this sample.",
         ),
-        "library": library_hints("the QP (43) in cvxpy"),
         "infeasible": (
             "Your move breaks a constraint: check the box (36) and the signs (40) at the "
             "state named in the message.",
@@ -499,15 +511,6 @@ def _variant_move(kind: str, x: Array, s: MPCSettings, u_rd: float, T: float) ->
     },
 )
 def _check_first_move(answer: Any) -> Outcome:
-    from auvlab.model.guidance import mpc as _lib
-    from auvlab.model.guidance import qp as _qp
-
-    lib = library_mistake(answer, "mpc_first_move", _lib.build_qp, _lib.MPCGuidance,
-                          _lib.qp_matrices, _lib.move_bounds, _lib.unconstrained_solution,
-                          _qp.solve_box_qp, _qp.CvxpyBoxQP, reference_qp, exact_box_qp,
-                          _variant_move)
-    if lib:
-        return lib
     moves: list[Array] = []
     for s, x_case, u_rd, T, what in _MOVE_CASES:
         x = np.array(x_case)
