@@ -443,8 +443,8 @@ def test_follow_no_figures_removes_an_earlier_figure(tmp_path, capsys):
     assert not stale.exists() and (out / "other.png").exists()
     stdout, stderr = capsys.readouterr()
     [line] = [ln for ln in stderr.splitlines() if "follow.png" in ln]
-    assert line == ("--no-figures: removed follow.png of an earlier run, which would not "
-                    "match the new results")
+    assert line == (f"--no-figures: removed follow.png of an earlier run from {out}, which "
+                    "would not match the new results")
     assert stdout.splitlines()[-1] == f"wrote {out}/trajectory.csv, metrics.json, scenario.toml"
 
 

@@ -652,19 +652,19 @@ def test_cli_no_figures_and_no_report_delete_the_stale_report(tmp_path: Path,
     out = tmp_path / "out"
     assert main(_fake_cli(tmp_path, monkeypatch)) == 0
     assert {p.name for p in out.glob("*.png")} == {"distributions.png", "robustness.png"}
-    assert "deleted" not in capsys.readouterr().err
+    assert "of an earlier run" not in capsys.readouterr().err
     assert main(_fake_cli(tmp_path, monkeypatch, "--no-figures")) == 0
     err = capsys.readouterr().err
     assert not list(out.glob("*.png")) and (out / "summary.md").is_file()
-    notes = [line for line in err.splitlines() if "deleted" in line]
+    notes = [line for line in err.splitlines() if "of an earlier run" in line]
     assert len(notes) == 1
     assert "distributions.png, robustness.png" in notes[0] and "--no-figures" in notes[0]
     assert main(_fake_cli(tmp_path, monkeypatch, "--no-figures")) == 0  # nothing to delete
-    assert "deleted" not in capsys.readouterr().err
+    assert "of an earlier run" not in capsys.readouterr().err
     assert main(_fake_cli(tmp_path, monkeypatch, "--no-report")) == 0
     err = capsys.readouterr().err
     assert not (out / "summary.md").exists() and (out / "sweep.csv").is_file()
-    notes = [line for line in err.splitlines() if "deleted" in line]
+    notes = [line for line in err.splitlines() if "of an earlier run" in line]
     assert len(notes) == 1 and "summary.md" in notes[0] and "--no-report" in notes[0]
 
 

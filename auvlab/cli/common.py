@@ -267,7 +267,12 @@ def discard_stale_figures(out: Path, names: Sequence[str], why: str,
 
     removed = remove_stale(out, names)
     if removed:
-        logger.log(level, "%s: removed %s of an earlier run, which would not match the new "
-                   "results", why, ", ".join(removed))
+        logger.log(level, "%s", stale_note(why, removed, out))
     return removed
+
+
+def stale_note(why: str, removed: Sequence[str], out: Path) -> str:
+    """The one stderr line of every command that deleted outputs of an earlier run."""
+    return (f"{why}: removed {', '.join(removed)} of an earlier run from {out}, which would "
+            "not match the new results")
 

@@ -33,6 +33,7 @@ from auvlab.cli.common import (
     choose_engine,
     is_quiet,
     prepare_output_dir,
+    stale_note,
     verbosity,
 )
 from auvlab.studies.sweep.backends import (
@@ -169,9 +170,7 @@ def _report(out: Path, rows: list[dict[str, str]], *, report: bool,
         why = "--no-report"
     removed = [name for name in before if not (out / name).exists()]
     if removed:
-        log.info("auvlab sweep: deleted %s of an earlier run from %s (not written this time: "
-                 "%s), so the folder shows no report of another table", ", ".join(removed),
-                 out, why)
+        log.info("%s", stale_note(why, removed, out))
     return paths
 
 
