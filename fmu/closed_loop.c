@@ -29,11 +29,11 @@
  * reaches the path end in it; if so the run ends at t_k for every h, as with h = T.
  *
  * Expressions are written in the same order as the Python source, so both compute the
- * same numbers to round-off. Where they differ in form, it is on purpose and exact in
- * real arithmetic: cos/sin of the path angles are the components of the unit tangent
- * (path_point), the sums of an irregular sea use the vectorisable exp/sin/cos of
- * array_math.h in four partial sums, and numpy or LAPACK do the inverse mass matrix and
- * the initial nearest-point search on the Python side.
+ * same numbers to round-off. Where they differ in form, it is on purpose: cos/sin of the
+ * path angles are the components of the unit tangent (path_point; exact in real
+ * arithmetic), the sums of an irregular sea use the vectorisable exp/sin/cos of
+ * array_math.h (each within an ulp) in four partial sums, and numpy or LAPACK do the
+ * inverse mass matrix and the initial nearest-point search on the Python side.
  */
 /* clock_gettime (qp_time): POSIX.1b, declared only when asked for under -std=c99 */
 #if !defined(_WIN32) && !defined(_POSIX_C_SOURCE)

@@ -148,10 +148,11 @@ print(f"FMU {len(fmu_traj)} samples in {t_fmu:.2f} s, Python {len(ref)} samples 
 # sample, $\max_k |x^{\mathrm{Python}}(kT) - x^{\mathrm{FMU}}(kT)| \le \text{tol}_x$, with
 # the absolute tolerances of `auvlab.fmu.cosim` ($10^{-6}$ m for positions, $10^{-7}$ rad
 # for angles). The C and Python loops follow the same equations step by step, in the same
-# order where they can (the C core takes two shortcuts that are exact in real arithmetic:
-# $\cos\psi_F$, $\sin\psi_F$, $\cos\theta_F$, $\sin\theta_F$ from the path's unit
-# tangent, and its own vectorised $\exp$, $\sin$, $\cos$ for the sums of an irregular
-# sea), so every signal agrees to round-off.
+# order where they can. The C core computes two things in another form: $\cos\psi_F$,
+# $\sin\psi_F$, $\cos\theta_F$, $\sin\theta_F$ as the components of the path's unit
+# tangent (exact in real arithmetic), and the sums of an irregular sea with its own
+# vectorised $\exp$, $\sin$, $\cos$ (each within an ulp). So every signal agrees to
+# round-off.
 
 # %%
 devs = compare(ref, fmu_traj)
