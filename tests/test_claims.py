@@ -203,6 +203,10 @@ def test_texts_are_filled_and_the_comparisons_recorded():
     assert out["ms_delta_s_reduction"].measured == ("49.0 % lower than LOS-1, 49.0 % lower "
                                                     "than LOS-2")
     assert out["mpc_step_under_10ms"].measured.endswith("cvxpy not timed")
+    # step times keep 3 significant digits, however short (the C engine's are < 1 us)
+    fast = {**values, "timing.runs_median_ms": 0.000243}
+    step = {v.id: v for v in judge(fast)}["mpc_step_under_10ms"].measured
+    assert step.startswith("median step in the runs 0.000243 ms;")
     assert out["mpc_no_overshoot"].values == {"still_mpc.overshoot_position": 0.01}
 
 

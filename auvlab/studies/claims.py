@@ -167,8 +167,8 @@ def _lookup(values: Mapping[str, float], name: str) -> float:
 
 class _Filler(string.Formatter):
     """str.format with whole dotted names as keys and two conversions: ``!l`` (a
-    reduction in percent as lower / higher) and ``!t`` (a step time in ms, or "not
-    timed" when NaN)."""
+    reduction in percent as lower / higher) and ``!t`` (a step time in ms to 3
+    significant digits, 0.00024 ms as well as 3.2 ms, or "not timed" when NaN)."""
 
     def get_field(self, field_name: str, args: Sequence[Any],
                   kwargs: Mapping[str, Any]) -> tuple[Any, str]:
@@ -178,7 +178,7 @@ class _Filler(string.Formatter):
         if conversion == "l":
             return lower_text(value)
         if conversion == "t":
-            return f"{value:.2f} ms" if math.isfinite(value) else "not timed"
+            return f"{value:.3g} ms" if math.isfinite(value) else "not timed"
         return super().convert_field(value, conversion)
 
 
