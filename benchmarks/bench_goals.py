@@ -139,15 +139,20 @@ def _against(rev: str, sweep_samples: int) -> None:
     with tempfile.TemporaryDirectory(prefix="auvlab-bench-") as tmp:
         tree = Path(tmp, "tree")  # not the working directory of the runs below: a
         tree.mkdir()  # "python -m auvlab" there would import this tree on both sides
-        archive = subprocess.run(["git", "-C", str(root), "archive", rev, "auvlab"],
+        archive = subprocess.run(["git", "-C", str(root), "archive", rev, "auvlab", "fmu"],
                                  check=True, capture_output=True).stdout
         subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        # the C sources are installed as auvlab.fmu.sources (pyproject package-dir): put
+        # them there, or the editable install would hand that revision today's C files
+        (tree / "fmu").rename(tree / "auvlab" / "fmu" / "sources")
         for _ in range(2):
             for side, path in ((rev, str(tree)), ("working tree", str(root))):
                 env = {**os.environ, "PYTHONPATH": path, "MPLBACKEND": "Agg"}
                 out = subprocess.run([sys.executable, __file__, "--measure-json",
                                       "--sweep-samples", str(sweep_samples)], env=env,
-                                     cwd=tmp, check=True, capture_output=True, text=True)
+                                     cwd=tmp, capture_output=True, text=True)
+                if out.returncode != 0:
+                    sys.exit(f"measuring {side} failed:\n{out.stderr[-3000:]}")
                 sides[side].append(json.loads(out.stdout.strip().splitlines()[-1]))
     med = {side: {k: statistics.median(r[k] for r in runs) for k in runs[0]}
            for side, runs in sides.items()}
@@ -161,7 +166,8 @@ def _against(rev: str, sweep_samples: int) -> None:
             _rows(new), _rows(old), _ROW_KEYS, strict=True):
         ratio = (new[key] / old[key]) if larger else (old[key] / new[key])
         met = "" if ok is None else ("yes" if ok else "no")
-        print(f"| {name} | {target} | {was} | {got} | {ratio:.2f}x faster | {met} |")
+        change = f"{ratio:.2f}x faster" if ratio >= 1 else f"{1 / ratio:.2f}x slower"
+        print(f"| {name} | {target} | {was} | {got} | {change} | {met} |")
 
 
 def main() -> None:
