@@ -569,6 +569,12 @@ def test_confidence_intervals_against_hand_values() -> None:
     # 3 +- t_{0.975, 4} * sqrt(2.5) / sqrt(5) = 3 +- 2.776445 * 0.707107
     assert mean == 3.0 and lo == pytest.approx(1.03676, abs=1e-5)
     assert hi == pytest.approx(4.96324, abs=1e-5)
+    # a non-negative quantity: the interval is cut at 0, the upper end and mean unchanged
+    # (mean 0.035, s = 0.05631, t_{0.975, 2} = 4.302653: 0.035 +- 0.13989)
+    mean, lo, hi = t_interval(np.array([0.001, 0.004, 0.1]), lower_bound=0.0)
+    assert mean == pytest.approx(0.035) and lo == 0.0
+    assert hi == pytest.approx(0.035 + 4.302653 * 0.0563116 / math.sqrt(3), rel=1e-5)
+    assert t_interval(np.array([0.001, 0.004, 0.1]))[1] < 0.0  # uncut
 
 
 def test_robustness_section_bins_the_sampled_axes(tmp_path: Path) -> None:

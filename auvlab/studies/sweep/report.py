@@ -206,9 +206,15 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     return min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half))
 
 
-def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float, float]:
+def t_interval(values: np.ndarray, level: float = 0.95,
+               lower_bound: float = -math.inf) -> tuple[float, float, float]:
     """Mean and Student-t confidence interval (mean +- t_{n-1} s / sqrt(n)); the interval
-    is (nan, nan) below two values."""
+    is (nan, nan) below two values.
+
+    ``lower_bound``: the least value the mean can take (0 for an RMS or a mean square);
+    the interval is cut there. The true mean lies above it, so the cut interval covers it
+    whenever the whole one does: the coverage is kept, and a few skewed values no longer
+    give a mean square an interval reaching below zero."""
     from scipy.stats import t as student_t
 
     a = np.asarray(values, dtype=float)
@@ -220,7 +226,7 @@ def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float, f
         return mean, math.nan, math.nan
     half = float(student_t.ppf(0.5 + level / 2, a.size - 1) * np.std(a, ddof=1)
                  / math.sqrt(a.size))
-    return mean, mean - half, mean + half
+    return mean, max(mean - half, lower_bound), mean + half
 
 
 def succeeded(row: Mapping[str, str]) -> bool:
@@ -263,8 +269,9 @@ def robustness_table(rows: Rows, n_bins: int = 4) -> list[dict[str, Any]]:
                                             "n": len(sel), "successes": k,
                                             "success": k / len(sel) if sel else math.nan,
                                             "success_ci": wilson_interval(k, len(sel))}
-                for m in ("rms_window_y_e", "rms_window_z_e", "ms_delta_r"):
-                    entry[m] = t_interval(np.array([parse_float(r.get(m)) for r in ok]))
+                for m in ("rms_window_y_e", "rms_window_z_e", "ms_delta_r"):  # all >= 0
+                    entry[m] = t_interval(np.array([parse_float(r.get(m)) for r in ok]),
+                                          lower_bound=0.0)
                 out.append(entry)
     return out
 
@@ -279,7 +286,8 @@ def robustness_markdown(rows: Rows, n_bins: int = 4) -> str:
              f"Success = the case ran, did not diverge, and max |y_e|, |z_e| over the metric "
              f"window stayed <= {SUCCESS_ERROR:g} m; share with its Wilson 95 % interval. "
              "Means over the ok cases of the bin with a Student-t 95 % interval "
-             "(mean +- t s / sqrt(n)). Equal-width bins of each sampled parameter; "
+             "(mean +- t s / sqrt(n), cut at 0: the quantities are non-negative). "
+             "Equal-width bins of each sampled parameter; "
              "the other parameters vary within each bin.", ""]
     for axis, label in ROBUSTNESS_AXES.items():
         part = [e for e in table if e["axis"] == axis]
