@@ -68,6 +68,27 @@ def test_common_mistakes_get_their_own_hints(demo):
     assert len(hints) == 3
 
 
+def test_running_the_skeleton_is_not_an_attempt(demo):
+    """The lesson's skeleton (raise NotImplementedError) gets a TO DO note with the
+    general hints, and nothing is recorded: hint() afterwards still gives the general
+    hints, not those of a mistake, and the attempt count does not move."""
+    from auvlab.teaching import store
+
+    def skeleton(x):
+        raise NotImplementedError("your code here")
+
+    def attempts() -> int:
+        return int(store._load().get(demo, {}).get("attempts", 0))
+
+    result = check(demo, skeleton)
+    assert not result and result.mistake == "not_written"
+    assert str(result).startswith("[TO DO] zz_core_demo:") and "general 1" in str(result)
+    assert "general 1" in hint(demo) and "general 2" in hint(demo, 2)
+    assert attempts() == 0 and store.last_mistake(demo) is None
+    check(demo, lambda x: 1 / 0)  # a real attempt is recorded and steers the hints
+    assert attempts() == 1 and "traceback" in hint(demo)
+
+
 def test_unknown_exercise_names_the_known_ones(demo):
     with pytest.raises(ParameterError, match="zz_core_demo"):
         check("no_such_exercise", 1)

@@ -51,7 +51,7 @@ def test_model_matrices_common_mistakes():
 
     def skeleton(*a):
         raise NotImplementedError("your code here")
-    assert check("guidance_model_matrices", skeleton).mistake == "raised"
+    assert check("guidance_model_matrices", skeleton).mistake == "not_written"
 
 
 # -- guidance_poles -------------------------------------------------------------------

@@ -50,7 +50,7 @@ def test_prediction_solution_and_mistakes():
 def test_prediction_skeleton_is_diagnosed():
     def skeleton(A, B, Np, Nc):
         raise NotImplementedError("your code here")
-    assert check("mpc_prediction_matrices", skeleton).mistake == "raised"
+    assert check("mpc_prediction_matrices", skeleton).mistake == "not_written"
 
 
 # -- mpc_weights ----------------------------------------------------------------------
@@ -129,7 +129,7 @@ def test_first_move_mistakes_are_distinct():
 def test_first_move_skeleton_and_infeasible():
     def skeleton(x, s, u_rd, T):
         raise NotImplementedError("your code here")
-    assert check("mpc_first_move", skeleton).mistake == "raised"
+    assert check("mpc_first_move", skeleton).mistake == "not_written"
     assert check("mpc_first_move", lambda x, s, u, T: np.array([3.0, 3.0])).mistake \
         == "infeasible"
     assert check("mpc_first_move", lambda x, s, u, T: np.zeros(2)).mistake == "off"

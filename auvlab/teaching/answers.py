@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from auvlab.teaching.core import Outcome, wrong
+from auvlab.teaching.core import NOT_WRITTEN, Outcome, wrong
 
 
 def as_array(value: Any, name: str, shape: tuple[int, ...] | None = None,
@@ -62,6 +62,10 @@ def call(func: Any, name: str, *args: Any, **kwargs: Any) -> tuple[Any, Outcome 
                            "not_callable")
     try:
         return func(*args, **kwargs), None
+    except NotImplementedError:  # the lesson's skeleton, not yet written: no attempt
+        return None, wrong(f"{name} is still the lesson's skeleton (it raises "
+                           "NotImplementedError): write it, then run this cell again.",
+                           NOT_WRITTEN)
     except Exception as exc:  # the learner's code may fail in any way
         shown = ", ".join(_short(a) for a in args)
         return None, wrong(f"{name}({shown}) raised {type(exc).__name__}: {exc}", "raised")
@@ -127,7 +131,16 @@ def _unwrap(func: Any) -> Any:
 
 
 def _label(obj: Any) -> str:
-    return getattr(obj, "__qualname__", None) or getattr(obj, "__name__", None) or repr(obj)
+    """The qualified name of a library object (``auvlab.model.path.solve_tangents``;
+    scipy's by its public subpackage, ``scipy.interpolate.CubicSpline``), so that a
+    learner's function of the same name is not mistaken for it in the message."""
+    name = getattr(obj, "__qualname__", None) or getattr(obj, "__name__", None)
+    if name is None:
+        return repr(obj)
+    module = str(getattr(obj, "__module__", "") or "")
+    if module.startswith("scipy."):
+        return f"scipy.{module.split('.')[1]}.{name}"
+    return f"{module}.{name}" if module.startswith("auvlab.") else name
 
 
 def uses_library(answer: Any, *library: Any, depth: int = 3) -> str | None:
@@ -202,8 +215,8 @@ def library_mistake(answer: Any, exercise_name: str, *library: Any) -> Outcome |
     used = uses_library(answer, *library)
     if used is None:
         return None
-    return wrong(f"your {exercise_name} uses {used}, the package's own implementation of "
-                 "this step: it would pass without you writing it.", "library")
+    return wrong(f"your {exercise_name} uses {used}, an implementation that already "
+                 "computes this step: it would pass without you writing it.", "library")
 
 
 def library_hints(what: str) -> tuple[str, ...]:

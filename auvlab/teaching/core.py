@@ -34,6 +34,11 @@ from typing import Any
 from auvlab.errors import ParameterError
 from auvlab.teaching import store as _store
 
+#: The "mistake" of an answer that is still the lesson's skeleton (it raises
+#: NotImplementedError): not an attempt, so nothing is recorded and hint() keeps giving
+#: the exercise's general hints.
+NOT_WRITTEN = "not_written"
+
 COMMON_MISTAKES: dict[str, tuple[str, ...]] = {
     "none": ("Your answer is None: the function (or cell) must *return* its result, "
              "not print it.",),
@@ -108,8 +113,9 @@ class Exercise:
     library: Callable[[], Sequence[Any]] | None = None
 
     def hints_for(self, mistake: str | None) -> tuple[str, ...]:
-        """The tiered hints that follow a diagnosed mistake (general ones if none)."""
-        if mistake is None:
+        """The tiered hints that follow a diagnosed mistake (general ones if none, or for
+        an answer not written yet)."""
+        if mistake is None or mistake == NOT_WRITTEN:
             return self.hints
         if mistake in self.mistakes:
             return self.mistakes[mistake]
@@ -142,7 +148,8 @@ class CheckResult:
     def __str__(self) -> str:
         if self.passed:
             return f"[RIGHT] {self.exercise}: {self.message}"
-        text = f"[NOT YET] {self.exercise}: {self.message}\n  Hint 1/{self.levels}: {self.hint}"
+        tag = "[TO DO]" if self.mistake == NOT_WRITTEN else "[NOT YET]"
+        text = f"{tag} {self.exercise}: {self.message}\n  Hint 1/{self.levels}: {self.hint}"
         if self.levels > 1:
             text += f'\n  More: hint("{self.exercise}", 2)'
         return text
@@ -251,7 +258,8 @@ def check(name: str, answer: Any, **context: Any) -> CheckResult:
         outcome = ex.checker(answer, **context)
     except Exception as exc:  # a checker bug must not look like the learner's mistake
         raise RuntimeError(f"the checker of {name!r} failed: {exc}") from exc
-    _store.record_attempt(name, outcome.passed, outcome.mistake)
+    if outcome.mistake != NOT_WRITTEN:  # running the skeleton is not an attempt
+        _store.record_attempt(name, outcome.passed, outcome.mistake)
     if outcome.passed:
         return CheckResult(name, True, outcome.message)
     tiers = ex.hints_for(outcome.mistake)
