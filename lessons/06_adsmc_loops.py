@@ -86,7 +86,11 @@ diagram  # noqa: B018  (a notebook shows the figure)
 #
 # **Pitch (48)–(51).** With $\tilde\theta_e = \theta_e - \theta_{ed}$, the desired pitch
 # rate $q_d = \dot\theta_{ed} + q_F - k_6\tilde\theta_e$, $\tilde q = q - q_d$ and
-# $\tilde d_q = d_q - \hat d_q$:
+# $\tilde d_q = d_q - \hat d_q$. The pitch error $\theta_e = \theta - \theta_F$ is
+# measured from the path's pitch angle, which turns at the rate $q_F$, so
+# $\dot\theta_e = q - q_F$ (the kinematics (25); the first-order lag
+# $\dot\theta_e = (\theta_{ed} - \theta_e)/T_1$ of lesson 04 is the MPC's model of the
+# closed loop, not this identity):
 #
 # $$V_3 = \tfrac12\tilde\theta_e^2, \qquad s_2 = c_2\tilde q + \dot{\tilde q}
 #   + \tilde\theta_e, \qquad
@@ -291,8 +295,8 @@ print(f"{int(run['saturated'].sum())} of {run['t'].size} samples have the fin at
 # array, from the logged signals above (`gains.k6`, `gains.k7`, ... are the gains).
 # Derive it from the definition of $V_4$, with what you know of each signal's
 # derivative; do not assume the law is acting as designed. The checker tries it on
-# random signals and three gain sets, then along a run: against a numerical derivative
-# of $V_4$ and against the closed form under (51).
+# random signals (where $q_F \ne 0$) and three gain sets, then along a run: against a
+# numerical derivative of $V_4$ and against the closed form under (51).
 
 # %%
 def pitch_vdot(log, gains):
@@ -421,6 +425,6 @@ save(fig, "06_cascade_lyapunov")
 # * $\dot V_4$ by the chain rule holds at every sample; the closed form
 #   $-k_6\tilde\theta_e^2 - c_2\tilde q^2 - k_8 s_2^2 - \varepsilon_3|s_2|$ only where the
 #   law acts as designed. With a fin at its limit $\dot V_4$ can be positive: the
-#   Lyapunov proof is silent during saturation, which happens in the first seconds of the
-#   paper's run.
+#   Lyapunov proof is silent during saturation, which in the pitch step of section 5
+#   lasts until about 4.8 s and in the paper's run recurs about every 5 s for all 20 s.
 # * `progress()` lists what you have solved.

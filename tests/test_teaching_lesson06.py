@@ -33,6 +33,9 @@ def test_switching_gain_mistakes():
     results = [check("switching_gain", f) for f in wrongs.values()]
     assert [r.mistake for r in results] == list(wrongs)
     distinct_results("switching_gain", results)
+    # the most natural slip: np.sign(s), which is 0 at s = 0 (not 1), is still odd in s
+    odd = check("switching_gain", lambda s, k2, k3: k2 * k3 * e(-k3 * abs(s)) * np.sign(s))
+    assert odd.mistake == "odd_in_s"
     # eps itself (the old exercise) is not the slope either
     assert check("switching_gain",
                  lambda s, k2, k3: k2 * (1 - e(-k3 * abs(s)))).mistake == "term_not_slope"
@@ -66,11 +69,22 @@ def test_surge_loop_poles_mistakes():
     distinct_results("surge_loop_poles", results)
 
 
-def _vdot(adapt_sign=1.0, use_hat=False, k7=True, qd_sign=1.0, drop=None, factor=1.0):
+@pytest.mark.parametrize("gain", [lambda k2, k3: k2, lambda k2, k3: k3])
+def test_surge_loop_poles_switching_gain_without_k3_or_k2(gain):
+    # the switching term linearised with k2 (or k3) alone instead of its slope at s = 0
+    answer = _surge(lambda c1, k2, k3, k4, k5: [[-c1, 1, 0], [-1, -k5 - gain(k2, k3), c1],
+                                                 [0, -k4 * c1, 0]])
+    result = check("surge_loop_poles", answer)
+    assert result.mistake == "switching_slope"
+    assert "Exercise 1" in result.hint
+
+
+def _vdot(adapt_sign=1.0, use_hat=False, k7=True, qd_sign=1.0, drop=None, factor=1.0,
+          qF_in_tt=1.0, qF_in_qd=1.0):
     def f(log, g):
         tt = log["theta_e"] - log["theta_ed"]
-        tt_dot = log["q"] - log["q_F"]
-        qt = log["q"] - log["q_F"] + qd_sign * g.k6 * tt
+        tt_dot = log["q"] - qF_in_tt * log["q_F"]
+        qt = log["q"] - qF_in_qd * log["q_F"] + qd_sign * g.k6 * tt
         qt_dot = log["q_dot"] + qd_sign * g.k6 * tt_dot
         dt = log["d_hat_q"] if use_hat else log["d_q"] - log["d_hat_q"]
         sign = 1.0 if use_hat else adapt_sign
@@ -106,6 +120,24 @@ def test_pitch_vdot_mistakes():
     assert [r.mistake for r in results] == list(wrongs)
     distinct_results("pitch_vdot", results)
     assert "s2 part" in check("pitch_vdot", _vdot(drop="s")).message
+
+
+@pytest.mark.parametrize("kw", [{"qF_in_tt": 0.0}, {"qF_in_qd": 0.0},
+                                {"qF_in_tt": 0.0, "qF_in_qd": 0.0},
+                                {"qF_in_tt": -1.0, "qF_in_qd": -1.0}],
+                         ids=["theta_e_dot=q", "q_d=-k6*th", "both", "q_F sign flipped"])
+def test_pitch_vdot_dropping_q_F_is_not_the_closed_form(kw):
+    # right on the run (q_F = 0 there) but not on the random logs: this used to be told
+    # "Your function is the closed form"
+    result = check("pitch_vdot", _vdot(**kw))
+    assert result.mistake == "drops_q_F"
+    assert "q_F = 0" in result.hint and "closed form" not in result.hint
+
+
+def test_pitch_vdot_closed_form_without_q_F_is_the_closed_form():
+    def closed_no_qF(log, g):
+        return _closed_form({**log, "q_F": 0.0 * log["q_F"]}, g)
+    assert check("pitch_vdot", closed_no_qF).mistake == "closed_form"
 
 
 def test_pitch_run_saturates_and_vdot_matches_where_free():

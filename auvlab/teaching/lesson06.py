@@ -148,6 +148,8 @@ def _slope_variants(s: float, k2: float, k3: float) -> dict[str, float]:
     return {
         "right": k2 * k3 * e,
         "odd_in_s": k2 * k3 * e * (sgn if s != 0 else 1.0),
+        # the same slip written with np.sign, which is 0 at s = 0: either value there
+        "odd_in_s_sign0": k2 * k3 * e * sgn,
         "odd_in_s_exp": k2 * k3 * math.exp(-k3 * s),
         "sign_flipped": -k2 * k3 * e,
         "zero_on_surface": k2 * k3 * e * sgn * sgn,
@@ -230,7 +232,8 @@ def _check_switching_gain(answer: Any, **_: Any) -> Outcome:
         return right("the slope of eps(s) sgn(s) matches a central difference of the term at "
                      "eight points: both signs of s, on and far from the surface, four gain "
                      "sets.")
-    keys = {k.removesuffix("_exp").removesuffix("_gain") for k in suspects}
+    keys = {k.removesuffix("_exp").removesuffix("_gain").removesuffix("_sign0")
+            for k in suspects}
     return wrong(first_bad, next((k for k in _SLOPE_ORDER if k in keys), "wrong_value"))
 
 
@@ -247,6 +250,8 @@ def _surge_candidates(c1: float, k2: float, k3: float, k4: float,
 
     return {
         "no_switching_term": eig([[-c1, 1, 0], [-1, -k5, c1], [0, -k4 * c1, 0]]),
+        "switching_slope": eig([[-c1, 1, 0], [-1, -(k5 + k2), c1], [0, -k4 * c1, 0]]),
+        "switching_slope_k3": eig([[-c1, 1, 0], [-1, -(k5 + k3), c1], [0, -k4 * c1, 0]]),
         "no_cross_term": eig([[-c1, 1, 0], [0, -k, c1], [0, -k4 * c1, 0]]),
         "no_estimate_error": eig([[-c1, 1, 0], [-1, -k, 0], [0, -k4 * c1, 0]]),
         "adaptation_sign": eig([[-c1, 1, 0], [-1, -k, c1], [0, k4 * c1, 0]]),
@@ -268,6 +273,12 @@ def _surge_candidates(c1: float, k2: float, k3: float, k4: float,
             "also pulls s1 to zero, and near the surface it acts like a linear gain.",
             "Expand eps2 sgn(s1) = k2 (1 - exp(-k3 |s1|)) sgn(s1) for small s1: what "
             "multiplies s1?"),
+        "switching_slope": (
+            "Your s1 row has a gain from the switching term, but not its small-signal "
+            "gain: near s1 = 0, eps2 sgn(s1) acts on s1 with the slope you found in "
+            "Exercise 1 (switching_gain), taken at s = 0.",
+            "Evaluate your switching_gain(0, k2, k3) and put that value next to k5; it "
+            "scales with both k2 and k3."),
         "no_cross_term": (
             "The term -u~ in the law (46) was put there to cancel the cross term u~ s1 of "
             "V2-dot; it stays in s1'.",
@@ -314,7 +325,7 @@ def _check_surge_loop_poles(answer: Any, **_: Any) -> Outcome:
                f"those of the linearised loop.")
         for key, cand in _surge_candidates(*args).items():
             if match_sets(p, cand) <= 1e-6:
-                return wrong(msg, key)
+                return wrong(msg, key.removesuffix("_k3"))
         return wrong(msg, "wrong_poles")
     return right("the three poles match a numerical linearisation of surge_law on (18) "
                  "for three gain sets (the paper's and two others).")
@@ -340,8 +351,19 @@ def _vdot_variants(log: dict[str, FloatArray], g: ControllerGains) -> dict[str, 
     dh, dh_dot = log["d_hat_q"], log["d_hat_q_dot"]
     s, s_dot = log["s2"], log["s2_dot"]
     a, b, c, d = tt * tt_dot, qt * qt_dot, -dt_ * dh_dot / g.k7, s * s_dot
+    # q_F left out: theta_e' = q (no q_F) and/or q_d = -k6 theta~ (no q_F)
+    tt_dot_0 = log["q"]
+    qt_0 = log["q"] + g.k6 * tt
+    qt_dot_0 = log["q_dot"] + g.k6 * tt_dot_0
+    eps = g.k2 * (1.0 - np.exp(-g.k3 * np.abs(s)))
+    closed = -g.k6 * tt * tt - g.k8 * s * s - eps * np.abs(s)
     out = {
         "right": a + b + c + d,
+        "drops_q_F": tt * tt_dot_0 + qt * (log["q_dot"] + g.k6 * tt_dot_0) + c + d,
+        "drops_q_F_in_q_d": a + qt_0 * qt_dot + c + d,
+        "drops_q_F_both": tt * tt_dot_0 + qt_0 * qt_dot_0 + c + d,
+        "closed_form": closed - g.c2 * qt * qt,
+        "closed_form_no_q_F": closed - g.c2 * qt_0 * qt_0,
         "adaptation_sign": a + b - c + d,
         "d_hat_not_tilde": a + b - dh * dh_dot / g.k7 + d,
         "d_hat_not_tilde_sign": a + b + dh * dh_dot / g.k7 + d,
@@ -358,7 +380,9 @@ def _vdot_variants(log: dict[str, FloatArray], g: ControllerGains) -> dict[str, 
     return out
 
 
-_BASE = {"d_hat_not_tilde_sign": "d_hat_not_tilde", "k7_factor_times": "k7_factor"}
+_BASE = {"d_hat_not_tilde_sign": "d_hat_not_tilde", "k7_factor_times": "k7_factor",
+         "drops_q_F_in_q_d": "drops_q_F", "drops_q_F_both": "drops_q_F",
+         "closed_form_no_q_F": "closed_form"}
 _MISSING = {"missing_theta": "the theta~ part (48)", "missing_q": "the q~ part",
             "missing_adaptation": "the estimate-error part", "missing_s": "the s2 part"}
 
@@ -418,10 +442,19 @@ def _reference_run() -> tuple[tuple[str, FloatArray], ...]:
             "(1/2) x x' or 2 x x'.",),
         "closed_form": (
             "Your function is the closed form printed under (51). It holds only where the "
-            "law is applied as designed; where the fin sits at its limit the law is cut "
-            "off and V4' is whatever the chain rule gives.",
+            "law is applied as designed (on the random signals it is not, and where the "
+            "fin sits at its limit the law is cut off): elsewhere V4' is whatever the "
+            "chain rule gives.",
             "Write V4' from the definition (50) by the chain rule with the logged "
             "derivatives; it then holds at every sample, saturated or not."),
+        "drops_q_F": (
+            "theta_e = theta - theta_F is measured from the path's pitch angle, which "
+            "turns at the rate q_F: theta_e' (written out under (48)) and q_d both "
+            "contain q_F. The lesson's run is on a level straight path, where q_F = 0, so "
+            "an answer that leaves q_F out (or flips its sign) matches there; the random "
+            "signals have q_F != 0.",
+            "Look at the two places q_F enters: the derivative of theta~ (theta_ed is "
+            "held) and q~ = q - q_d."),
         "wrong_value": (
             "Your V-dot differs from the derivative of V4 (50). Build it one part at a "
             "time and compare each part with a finite difference of that part.",
@@ -456,17 +489,22 @@ def _check_pitch_vdot(answer: Any, **_: Any) -> Outcome:
                                  "missing_term")
                 if base.startswith("factor"):
                     return wrong(f"{msg} by a constant factor.", "factor")
+                if base == "drops_q_F":
+                    return wrong(f"{msg}: it does not respond to q_F as V4 does.", base)
+                if base == "closed_form":
+                    return wrong(f"{msg}: it is the closed form under (51).", base)
                 return wrong(msg + ".", base)
+        # not a known slip: does it hold along the run, where q_F = 0?
         run = dict(_reference_run())
         run_log = {k: run[k] for k in LOG_KEYS}
         got_run, bad = call(answer, "pitch_vdot", run_log, ControllerGains())
-        free = run["saturated"] < 0.5
         if not bad:
             arr = np.asarray(got_run, dtype=float)
-            if arr.shape == free.shape and np.allclose(arr[free], run["V_dot_closed"][free],
-                                                       rtol=1e-6, atol=1e-9):
-                return wrong(msg + " (it matches the closed form where the fin is free).",
-                             "closed_form")
+            num = run["V_dot_num"]
+            if arr.shape == num.shape and np.allclose(arr, num, rtol=1e-5,
+                                                      atol=1e-5 * (1.0 + np.max(np.abs(num)))):
+                return wrong(msg + ", though it matches the derivative along the run, where "
+                             "q_F = 0.", "drops_q_F")
         return wrong(msg + ".", "wrong_value")
     # along the run: against the numerical derivative of V4 and the closed form
     run = dict(_reference_run())
