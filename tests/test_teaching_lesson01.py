@@ -100,3 +100,49 @@ def test_library_answers_are_recognised():
 def test_tangent_hints_do_not_state_the_system():
     tiers = get_exercise("spline_tangents").hints
     assert not any("3 (xi[k+1] - xi[k-1])" in t for t in tiers)
+
+
+def _zero_end_slopes(xi):
+    """Rows (6) inside, but the clamped ends D_0 = D_N = 0 instead of the natural (7)."""
+    xi = np.asarray(xi, float)
+    n = xi.size - 1
+    M = np.zeros((n + 1, n + 1))
+    b = np.zeros(n + 1)
+    M[0, 0] = M[n, n] = 1.0
+    for k in range(1, n):
+        M[k, k - 1:k + 2] = 1.0, 4.0, 1.0
+        b[k] = 3 * (xi[k + 1] - xi[k - 1])
+    return np.linalg.solve(M, b)
+
+
+def test_tangent_mistakes_are_read_from_the_residuals():
+    """Wrong end rows of any kind, and any common factor, are named (not only the
+    variants the checker enumerates)."""
+    for end in (1.0, 3.0):  # inner rows (6) hold, the end rows do not
+        r = check("spline_tangents", lambda xi, end=end: _system(xi, end=end))
+        assert r.mistake == "not_natural", str(r)
+        assert "not the end rows" in r.message
+    clamped = check("spline_tangents", _zero_end_slopes)  # D_0 = D_N = 0: also not (7)
+    assert clamped.mistake == "not_natural", str(clamped)
+    r = check("spline_tangents", lambda xi: _system(xi, factor=2.0))
+    assert r.mistake == "missing_factor", str(r)
+    assert "multiplied by 2" in r.message and "3" not in r.message.split("]")[-1]
+    r = check("spline_tangents", lambda xi: _system(xi, factor=6.0))
+    assert r.mistake == "missing_factor" and "multiplied by 6" in r.message
+    # both ends wrong *and* a wrong factor: no single mistake, the general hint
+    assert check("spline_tangents", lambda xi: _system(xi, end=1.0, factor=2.0)).mistake \
+        == "other"
+
+
+def test_endpoint_mistake_names_the_condition_not_the_sign():
+    def c_sign(xi, D):  # c_k with the wrong sign: the value at omega = 1 is off
+        C = _coef(xi, D)
+        C[:, 2] *= -1.0
+        return C
+
+    r = check("segment_coefficients", c_sign)
+    assert r.mistake == "endpoint", str(r)
+    assert "value condition at omega = 1 fails" in r.message
+    assert "slope condition b + 2 c + 3 d = D_{k+1} fails too" in r.message
+    tiers = get_exercise("segment_coefficients").mistakes["endpoint"]
+    assert not any("negative" in t or "positive" in t for t in tiers)

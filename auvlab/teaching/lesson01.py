@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -87,8 +86,10 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
             "Write xi_0''(0) = 2 c_0, express c_0 through the end conditions (3) of segment "
             "0 and set it to 0: which multiple of D_0 appears? Do the same for the last "
             "segment at omega = 1.",
-            "The end rows of (8) are not copies of the inner rows: their diagonal entry "
-            "comes from 2 c_0 = 0, which gives a different number than the 4 of (6).",
+            "The end rows of (8) are not copies of the inner rows, and their entries are "
+            "not free: both non-zeros and the right-hand side of row 0 come from "
+            "2 c_0 = 0 with c_0 from (4), those of the last row from the second derivative "
+            "of the last segment at omega = 1.",
         ),
         "rhs_neighbours": (
             "The inner right-hand side is wrong: equation (6) couples the slope at knot k to "
@@ -98,10 +99,15 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
             "Row k of the right-hand side spans two segments: from waypoint k - 1 to k + 1.",
         ),
         "missing_factor": (
-            "Your slopes are the right shape but scaled: a constant factor of the "
-            "right-hand side of (6)-(7) is missing.",
-            "Compare your D with the expected one: the ratio is the same at every knot. "
-            "Which number multiplies every difference of waypoints in (8)?",
+            "Your slopes are the right shape but all scaled by one common factor: the "
+            "system is linear, so a wrong constant that multiplies the whole right-hand "
+            "side of (6)-(7) scales every D_k alike.",
+            "Which number multiplies every difference of waypoints in (8)? It is the same "
+            "in the inner rows (6) and in the two end rows (7); compare it with the one "
+            "your code uses.",
+            "The factor comes from the substitution of (4) into (5): c_k and d_k carry a "
+            "multiple of (xi_{k+1} - xi_k), and it survives into every row. Redo the "
+            "substitution for one inner row and keep every number.",
         ),
         "sign": (
             "Your slopes have the opposite sign: the path would run backwards through the "
@@ -118,14 +124,8 @@ def _close(a: FloatArray, b: FloatArray) -> bool:
     },
 )
 def _check_tangents(answer: Any) -> Outcome:
-    variants: dict[str, Callable[[FloatArray], FloatArray]] = {
-        "not_natural": lambda xi: _tangent_system(xi, end_diag=4.0),
-        "rhs_neighbours": lambda xi: _tangent_system(xi, rhs="neighbours"),
-        "missing_factor": lambda xi: _tangent_system(xi, factor=1.0),
-        "sign": lambda xi: -_scipy_slopes(xi),
-    }
-    suspects = set(variants)
-    failed: FloatArray | None = None
+    failed: tuple[FloatArray, str | None, str] | None = None
+    keys: set[str | None] = set()
     for xi in _CASES:
         out, bad = call(answer, "spline_tangents", xi.copy())
         if bad:
@@ -138,15 +138,47 @@ def _check_tangents(answer: Any) -> Outcome:
         if D.shape != xi.shape:
             return wrong(f"for {xi.size} waypoints D has shape {np.shape(out)}, expected "
                          f"({xi.size},).", "size")
-        if not _close(D, _scipy_slopes(xi)) and failed is None:
-            failed = xi
-        suspects &= {k for k, f in variants.items() if _close(D, f(xi))}
+        if _close(D, _scipy_slopes(xi)):
+            continue
+        key, detail = _diagnose_tangents(xi, D)
+        keys.add(key)
+        if failed is None:
+            failed = (xi, key, detail)
     if failed is None:
         return right(f"D_k matches scipy's natural cubic spline for {len(_CASES)} waypoint "
                      f"sets of {', '.join(str(x.size) for x in _CASES)} points.")
-    key = sorted(suspects)[0] if suspects else "other"
-    return wrong(f"for xi = {np.round(failed, 2).tolist()} your slopes differ from those of "
-                 f"the natural cubic spline.", key)
+    xi, key, detail = failed
+    if len(keys) != 1 or key is None:  # no single mistake explains every failed case
+        key, detail = "other", ""
+    return wrong(f"for xi = {np.round(xi, 2).tolist()} your slopes differ from those of "
+                 f"the natural cubic spline{detail}.", key)
+
+
+def _diagnose_tangents(xi: FloatArray, D: FloatArray) -> tuple[str | None, str]:
+    """The mistake behind wrong slopes D for waypoints xi, and what to say about it.
+
+    Read from the slopes themselves, not from a list of wrong systems: a common factor
+    of the correct slopes is a wrong constant on the right-hand side (or a sign), slopes
+    that satisfy the inner rows (6) but not the end rows are not the natural ends (7).
+    Returns (None, "") when no single mistake explains D.
+    """
+    ref = _scipy_slopes(xi)
+    scale = float(D @ ref / (ref @ ref))
+    if abs(scale) > 1e-6 and _close(D, scale * ref):  # all zeros is no factor
+        if scale < 0.0:
+            return "sign", ": they point the opposite way"
+        return "missing_factor", (
+            f": they are all scaled alike, as the slopes of (8) with every waypoint "
+            f"difference on its right-hand side multiplied by {3.0 * scale:.3g} would be")
+    tol = 1e-7 * (1.0 + float(np.max(np.abs(xi))))
+    inner = D[:-2] + 4.0 * D[1:-1] + D[2:] - 3.0 * (xi[2:] - xi[:-2])
+    ends = np.array([2.0 * D[0] + D[1] - 3.0 * (xi[1] - xi[0]),
+                     D[-2] + 2.0 * D[-1] - 3.0 * (xi[-1] - xi[-2])])
+    if np.all(np.abs(inner) < tol) and not np.all(np.abs(ends) < tol):
+        return "not_natural", ": they satisfy every inner row (6) but not the end rows (7)"
+    if _close(D, _tangent_system(xi, rhs="neighbours")):
+        return "rhs_neighbours", ": the end rows (7) hold, the inner rows (6) do not"
+    return None, ""
 
 
 def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
@@ -186,10 +218,13 @@ def _hermite_coefficients(xi: FloatArray, D: FloatArray) -> FloatArray:
         "endpoint": (
             "The segment does not reach the next waypoint: a_k + b_k + c_k + d_k must equal "
             "xi_{k+1} (eq. 3, first line). A sign or a factor in c_k or d_k is off.",
-            "Check one segment by hand: evaluate your cubic at omega = 1 and compare with "
-            "xi[k+1].",
-            "Subtract the two conditions at omega = 1 of (3) to eliminate one unknown; the "
-            "coefficient of (xi_{k+1} - xi_k) in d_k is negative.",
+            "Check one segment by hand: evaluate your cubic and its slope at omega = 1 and "
+            "compare them with xi[k+1] and D[k+1]; the message says which of the two "
+            "conditions your coefficients break.",
+            "Write the two conditions at omega = 1 of (3) as a 2 x 2 linear system in c_k "
+            "and d_k (a_k = xi_k and b_k = D_k moved to the right-hand side), eliminate one "
+            "unknown, and substitute your c_k and d_k back into both equations to see "
+            "which one they break.",
         ),
         "end_slope": (
             "The segment reaches the next waypoint but with the wrong slope: "
@@ -218,9 +253,13 @@ def _check_coefficients(answer: Any) -> Outcome:
             return wrong(f"{where} your rows are (d, c, b, a).", "column_order")
         if not (_close(C[:, 0], xi[:-1]) and _close(C[:, 1], D[:-1])):
             return wrong(f"{where} the value or slope at omega = 0 is off.", "start")
+        slope_ok = _close(C[:, 1] + 2.0 * C[:, 2] + 3.0 * C[:, 3], D[1:])
         if not _close(C.sum(axis=1), xi[1:]):
-            return wrong(f"{where} a + b + c + d = {np.round(C.sum(axis=1), 3).tolist()}, "
-                         f"the next waypoints are {xi[1:].tolist()}.", "endpoint")
+            also = ("the slope condition b + 2 c + 3 d = D_{k+1} holds" if slope_ok else
+                    "the slope condition b + 2 c + 3 d = D_{k+1} fails too")
+            return wrong(f"{where} the value condition at omega = 1 fails: a + b + c + d = "
+                         f"{np.round(C.sum(axis=1), 3).tolist()}, the next waypoints are "
+                         f"{xi[1:].tolist()}; {also}.", "endpoint")
         return wrong(f"{where} the slope at omega = 1 is off.", "end_slope")
     return right(f"(a, b, c, d) satisfy the conditions (2) on every segment of "
                  f"{len(_CASES)} splines.")
