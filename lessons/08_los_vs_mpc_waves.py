@@ -32,7 +32,7 @@ from auvlab.model.path import NaturalCubicSpline
 from auvlab.results.metrics import case_metrics, reduction_percent
 from auvlab.studies.experiments import paper_scenario
 from auvlab.studies.reproduce import planned_waypoints
-from auvlab.teaching import check
+from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.interactive import Slider, explore
 from auvlab.teaching.style import output_dir, save, use_lesson_style
@@ -278,11 +278,28 @@ for case in cases:
     m = table[("from 60 s", case)]
     print(f"{case}: share of the window inside the 0.5 m layer {m['boundary_layer_share']:.2f}, "
           f"RMS y_e {m['rms_window_y_e']:.3f} m, RMS z_e {m['rms_window_z_e']:.3f} m")
+for case in cases:  # how hard each law works its fins in the window from 60 s
+    tt = np.asarray(runs[case].t)
+    in_window = (tt >= 60.0) & (tt <= t_end)
+    fins = {n: np.abs(np.asarray(runs[case][n]))[in_window] for n in ("delta_s", "delta_r")}
+    print(f"{case}: at the ±20° limit δ_s {100 * np.mean(fins['delta_s'] >= lim - 1e-9):3.0f} %, "
+          f"δ_r {100 * np.mean(fins['delta_r'] >= lim - 1e-9):3.0f} % of the window; "
+          f"largest |δ_s| {fins['delta_s'].max() * DEG:5.2f}°, "
+          f"MS δ_s {table[('from 60 s', case)]['ms_delta_s']:.1e} rad²")
 
 # %% [markdown]
 # Read the printed table: the signs and sizes of the reductions depend on which LOS you
-# compare against and on the window. LOS-2 is itself a slow, smooth law; LOS-1 works its
-# rudders much harder. That is why `auvlab reproduce` reports every combination.
+# compare against and on the window. The +100.0 % of `ms_delta_s` from 60 s is not a bug.
+# With $\Delta = 5$ m, LOS-1 keeps its fins saturated: they swing from one 20° limit to
+# the other once per wave period and sit at a limit for about 40 % ($\delta_s$) and more
+# than half ($\delta_r$) of the window (the last rows; the crosses of the rudder figure).
+# The MPC's stern plane, meanwhile, is at rest: from about 40 s on its depth error stays
+# inside the boundary layer, where (42) relaxes the position weight, and the wave pushes
+# only the kinematics, so nothing else disturbs the pitch loop. Its $\delta_s$ stays
+# within a fraction of a degree, its mean square is about $10^{-6}$ rad², and the
+# reduction rounds to 100 % against either LOS — far from the paper's 46 %. LOS-2 is
+# itself a slow, smooth law; LOS-1 works its rudders much harder. That is why
+# `auvlab reproduce` reports every combination.
 #
 # ## 9. Explore: the boundary layer and the lookahead
 #

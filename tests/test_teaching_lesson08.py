@@ -22,6 +22,8 @@ def _airy_variant(kind):
         k = w * w / g
         if kind == "full_height":
             return w * H * math.exp(-k * d)
+        if kind == "displacement":  # the circle's radius: omega forgotten
+            return H / 2 * math.exp(-k * d)
         if kind == "no_decay":
             return w * H / 2
         if kind == "growth":
@@ -37,14 +39,26 @@ def _airy_variant(kind):
     return f
 
 
-AIRY_MISTAKES = ("full_height", "no_decay", "growth", "wave_number", "cycle_frequency",
-                 "other")
+AIRY_MISTAKES = ("displacement", "full_height", "no_decay", "growth", "wave_number",
+                 "cycle_frequency", "other")
 
 
 @pytest.mark.parametrize("kind", AIRY_MISTAKES)
 def test_airy_mistakes(kind):
     result = check("airy_orbital_speed", _airy_variant(kind))
     assert not result.passed and result.mistake == kind
+
+
+def test_the_radius_instead_of_the_speed_is_named():
+    """Forgetting the factor omega returns the circle's radius (m), not the speed (m/s):
+    for H = 1 m, T_w = 6 s, d = 5 m, k = (2 pi/6)^2/9.81 = 0.11179 1/m and the radius is
+    0.5 e^{-5 k} = 0.2859 m (the speed is 0.2994 m/s)."""
+    def radius(H, T_w, d, g=9.81):
+        return H / 2 * math.exp(-(2 * math.pi / T_w) ** 2 / g * d)
+
+    result = check("airy_orbital_speed", radius)
+    assert not result.passed and result.mistake == "displacement"
+    assert "0.2859" in result.message and "0.2994" not in result.message
 
 
 def _rudder_variant(kind):
@@ -75,6 +89,15 @@ RUDDER_MISTAKES = ("whole_run", "rms", "degrees", "mean_abs", "denominator",
 def test_rudder_mistakes(kind):
     result = check("rudder_ms_reduction", _rudder_variant(kind))
     assert not result.passed and result.mistake == kind
+
+
+def test_the_page_imports_the_hint_it_tells_the_learner_to_call():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parent.parent / "lessons"
+            / "08_los_vs_mpc_waves.py").read_text(encoding="utf-8")
+    assert 'hint("airy_orbital_speed", 2)' in page
+    assert "from auvlab.teaching import check, hint" in page
 
 
 def test_common_mistakes_and_distinct_hints():

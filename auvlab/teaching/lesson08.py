@@ -45,6 +45,8 @@ def _airy_variants(H: float, T_w: float, d: float) -> dict[str, float]:
     f = 1.0 / T_w  # cycles per second, not rad/s
     return {
         "full_height": w * H * math.exp(-k * d),
+        "displacement": H / 2.0 * math.exp(-k * d),  # the radius, not the speed
+        "displacement_full_height": H * math.exp(-k * d),
         "no_decay": w * H / 2.0,
         "growth": w * H / 2.0 * math.exp(k * d),
         "cycle_frequency": f * H / 2.0 * math.exp(-f * f / G * d),
@@ -57,7 +59,8 @@ def _airy_variants(H: float, T_w: float, d: float) -> dict[str, float]:
     }
 
 
-_AIRY_ORDER = ("full_height", "no_decay", "growth", "cycle_frequency", "wave_number")
+_AIRY_ORDER = ("displacement", "full_height", "no_decay", "growth", "cycle_frequency",
+               "wave_number")
 
 
 def _base_key(key: str) -> str:
@@ -78,6 +81,13 @@ def _base_key(key: str) -> str:
         "multiply by the depth factor of the lesson.",
     ),
     mistakes={
+        "displacement": (
+            "Your value is a length, not a speed: H/2 e^{-k d} is the radius of the circle "
+            "the particle goes round (its displacement amplitude, in m), not how fast it "
+            "moves on it.",
+            "A point that goes once round a circle of radius r in the time T_w covers "
+            "2 pi r in that time: its speed is r times the angular frequency.",
+        ),
         "full_height": (
             "H is the crest-to-trough height; the particle circle has radius H/2 (the "
             "amplitude), not H.",
@@ -107,7 +117,8 @@ def _base_key(key: str) -> str:
         ),
         "other": (
             "Your value differs from the amplitude, and not by one of the usual slips "
-            "(H instead of H/2, no decay, the wrong frequency or wave number). Check your "
+            "(the radius instead of the speed, H instead of H/2, no decay, the wrong "
+            "frequency or wave number). Check your "
             "function at d = 0 first: there it is the surface speed of a particle.",
             "Print omega, k and the depth factor inside your function for H = 1, "
             "T_w = 6, d = 5 and check each against the lesson's relations and units.",
