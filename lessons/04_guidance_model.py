@@ -151,15 +151,16 @@ print(check("guidance_model_matrices", guidance_model_matrices))
 # Forward Euler instead maps $s$ to $z = 1 + sT$, the first two terms of the series of
 # $e^{sT}$: close when $|s|T \ll 1$.
 #
-# ### Exercise 2 — poles with python-control
+# ### Exercise 2 — the Jacobian and its poles with python-control
 #
-# Write `guidance_poles(theta_e, psi_e, u_r, T, T1, T2)` returning the pair
-# `(continuous_poles, discrete_poles)`: the poles of the continuous linearisation of (32)
-# at $(\theta_0, \psi_0) = $ `(theta_e, psi_e)` and the poles of its exact zero-order-hold
-# sampling with period `T`. Build the systems with `control.ss(A, B, C, D)`, sample with
-# `control.c2d`, and read the poles with `control.poles`. The checker compares with the
-# eigenvalues of a finite-difference Jacobian of (32) and with $e^{sT}$, at operating
-# points and time constants other than the lesson's.
+# Write `guidance_poles(theta_e, psi_e, u_r, T, T1, T2)` returning the triple
+# `(A_c, continuous_poles, discrete_poles)`: the Jacobian $A_c$ of (32) at
+# $(\theta_0, \psi_0) = $ `(theta_e, psi_e)` (a (4, 4) numpy array), the poles of that
+# continuous linearisation and the poles of its exact zero-order-hold sampling with
+# period `T`. Build the systems with `control.ss(A, B, C, D)`, sample with
+# `control.c2d`, and read the poles with `control.poles`. The checker compares $A_c$ with
+# a finite-difference Jacobian of (32), and the poles with its eigenvalues and with
+# $e^{sT}$, at operating points and time constants other than the lesson's.
 
 # %%
 def guidance_poles(theta_e, psi_e, u_r, T, T1, T2):
@@ -170,11 +171,9 @@ def guidance_poles(theta_e, psi_e, u_r, T, T1, T2):
 print(check("guidance_poles", guidance_poles))
 
 # %% [markdown]
-# Once your answer is RIGHT, look back at what you computed: did the poles move when the
-# checker changed the operating point? The operating point enters $A_c$ only *above the
-# diagonal* (how strongly an angle drives a position), so it changes the coupling, not
-# the modes. Left alone, the position errors never decay: open loop, this model cannot
-# follow a path. The guidance law has to close the loop.
+# Once your answer is RIGHT, call your function at two operating points of your own and
+# compare: what changed in $A_c$, and what in the poles? The checker's RIGHT message
+# says what to make of it.
 #
 # ## 5. The unconstrained MPC is a state feedback
 #
@@ -307,15 +306,20 @@ print(check("closed_loop_time_constants", closed_loop_time_constants))
 # The gain $K$ depends on the operating point through $k_y$ (it is recomputed every
 # sample: the "LTV" of LTV-MPC). Below, the *linear* closed loop frozen at three heading
 # operating points starts 1 m to starboard; the dashed line marks $1/e$ of the start.
-# Read off where each curve crosses it and compare with your time constants of the
-# lateral channel.
+# Read off where each curve crosses it and compare with the time constants of the
+# lateral channel printed below (the reference of Exercise 4, `pole_time_constants`).
 
 # %%
+from auvlab.teaching.lesson04 import pole_time_constants  # noqa: E402
+
 fig, (ax_y, ax_psi) = plt.subplots(1, 2, figsize=(10, 4))
 t = np.arange(0, 40.0 + T / 2, T)
 for psi0 in (0.0, 0.6, 1.2):
     A_k, B_k = model_matrices(0.0, psi0, u_rd, T, mpc.T1, mpc.T2)
     K_k = unconstrained_feedback_gain(mpc, u_rd, T, 0.0, psi0)
+    z_lateral = np.linalg.eigvals((A_k - B_k @ K_k)[np.ix_([0, 3], [0, 3])])
+    print(f"psi0 = {psi0} rad: lateral time constants (s):",
+          np.round(np.sort(pole_time_constants(z_lateral, T))[::-1], 2))
     x = np.array([1.0, 0.0, 0.0, 0.0])
     xs = [x]
     for _ in t[1:]:
@@ -351,8 +355,9 @@ _ = save(fig, "04_closed_loop")
 #   standing in for the inner loops; (34) is its forward-Euler discretisation with
 #   $C_k = I$, and $k_y$, $k_z$ (with the switch at $\pi/12$) change with the attitude
 #   errors every step.
-# * The linearised model's poles follow from its Jacobian; exact sampling maps each pole
-#   to $z = e^{sT}$, Euler to $1 + sT$. Open loop, the position errors do not decay.
+# * The linearised model's poles are the eigenvalues of its Jacobian $A_c$ (Exercise 2);
+#   exact sampling maps each pole to $z = e^{sT}$, Euler to $1 + sT$. Open loop, the
+#   position errors do not decay.
 # * The unconstrained MPC is a state feedback $u_k = -Kx_k$, the first move of the
 #   minimiser of (41) (Exercise 3); its closed-loop poles lie inside the unit circle, two
 #   of them close to $z = 1$.

@@ -34,6 +34,12 @@ def _ab(kind):
             A = A.T
         elif kind == "k_y_without_cos":
             A[0, 3] /= math.cos(th)
+        elif kind == "no_identity":       # A = T A_c: x_{k+1} = T f, the x_k term lost
+            A = A - np.eye(4)
+        elif kind == "B_missing_T":       # B[2, 0] = 1/T1, B[3, 1] = 1/T2
+            B = B / T
+        elif kind == "swapped_inputs":    # theta_ed in column 1, psi_ed in column 0
+            B = B[:, ::-1]
         return A, B
     return f
 
@@ -41,8 +47,28 @@ def _ab(kind):
 def test_model_matrices_solution_and_mistakes():
     assert check("guidance_model_matrices", solution("guidance_model_matrices"))
     kinds = ("z_row_sign", "missing_T", "switch_inverted", "lag_sign", "transpose",
-             "k_y_without_cos")
+             "k_y_without_cos", "no_identity", "B_missing_T", "swapped_inputs")
     expected_mistakes("guidance_model_matrices", {k: _ab(k) for k in kinds})
+
+
+def test_model_matrices_k_y_without_cos_inside_the_switch():
+    """k_y = 1 where |psi_e| <= pi/12 (the sinc replaced, and cos(theta_e) with it)."""
+    def f(th, ps, u, T, T1, T2):
+        k_y = 1.0 if abs(ps) <= math.pi / 12 else math.sin(ps) / ps * math.cos(th)
+        k_z = 1.0 if abs(th) <= math.pi / 12 else math.sin(th) / th
+        A = np.eye(4)
+        A[0, 3], A[1, 2] = T * u * k_y, -T * u * k_z
+        A[2, 2], A[3, 3] = 1 - T / T1, 1 - T / T2
+        B = np.zeros((4, 2))
+        B[2, 0], B[3, 1] = T / T1, T / T2
+        return A, B
+    r = check("guidance_model_matrices", f)
+    assert r.mistake == "k_y_without_cos", str(r)
+
+
+def test_model_matrices_off_hint_does_not_claim_the_other_rows_are_right():
+    hints = " ".join(exercises()["guidance_model_matrices"].mistakes["off"])
+    assert "the others are right" not in hints
 
 
 def test_model_matrices_common_mistakes():
@@ -59,27 +85,114 @@ def _poles(kind):
     good = solution("guidance_poles")
 
     def f(th, ps, u, T, T1, T2):
-        pc, pd = good(th, ps, u, T, T1, T2)
+        Ac, pc, pd = good(th, ps, u, T, T1, T2)
         if kind == "euler_poles":
-            return pc, 1 + pc * T
+            return Ac, pc, 1 + pc * T
         if kind == "swapped":
-            return pd, pc
+            return Ac, pd, pc
         if kind == "missing_T":
-            return pc, np.exp(pc)
+            return Ac, pc, np.exp(pc)
         if kind == "time_constant":
-            return np.array([0, 0, -T1, -T2]), pd
+            return Ac, np.array([0, 0, -T1, -T2]), pd
         if kind == "pole_count":
-            return pc[np.abs(pc) > 1e-9], pd
+            return Ac, pc[np.abs(pc) > 1e-9], pd
         if kind == "pole_sign":
-            return -pc, pd
+            return Ac, -pc, pd
+        if kind == "not_zoh":
+            sys_c = control.ss(Ac, np.zeros((4, 2)), np.eye(4), np.zeros((4, 2)))
+            return Ac, pc, control.poles(control.c2d(sys_c, T, method="tustin"))
     return f
 
 
 def test_poles_solution_and_mistakes():
     assert check("guidance_poles", solution("guidance_poles"))
     kinds = ("euler_poles", "swapped", "missing_T", "time_constant", "pole_count",
-             "pole_sign")
+             "pole_sign", "not_zoh")
     expected_mistakes("guidance_poles", {k: _poles(k) for k in kinds})
+
+
+def _lin(th, ps, u, T1, T2):
+    """The Jacobian of (32), written out here: the slopes at the operating point."""
+    return np.array([
+        [0.0, 0.0, -u * math.sin(ps) * math.sin(th), u * math.cos(ps) * math.cos(th)],
+        [0.0, 0.0, -u * math.cos(th), 0.0],
+        [0.0, 0.0, -1.0 / T1, 0.0],
+        [0.0, 0.0, 0.0, -1.0 / T2]])
+
+
+def _wrong_jacobian(kind):
+    """A wrong A_c with the poles that belong to it (what control.ss would give)."""
+    def f(th, ps, u, T, T1, T2):
+        Ac = _lin(th, ps, u, T1, T2)
+        if kind == "secant":              # the gains k_y, k_z of (32), no cross term
+            k_y = math.cos(th) * (1.0 if abs(ps) <= math.pi / 12 else math.sin(ps) / ps)
+            k_z = 1.0 if abs(th) <= math.pi / 12 else math.sin(th) / th
+            Ac[0, 2], Ac[0, 3], Ac[1, 2] = 0.0, u * k_y, -u * k_z
+        elif kind == "cross_term":
+            Ac[0, 2] = 0.0
+        elif kind == "no_coupling":       # a diagonal A: the right poles, no coupling
+            Ac = np.diag(np.diag(Ac))
+        elif kind == "z_row_sign":
+            Ac[1, 2] = u * math.cos(th)
+        elif kind == "transpose":
+            Ac = Ac.T
+        elif kind == "discrete_matrix":   # the sampled matrix of c2d instead of A_c
+            sys_c = control.ss(Ac, np.zeros((4, 1)), np.eye(4), np.zeros((4, 1)))
+            Ac = control.c2d(sys_c, T, method="zoh").A
+        elif kind == "time_constant":
+            Ac[2, 2], Ac[3, 3] = -T1, -T2
+        elif kind == "pole_sign":
+            Ac[2, 2], Ac[3, 3] = 1.0 / T1, 1.0 / T2
+        elif kind == "jacobian_off":      # a factor 2 on the heading coupling
+            Ac[0, 3] *= 2.0
+        s = np.linalg.eigvals(Ac)
+        return Ac, s, np.exp(s * T)
+    return f
+
+
+def test_poles_wrong_jacobians_are_named():
+    kinds = ("secant", "cross_term", "no_coupling", "z_row_sign", "transpose",
+             "discrete_matrix", "time_constant", "pole_sign", "jacobian_off")
+    expected_mistakes("guidance_poles", {k: _wrong_jacobian(k) for k in kinds})
+
+
+def test_poles_euler_discrete_matrix_is_discrete_matrix():
+    def f(th, ps, u, T, T1, T2):
+        Ad = np.eye(4) + T * _lin(th, ps, u, T1, T2)
+        s = np.linalg.eigvals(_lin(th, ps, u, T1, T2))
+        return Ad, s, np.exp(s * T)
+    assert check("guidance_poles", f).mistake == "discrete_matrix"
+
+
+def test_poles_hard_coded_or_diagonal_model_is_not_right():
+    """The poles 0, 0, -1/T1, -1/T2 hold at every operating point: an answer that never
+    linearises must not pass."""
+    def hard_coded(th, ps, u, T, T1, T2):
+        s = np.array([0.0, 0.0, -1.0 / T1, -1.0 / T2])
+        return np.diag(s), s, np.exp(s * T)
+    r = check("guidance_poles", hard_coded)
+    assert not r.passed and r.mistake == "no_coupling", str(r)
+
+
+def test_poles_tustin_with_right_continuous_poles_is_not_time_constant():
+    """Right A_c and continuous poles, Tustin sampling: the discrete poles are named, not
+    the lags, even where {-T1, -T2} and {-1/T1, -1/T2} could coincide."""
+    r = check("guidance_poles", _poles("not_zoh"))
+    assert r.mistake == "not_zoh" and "continuous poles are right" in r.message, str(r)
+
+
+def test_poles_cases_tell_time_constants_from_their_inverses():
+    from auvlab.teaching.lesson04 import _POLE_CASES
+
+    for *_, T1, T2 in _POLE_CASES:
+        assert not np.allclose(sorted([T1, T2]), sorted([1 / T1, 1 / T2]))
+
+
+def test_poles_old_pair_return_is_a_pair_mistake():
+    def pair(th, ps, u, T, T1, T2):
+        _, pc, pd = solution("guidance_poles")(th, ps, u, T, T1, T2)
+        return pc, pd
+    assert check("guidance_poles", pair).mistake == "pair"
 
 
 # -- mpc_feedback_gain ----------------------------------------------------------------
@@ -148,7 +261,11 @@ def test_model_matrices_without_switch_is_switch_ignored():
 
 def test_library_answers_are_recognised():
     from auvlab.model.guidance import mpc as lib
-    from auvlab.teaching.lesson04 import cost_41_by_simulation, jacobian_32
+    from auvlab.teaching.lesson04 import (
+        cost_41_by_simulation,
+        jacobian_32,
+        pole_time_constants,
+    )
 
     assert check("guidance_model_matrices", lib.model_matrices).mistake == "library"
 
@@ -160,8 +277,12 @@ def test_library_answers_are_recognised():
     def poles(th, ps, u, T, T1, T2):
         Ac, _ = jacobian_32(th, ps, u, T1, T2)
         s = np.linalg.eigvals(Ac)
-        return s, np.exp(s * T)
+        return Ac, s, np.exp(s * T)
     assert check("guidance_poles", poles).mistake == "library"
+
+    def taus(A, B, K, T):
+        return pole_time_constants(np.linalg.eigvals(A - B @ K), T)
+    assert check("closed_loop_time_constants", taus).mistake == "library"
     assert check("mpc_feedback_gain", cost_41_by_simulation).mistake == "library"
     assert check("mpc_feedback_gain",
                  lambda A, B, Q, R, Np, Nc: lib.unconstrained_solution(A, B)).mistake \
@@ -182,3 +303,22 @@ def test_lesson_text_does_not_print_the_answers():
     text = (Path(__file__).parents[1] / "lessons" / "04_guidance_model.py").read_text()
     assert "E^{-1}\\,\\Theta^T" not in text and "E^{-1}\\Theta^T" not in text
     assert "-T/\\ln" not in text
+
+
+def test_lesson_text_does_not_answer_the_poles_exercise():
+    """What the poles do (or do not do) with the operating point is the RIGHT message's,
+    not the page's; the page prints the time constants only after Exercise 4."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "lessons" / "04_guidance_model.py").read_text()
+    after_ex2 = text.split('print(check("guidance_poles", guidance_poles))')[1]
+    before_ex3 = after_ex2.split("### Exercise 3")[0]
+    assert "never decay" not in before_ex3 and "not the modes" not in before_ex3
+    before_ex4 = text.split('print(check("closed_loop_time_constants"')[0]
+    assert "pole_time_constants" not in before_ex4
+    assert "pole_time_constants" in text.split('print(check("closed_loop_time_constants"')[1]
+
+
+def test_right_message_of_the_poles_says_what_the_operating_point_does():
+    r = check("guidance_poles", solution("guidance_poles"))
+    assert r.passed and "not the modes" in r.message and "never decay" in r.message

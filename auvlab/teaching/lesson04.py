@@ -4,9 +4,10 @@ Four exercises, each checked against an independent computation:
 
 * ``guidance_model_matrices`` - (A_k, B_k) of (34) from (32) with the k_y, k_z switch at
   pi/12, checked against one forward-Euler step of (32) written out here;
-* ``guidance_poles`` - the poles of the continuous-time linearisation of (32) at an
-  operating point and of its exact (zero-order-hold) discretisation, checked against the
-  eigenvalues of a finite-difference Jacobian of (32) and the map z = exp(sT);
+* ``guidance_poles`` - the Jacobian A_c of (32) at an operating point, the poles of that
+  continuous-time linearisation and of its exact (zero-order-hold) discretisation,
+  checked against a finite-difference Jacobian of (32), its eigenvalues and the map
+  z = exp(sT);
 * ``mpc_feedback_gain`` - the gain K of the unconstrained MPC (35), (41),
   u_k = -K x_k with K = [I 0 ... 0] E^{-1} Theta^T Qbar Psi, checked against the
   minimiser of the cost (41) evaluated by simulating the model step by step;
@@ -22,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import expm
 
 from auvlab.teaching.answers import as_array, as_pair, call, match_sets
 from auvlab.teaching.core import Outcome, exercise, right, wrong
@@ -30,6 +32,7 @@ __all__ = [
     "euler_step_32",
     "jacobian_32",
     "cost_41_by_simulation",
+    "pole_time_constants",
 ]
 
 
@@ -52,14 +55,17 @@ def _sinc(a: float) -> float:
 
 
 def _k_gains(theta_e: float, psi_e: float, *, inverted: bool = False,
-             ignored: bool = False, no_cos: bool = False) -> tuple[float, float]:
-    """k_y, k_z of (32) with the paper's switch, or one of the typical mis-readings."""
+             ignored: bool = False, no_cos: bool = False,
+             no_cos_inside: bool = False) -> tuple[float, float]:
+    """k_y, k_z of (32) with the paper's switch, or one of the typical mis-readings
+    (``no_cos_inside``: k_y = 1 instead of cos(theta_e) inside the switch)."""
     def replaced(a: float) -> bool:
         if ignored:
             return False
         return abs(a) > _SWITCH if inverted else abs(a) <= _SWITCH
 
-    k_y = (1.0 if replaced(psi_e) else _sinc(psi_e)) * (1.0 if no_cos else math.cos(theta_e))
+    drop_cos = no_cos or (no_cos_inside and replaced(psi_e))
+    k_y = (1.0 if replaced(psi_e) else _sinc(psi_e)) * (1.0 if drop_cos else math.cos(theta_e))
     k_z = 1.0 if replaced(theta_e) else _sinc(theta_e)
     return k_y, k_z
 
@@ -76,7 +82,8 @@ def _ab_variant(theta_e: float, psi_e: float, u_rd: float, T: float, T1: float, 
                 kind: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(A, B) from Euler steps of (32): the right one ("right") or a typical mistake."""
     k_y, k_z = _k_gains(theta_e, psi_e, inverted=kind == "switch_inverted",
-                        ignored=kind == "switch_ignored", no_cos=kind == "k_y_without_cos")
+                        ignored=kind == "switch_ignored", no_cos=kind == "k_y_without_cos",
+                        no_cos_inside=kind == "k_y_without_cos_inside")
     A = np.zeros((4, 4))
     B = np.zeros((4, 2))
     for j in range(4):  # columns of A and B are the responses to unit vectors
@@ -96,6 +103,12 @@ def _ab_variant(theta_e: float, psi_e: float, u_rd: float, T: float, T1: float, 
         B = B / T
     elif kind == "transpose":
         A = A.T
+    elif kind == "no_identity":
+        A = A - np.eye(4)
+    elif kind == "B_missing_T":
+        B = B / T
+    elif kind == "swapped_inputs":
+        B = B[:, ::-1].copy()
     return A, B
 
 
@@ -200,8 +213,11 @@ _AB_CASES: tuple[_Case, ...] = (
     (0.7, -0.1, 1.5, 0.1, 0.7, 1.3),      # theta beyond, psi inside
 )
 _AB_ZERO_CASE: _Case = (0.0, 0.0, 1.0, 0.1, 1.0, 1.0)
+#: the typical wrong (A, B), each named by _ab_variant; a few share their mistake's key
 _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
-                "k_y_without_cos", "lag_sign", "continuous", "transpose")
+                "k_y_without_cos", "k_y_without_cos_inside", "lag_sign", "continuous",
+                "transpose", "no_identity", "B_missing_T", "swapped_inputs")
+_AB_KEYS = {"k_y_without_cos_inside": "k_y_without_cos"}
 
 
 @exercise(
@@ -263,9 +279,29 @@ _AB_MISTAKES = ("z_row_sign", "missing_T", "switch_inverted", "switch_ignored",
             "coupling that feeds psi_e into y_e lives in row y_e.",
             "A[0, 3] is the effect of psi_e on the next y_e; you filled A[3, 0].",
         ),
+        "no_identity": (
+            "Forward Euler *advances* the state, x_{k+1} = x_k + T f(x_k, u_k): the x_k "
+            "term itself belongs in A_k. Without it every state forgets its own value "
+            "at each sample.",
+            "Write y_e,k+1 = y_e,k + T (...) and read off the coefficient of y_e,k; do the "
+            "same for the other three rows.",
+        ),
+        "B_missing_T": (
+            "The commands enter through the same Euler step as the states: the rate "
+            "(theta_ed - theta_e)/T1 is multiplied by the sample time before it is added, "
+            "so B_k carries T too.",
+            "Write theta_e,k+1 = theta_e,k + T (theta_ed,k - theta_e,k)/T1 and read off the "
+            "coefficient of theta_ed,k; A_k already has its T.",
+        ),
+        "swapped_inputs": (
+            "u = [theta_ed, psi_ed]: column 0 of B_k is the effect of the pitch command, "
+            "column 1 that of the heading command. Each command drives its own angle.",
+            "In which row of (32) does theta_ed appear? Its coefficient goes in that row, "
+            "column 0.",
+        ),
         "off": (
-            "Compare your A_k x + B_k u with x + T f(x, u) for the state row named in the "
-            "message; the others are right.",
+            "Compare your A_k x + B_k u with x + T f(x, u) row by row, starting with the "
+            "state row named in the message (where the difference is largest).",
             "Print your A and B at the operating point shown and check each non-zero entry "
             "against (32): one coupling per position row, one lag per angle row.",
         ),
@@ -308,48 +344,146 @@ def _check_model_matrices(answer: Any) -> Outcome:
         err = np.abs((A @ x + B @ u) - (A_ok @ x + B_ok @ u))
         row = int(np.argmax(err))
         first_bad = (f"{where} the next {_NAMES[row]} predicted by your (A, B) is off by "
-                     f"{err[row]:.3g} for a random state and input: they do not give one "
-                     "Euler step of (32).")
+                     f"{err[row]:.3g} for a random state and input (the largest difference "
+                     "of the four rows): they do not give one Euler step of (32).")
     if first_bad is None:
         return right(f"A_k and B_k reproduce one Euler step of (32) at {len(_AB_CASES) + 1} "
                      "operating points, inside and beyond the pi/12 switch.")
-    key = next((k for k in _AB_MISTAKES if k in suspects), "off")
-    return wrong(first_bad, key)
+    kind = next((k for k in _AB_MISTAKES if k in suspects), "off")
+    return wrong(first_bad, _AB_KEYS.get(kind, kind))
 
 
 # --------------------------------------------------------------------------------------
-# Exercise 2: continuous and exact discrete poles of the linearised (32)
+# Exercise 2: the Jacobian of (32) and its continuous and exact discrete poles
 # --------------------------------------------------------------------------------------
+#: both angles away from zero (so every coupling of A_c is there) and T1 T2 != 1 (so that
+#: {-T1, -T2} differs from {-1/T1, -1/T2}); the third has psi inside the pi/12 switch
 _POLE_CASES: tuple[_Case, ...] = (
-    (0.3, 0.8, 1.0, 0.1, 2.0, 0.5),
-    (-0.2, 0.4, 1.2, 0.25, 1.0, 1.0),
-    (0.0, -0.6, 0.8, 0.5, 0.4, 3.0),
+    (0.3, 0.8, 1.0, 0.1, 2.0, 0.8),
+    (-0.2, 0.4, 1.2, 0.25, 1.5, 1.0),
+    (0.5, -0.1, 0.8, 0.5, 0.4, 3.0),
 )
+
+
+def _jacobian_variant(case: _Case, kind: str) -> NDArray[np.float64]:
+    """A typical wrong A_c of (32) at the operating point of ``case``, built from the
+    finite-difference Jacobian (or, for the secant gains, from Exercise 1's model)."""
+    th, ps, u_r, T, T1, T2 = case
+    Ac, _ = jacobian_32(th, ps, u_r, T1, T2)
+    Ac = Ac.copy()
+    if kind in ("secant", "secant_no_switch"):  # k_y, k_z of (32): (A_k - I)/T of (34)
+        A, _ = _ab_variant(th, ps, u_r, T, T1, T2,
+                           "switch_ignored" if kind == "secant_no_switch" else "right")
+        return np.asarray((A - np.eye(4)) / T)
+    if kind == "cross_term":
+        Ac[0, 2] = 0.0
+    elif kind == "no_coupling":
+        Ac[:2, :] = 0.0
+    elif kind == "z_row_sign":
+        Ac[1, 2] = -Ac[1, 2]
+    elif kind == "transpose":
+        Ac = Ac.T
+    elif kind == "euler_matrix":
+        Ac = np.eye(4) + T * Ac
+    elif kind == "zoh_matrix":
+        Ac = np.asarray(expm(Ac * T))
+    elif kind == "time_constant":
+        Ac[2, 2], Ac[3, 3] = -T1, -T2
+    elif kind == "pole_sign":
+        Ac[2, 2], Ac[3, 3] = -Ac[2, 2], -Ac[3, 3]
+    return Ac
+
+
+_JACOBIAN_MISTAKES = ("secant", "secant_no_switch", "cross_term", "no_coupling",
+                      "z_row_sign", "transpose", "euler_matrix", "zoh_matrix",
+                      "time_constant", "pole_sign")
+_JACOBIAN_KEYS = {"secant_no_switch": "secant", "zoh_matrix": "discrete_matrix",
+                  "euler_matrix": "discrete_matrix"}
+_JACOBIAN_SAYS = {
+    "secant": "the position rows of your A_c hold the gains u_r k_y, u_r k_z of (32)",
+    "cross_term": "your A_c has no entry for the effect of theta_e on dy_e/dt",
+    "no_coupling": "the position rows of your A_c are zero",
+    "z_row_sign": "the z_e row of your A_c has the wrong sign",
+    "transpose": "your A_c holds the couplings in the angle rows",
+    "discrete_matrix": "your A_c is a sampled (discrete-time) matrix",
+    "time_constant": "the lag entries of your A_c are off",
+    "pole_sign": "the lag entries of your A_c have the wrong sign",
+}
+
+
+def _tustin(s: NDArray[Any], T: float) -> NDArray[Any]:
+    """The bilinear (Tustin) image of continuous poles s."""
+    return np.asarray((1.0 + s * T / 2) / (1.0 - s * T / 2))
 
 
 @exercise(
     "guidance_poles", lesson=4,
-    title="poles of the linearised guidance model (32), continuous and exact discrete",
+    title="the Jacobian of the guidance model (32) and its poles, continuous and exact "
+          "discrete",
     library=lambda: (jacobian_32,),
     writes="the linearisation of (32)",
     hints=(
-        "Linearise (32) at the operating point: the Jacobians df/dx and df/du, with the "
-        "commands equal to the angles so that the lags are at rest. Build control.ss "
-        "from them and ask for its poles.",
+        "Linearise (32) at the operating point: the Jacobian A_c = df/dx (and B_c = "
+        "df/du), with the commands equal to the angles so that the lags are at rest. "
+        "Build control.ss from them and ask for its poles.",
         "For the discrete model, sample the continuous one exactly with a zero-order "
         "hold (control.c2d with method 'zoh'); that is not the same as (34).",
-        "Return a pair: (poles of the continuous system, poles of its zoh sampling).",
+        "Return a triple: (A_c, poles of the continuous system, poles of its zoh "
+        "sampling).",
     ),
     mistakes={
+        "secant": (
+            "(32) writes sin(psi_e) cos(theta_e) as k_y psi_e: a secant through the origin, "
+            "right in value but not in slope. A linearisation at an operating point takes "
+            "the slope there, the partial derivatives of f.",
+            "Differentiate u_r sin(psi_e) cos(theta_e) with respect to psi_e and to "
+            "theta_e, and -u_r sin(theta_e) with respect to theta_e; evaluate them at "
+            "(theta_0, psi_0).",
+        ),
+        "cross_term": (
+            "The cross-track rate u_r sin(psi_e) cos(theta_e) depends on *both* angles: "
+            "where neither is zero it has a partial derivative in theta_e too.",
+            "Fill row y_e, column theta_e of df/dx with the derivative of the y_e rate "
+            "with respect to theta_e, at the operating point.",
+        ),
+        "no_coupling": (
+            "The angles drive the positions: dy_e/dt depends on psi_e and theta_e, "
+            "dz_e/dt on theta_e. Only the positions' own columns of df/dx are zero, not "
+            "their rows.",
+            "Differentiate the y_e and z_e rows of f with respect to theta_e and psi_e at "
+            "the operating point.",
+        ),
+        "z_row_sign": (
+            "dz_e/dt = -u_r sin(theta_e): nose up (theta_e > 0) makes the vehicle climb, "
+            "and z_e is positive down. The minus stays in the derivative.",
+            "Differentiate -u_r sin(theta_e) with respect to theta_e and keep its sign.",
+        ),
+        "transpose": (
+            "Row i of df/dx holds the partial derivatives of the rate of state i; the "
+            "effect of psi_e on dy_e/dt belongs in row y_e, column psi_e.",
+            "A_c[i, j] = d f_i / d x_j: the row is the rate, the column the state it is "
+            "differentiated by.",
+        ),
+        "discrete_matrix": (
+            "A_c is the continuous-time Jacobian df/dx, the rates per unit state: the A "
+            "you pass to control.ss without a sample time. You returned a sampled matrix.",
+            "Return the Jacobian itself, before any discretisation.",
+        ),
         "euler_poles": (
             "Your discrete poles are those of the forward-Euler model (34), which maps a "
             "continuous pole s to 1 + sT. The exact sampling of a mode e^{st} is e^{sT}.",
             "Sample the continuous system with a zero-order hold instead of Euler.",
         ),
+        "not_zoh": (
+            "control.c2d has several methods; all but the zero-order hold approximate. "
+            "Tustin's bilinear map keeps the stability region but moves the poles away "
+            "from the exact image e^{sT} of the sampled mode e^{st}.",
+            "Use method='zoh', which samples a piecewise-constant input exactly.",
+        ),
         "swapped": (
             "Continuous poles live in the s-plane (stable: Re s < 0); discrete ones in the "
             "z-plane (stable: |z| < 1). Your pair looks the wrong way round.",
-            "Return (continuous, discrete) in that order.",
+            "Return (A_c, continuous, discrete) in that order.",
         ),
         "time_constant": (
             "A first-order lag with time constant T1 has its pole at -1/T1, not -T1: "
@@ -372,11 +506,18 @@ _POLE_CASES: tuple[_Case, ...] = (
             "Keep every state in the state-space model; repeated poles appear as often "
             "as they repeat.",
         ),
+        "jacobian_off": (
+            "Build df/dx entry by entry: row i holds the partial derivatives of the rate "
+            "of state i, column j those with respect to state j, all evaluated at the "
+            "operating point in the message.",
+            "Compare each column j with a central difference (f(x0 + h e_j) - "
+            "f(x0 - h e_j)) / 2h of f, taken at the operating point with the lags at rest.",
+        ),
         "off": (
-            "Build df/dx of (32) entry by entry at the operating point given in the "
-            "message and compare with a finite difference of f.",
-            "The poles of the linearised model are the eigenvalues of df/dx; the exact "
-            "sampled poles are e^{sT} for each of them.",
+            "Your A_c is right, so the poles follow from it: the continuous ones are its "
+            "eigenvalues, the discrete ones those of its zero-order-hold sampling.",
+            "control.poles(control.ss(A_c, B_c, C, D)) and control.poles of the result of "
+            "control.c2d(..., T, method='zoh'), with the T of the exercise.",
         ),
     },
 )
@@ -386,23 +527,36 @@ def _check_poles(answer: Any) -> Outcome:
         out, bad = call(answer, "guidance_poles", *case)
         if bad:
             return bad
-        pair, bad = as_pair(out, "(continuous poles, discrete poles)")
+        triple, bad = as_pair(out, "(A_c, continuous poles, discrete poles)", 3)
         if bad:
             return bad
-        assert pair is not None
-        pc, bad = as_array(pair[0], "the continuous poles", complex_ok=True)
+        assert triple is not None
+        A_got, bad = as_array(triple[0], "A_c", (4, 4))
         if bad:
             return bad
-        pd, bad = as_array(pair[1], "the discrete poles", complex_ok=True)
+        pc, bad = as_array(triple[1], "the continuous poles", complex_ok=True)
         if bad:
             return bad
-        assert pc is not None and pd is not None
+        pd, bad = as_array(triple[2], "the discrete poles", complex_ok=True)
+        if bad:
+            return bad
+        assert A_got is not None and pc is not None and pd is not None
         pc, pd = pc.ravel(), pd.ravel()
         where = f"at theta_e = {th}, psi_e = {ps} (u_r = {u_r}, T = {T}, T1 = {T1}, T2 = {T2})"
+        Ac, _ = jacobian_32(th, ps, u_r, T1, T2)
+        if not np.allclose(A_got, Ac, rtol=1e-6, atol=1e-8):
+            for kind in _JACOBIAN_MISTAKES:
+                if np.allclose(A_got, _jacobian_variant(case, kind), rtol=1e-6, atol=1e-8):
+                    key = _JACOBIAN_KEYS.get(kind, kind)
+                    return wrong(f"{where} {_JACOBIAN_SAYS[key]}.", key)
+            err = np.abs(A_got - Ac)
+            i, j = np.unravel_index(int(np.argmax(err)), err.shape)
+            return wrong(f"{where} your A_c is not df/dx of (32): entry [{i}, {j}] (the "
+                         f"rate of {_NAMES[i]} per unit {_NAMES[j]}) is off by "
+                         f"{err[i, j]:.3g}.", "jacobian_off")
         if pc.size != 4 or pd.size != 4:
             return wrong(f"{where} you gave {pc.size} continuous and {pd.size} discrete "
                          "poles.", "pole_count")
-        Ac, _ = jacobian_32(th, ps, u_r, T1, T2)
         s = np.linalg.eigvals(Ac)
         z = np.exp(s * T)
         c_ok = match_sets(pc, s) < 1e-6
@@ -410,22 +564,33 @@ def _check_poles(answer: Any) -> Outcome:
         if c_ok and d_ok:
             continue
         if match_sets(pc, z) < 1e-6 and match_sets(pd, s) < 1e-6:
-            return wrong(f"{where} the pair is (discrete, continuous).", "swapped")
-        if c_ok and match_sets(pd, 1.0 + s * T) < 1e-6:
-            return wrong(f"{where} your continuous poles are right; the discrete ones are "
-                         "not the exact sampling.", "euler_poles")
-        if c_ok and match_sets(pd, np.exp(s)) < 1e-6:
-            return wrong(f"{where} your continuous poles are right; the discrete ones are "
-                         "sampled with the wrong period.", "missing_T")
-        lags_inv = np.array([0.0, 0.0, -T1, -T2])
-        if match_sets(pc, lags_inv) < 1e-6:
-            return wrong(f"{where} the lag poles are off.", "time_constant")
+            return wrong(f"{where} the poles are (discrete, continuous).", "swapped")
+        if c_ok:
+            for key, variant, says in (
+                    ("euler_poles", 1.0 + s * T, "the forward-Euler map"),
+                    ("missing_T", np.exp(s), "sampled with the wrong period"),
+                    ("not_zoh", _tustin(s, T), "not the exact sampling")):
+                if match_sets(pd, variant) < 1e-6:
+                    return wrong(f"{where} your A_c and continuous poles are right; the "
+                                 f"discrete ones are {says}.", key)
+            return wrong(f"{where} your A_c and continuous poles are right; the discrete "
+                         "ones are not e^{sT} of them.", "off")
+        if match_sets(pc, np.array([0.0, 0.0, -T1, -T2])) < 1e-6:
+            return wrong(f"{where} your A_c is right but the lag poles are off.",
+                         "time_constant")
         if match_sets(pc, -s) < 1e-6:
-            return wrong(f"{where} the lag poles have the wrong sign.", "pole_sign")
-        return wrong(f"{where} your poles are not those of the linearised (32)"
-                     + (" (the continuous ones are right)." if c_ok else "."), "off")
-    return right("continuous poles match the eigenvalues of a finite-difference Jacobian of "
-                 "(32), and the discrete ones are e^{sT}, at three operating points.")
+            return wrong(f"{where} your A_c is right but the lag poles have the wrong "
+                         "sign.", "pole_sign")
+        return wrong(f"{where} your A_c is right but your continuous poles are not its "
+                     "eigenvalues.", "off")
+    return right(
+        "A_c matches a finite-difference Jacobian of (32) at three operating points, the "
+        "continuous poles are its eigenvalues and the discrete ones e^{sT}. Look back: "
+        "the operating point changed A_c but not one pole. It enters A_c only above the "
+        "diagonal (how strongly an angle drives a position), so it changes the coupling, "
+        "not the modes. And two poles sit at s = 0 (z = 1): left alone, the position "
+        "errors never decay. Open loop this model cannot follow a path; the guidance law "
+        "has to close the loop.")
 
 
 # --------------------------------------------------------------------------------------
@@ -582,8 +747,10 @@ def _tau_cases() -> list[tuple[NDArray[np.float64], NDArray[np.float64],
     return cases
 
 
-def _taus(z: NDArray[np.inexact[Any]], T: float) -> NDArray[np.float64]:
-    """-T / ln|z| for poles z (real or complex, as numpy's eigvals returns them)."""
+def pole_time_constants(z: NDArray[np.inexact[Any]], T: float) -> NDArray[np.float64]:
+    """Time constants (s) of the discrete poles z of a system sampled every T seconds
+    (real or complex, as numpy's eigvals returns them): Exercise 4's reference, which
+    the lesson uses after the exercise and the exercise refuses as an answer."""
     modulus: NDArray[np.float64] = np.abs(z)
     with np.errstate(divide="ignore", invalid="ignore"):
         return -T / np.log(modulus)
@@ -599,7 +766,7 @@ def _tau_matches(got: NDArray[np.float64], want: NDArray[np.float64]) -> bool:
 @exercise(
     "closed_loop_time_constants", lesson=4,
     title="time constants of the loop closed by the unconstrained MPC gain",
-    library=lambda: (_taus,),
+    library=lambda: (pole_time_constants,),
     writes="the time constants",
     hints=(
         "Close the loop: x_{k+1} = (A - B K) x_k. Each pole z of it is a mode z^k = "
@@ -660,13 +827,13 @@ def _check_taus(answer: Any) -> Outcome:
         except (TypeError, ValueError):
             raw = None
         z = np.linalg.eigvals(A - B @ K)
-        want = _taus(z, T)
+        want = pole_time_constants(z, T)
         if raw is not None and raw.size == nx and np.all(np.abs(raw.imag) < 1e-12):
             got = raw.real
             if _tau_matches(got, want):
                 continue
             z_ol = np.linalg.eigvals(A)
-            tau_ol = _taus(z_ol, T)
+            tau_ol = pole_time_constants(z_ol, T)
             finite = np.isfinite(tau_ol)
             n_inf = int(np.sum(~finite))
             if n_inf and int(np.sum(~np.isfinite(got))) == n_inf and \
@@ -677,7 +844,7 @@ def _check_taus(answer: Any) -> Outcome:
                 ("euler_approx", T / (1.0 - np.abs(z))),
                 ("log_base", -T / np.log10(np.abs(z))),
                 ("rate", 1.0 / want),
-                ("feedback_sign", _taus(np.linalg.eigvals(A + B @ K), T)),
+                ("feedback_sign", pole_time_constants(np.linalg.eigvals(A + B @ K), T)),
             )
             for key, variant in checks:
                 if _tau_matches(got, variant):
