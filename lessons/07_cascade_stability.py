@@ -161,9 +161,10 @@ save(fig, "07_pzmap")
 
 # %%
 A_los = los_error_dynamics(u_rd, mpc.T1, mpc.T2, Delta=10.0)
-A_open = los_error_dynamics(u_rd, mpc.T1, mpc.T2, Delta=1e12)  # no feedback
+A_open = los_error_dynamics(u_rd, mpc.T1, mpc.T2, Delta=math.inf)  # no feedback
 print("A_los =\n", np.round(A_los, 3))
-print("open-loop eigenvalues (no guidance):", np.round(np.linalg.eigvals(A_open), 4))
+print("open-loop eigenvalues (no guidance):",
+      np.round(np.linalg.eigvals(A_open).real, 4) + 0.0)  # + 0.0: no "-0."
 
 # %% [markdown]
 # ### Exercise 2 — the continuous Lyapunov equation
@@ -185,7 +186,8 @@ print(check("lyapunov_matrix", lyapunov_matrix))
 #
 # The same for the discrete loop: `discrete_lyapunov_matrix(A, Q)` returns the $P > 0$
 # of $A^TPA - P + Q = 0$, or `None` when $A$ is not stable in discrete time. The checker
-# uses the MPC loop of section 2, the linearised cascade of section 5 and random loops.
+# uses the MPC loop of section 2 (closed and open), the linearised cascade of section 5
+# and random loops.
 
 # %%
 def discrete_lyapunov_matrix(A, Q):

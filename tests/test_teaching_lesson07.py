@@ -1,6 +1,7 @@
 """Lesson 07 checkers: the worked solutions are RIGHT and typical wrong answers get their
 own diagnosed mistake with its own hint."""
 
+import warnings
 from dataclasses import replace
 
 import control
@@ -96,6 +97,26 @@ def test_discrete_lyapunov_matrix_mistakes():
     })
 
 
+def test_lyapunov_matrices_reject_the_stability_boundary():
+    # a non-strict stability test used to pass both exercises: A_open of section 3
+    # (eigenvalues 0) and the open-loop A of section 2 (eigenvalues 1) must give None
+    def hurwitz_or_boundary(A):
+        return np.linalg.eigvals(A).real.max() <= 0
+
+    def schur_or_boundary(A):
+        return np.abs(np.linalg.eigvals(A)).max() <= 1
+
+    marginal_c = _lyap(control.lyap, check_stable=hurwitz_or_boundary)
+    marginal_d = _lyap(control.dlyap, check_stable=schur_or_boundary)
+    with warnings.catch_warnings():  # scipy warns of the singular equation
+        warnings.simplefilter("ignore", RuntimeWarning)
+        result = check("lyapunov_matrix", marginal_c)  # control.lyap returns ~1e15 entries
+    assert result.mistake == "marginal_accepted" and "returned a matrix" in result.message
+    result = check("discrete_lyapunov_matrix", marginal_d)  # control.dlyap raises
+    assert result.mistake == "marginal_accepted" and "raised" in result.message
+    assert "marginally stable" in result.hint
+
+
 def _rank_one(g, flip=1.0, nominal=False, scale=1.0):
     A1 = pitch_loop_jacobian(replace(g, k8=1.0))
     A2 = pitch_loop_jacobian(replace(g, k8=2.0))
@@ -118,13 +139,17 @@ def test_pitch_loop_transfer_mistakes():
     })
 
 
-def _margins(sign=1.0, db=False, rad=False, col=None, swap=False):
+def _margins(sign=1.0, db=False, rad=False, col=None, swap=False, first=False):
     def f(G, K_v):
         K = sign * np.atleast_2d(K_v)
         if col is not None:
             K = K * (np.arange(2) == col)
         L = control.ss(G.A, G.B, K @ G.C, 0, G.dt)
-        gm, pm, *_ = control.stability_margins(L, method="frd")
+        if first:  # the margins at the first crossings, in frequency order
+            gms, pms, *_ = control.stability_margins(L, method="frd", returnall=True)
+            gm, pm = gms[0], pms[0]
+        else:
+            gm, pm, *_ = control.stability_margins(L, method="frd")
         gm = 20 * np.log10(gm) if db else gm
         pm = np.radians(pm) if rad else pm
         return (pm, gm) if swap else (gm, pm)
@@ -138,9 +163,22 @@ def test_cascade_margins_mistakes():
         "radians": _margins(rad=True),
         "one_output": _margins(col=1),
         "swapped": _margins(swap=True),
+        "pm_crossing": _margins(first=True),
         "pair": lambda G, K_v: control.stability_margins(
             control.ss(G.A, G.B, K_v @ G.C, 0, G.dt)),
     })
+
+
+def test_cascade_margins_phase_margin_at_the_first_crossing():
+    # |L| crosses 0 dB three times on the paper's loop; the first crossing's phase margin
+    # is far larger than the smallest one, which is the loop's phase margin
+    _, G = vertical_channel()
+    _, _, K = mpc_feedback()
+    L = control.ss(G.A, G.B, K[0:1, [1, 2]] @ G.C, 0, G.dt)
+    pms = control.stability_margins(L, method="frd", returnall=True)[1]
+    assert len(pms) == 3 and pms[0] > 100.0 and 40.0 < min(pms) < 60.0
+    result = check("cascade_margins", _margins(first=True))
+    assert result.mistake == "pm_crossing" and "smallest" in result.hint
 
 
 def _sdp(symmetric=True, strict=True, transpose=False, continuous=False, side=1.0,

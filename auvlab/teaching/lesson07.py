@@ -121,11 +121,22 @@ def sweep_margins(G: control.StateSpace, K_v: Any,
     """(gain margin, phase margin in deg, phase crossover, gain crossover in rad/s) of the
     loop K_v G from a log-spaced frequency sweep and linear interpolation; inf where the
     loop has no crossing."""
+    gms, pms = _sweep_crossings(G, K_v, n)
+    gm, wg = min(gms, key=lambda a: abs(math.log(a[0]))) if gms else (math.inf, math.nan)
+    pm, wp = min(pms, key=lambda a: abs(a[0])) if pms else (math.inf, math.nan)
+    return gm, pm, wg, wp
+
+
+def _sweep_crossings(G: control.StateSpace, K_v: Any, n: int = 4000
+                     ) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+    """([(gain margin, phase crossover)], [(phase margin in deg, gain crossover)]) at every
+    crossing of the sweep, in frequency order."""
     top = math.pi / G.dt if G.isdtime(strict=True) else 1e3
     w = np.logspace(-3, math.log10(top * 0.9999), n)
     L = loop_response(G, K_v, w)
     mag, ph = np.abs(L), np.unwrap(np.angle(L))
-    gms, pms = [], []
+    gms: list[tuple[float, float]] = []
+    pms: list[tuple[float, float]] = []
     # phase crossovers: phase = -180 deg (mod 360)
     k = np.floor((ph + math.pi) / (2 * math.pi))
     for i in np.flatnonzero(np.diff(k) != 0):
@@ -138,9 +149,7 @@ def sweep_margins(G: control.StateSpace, K_v: Any,
         wc = w[i] + f * (w[i + 1] - w[i])
         p = ph[i] + f * (ph[i + 1] - ph[i])
         pms.append((math.degrees((p + math.pi + math.pi) % (2 * math.pi) - math.pi), wc))
-    gm, wg = min(gms, key=lambda a: abs(math.log(a[0]))) if gms else (math.inf, math.nan)
-    pm, wp = min(pms, key=lambda a: abs(a[0])) if pms else (math.inf, math.nan)
-    return gm, pm, wg, wp
+    return gms, pms
 
 
 def cascade_closed_loop(gains: ControllerGains | None = None, u_rd: float = 1.0,
@@ -287,11 +296,27 @@ def _residuals(A: FloatArray, P: FloatArray, Q: FloatArray) -> dict[str, float]:
 
 
 def _check_lyapunov(answer: Any, name: str, discrete: bool,
-                    cases: list[tuple[FloatArray, FloatArray, bool]]) -> Outcome:
+                    cases: list[tuple[FloatArray, FloatArray, bool | None]]) -> Outcome:
+    """Run the cases (A, Q, stable); stable is None for a marginally stable A (eigenvalues
+    on the boundary), for which None is the only right answer."""
     kind, other = ("discrete", "continuous") if discrete else ("continuous", "discrete")
     for A, Q, stable in cases:
         n = A.shape[0]
         out, bad = call(answer, name, A.copy(), Q.copy())
+        if stable is None:
+            where = "of modulus 1" if discrete else "with zero real part"
+            eigs = np.round(np.linalg.eigvals(A), 3) + 0.0
+            if bad and bad.mistake == "raised":
+                return wrong(f"for a marginally stable A (eigenvalues {eigs}, some {where}) "
+                             f"your function raised instead of returning None: "
+                             f"{bad.message}", "marginal_accepted")
+            if bad:
+                return bad
+            if out is not None:
+                return wrong(f"for a marginally stable A (eigenvalues {eigs}, some {where}) "
+                             f"your function returned a matrix instead of None.",
+                             "marginal_accepted")
+            continue
         if bad:
             return bad
         if not stable:
@@ -327,7 +352,7 @@ def _check_lyapunov(answer: Any, name: str, discrete: bool,
                          "q_sign")
     return right(f"the {kind} Lyapunov equation holds with P > 0 for every stable case "
                  f"(residual and eigenvalues of P checked), and None is returned for the "
-                 f"unstable one.")
+                 f"unstable one and for a marginally stable one.")
 
 
 _LYAP_MISTAKES_COMMON = {
@@ -345,6 +370,14 @@ _LYAP_MISTAKES_COMMON = {
         "For an unstable A the equation may still have a solution, but it is not "
         "positive definite: it certifies nothing. Your function must say so (return None).",
         "Test stability first (the eigenvalues of A), or test P > 0 afterwards."),
+    "marginal_accepted": (
+        "An eigenvalue on the stability boundary (real part 0 for x' = A x, modulus 1 for "
+        "x_{k+1} = A x_k) is only marginally stable: its mode never decays, so no V = "
+        "x^T P x can decrease by x^T Q x, and the Lyapunov equation is singular there. "
+        "Stable means strictly inside the region.",
+        "Try your function on the matrices the page prints: A_open (continuous, "
+        "eigenvalues 0) and the section-2 A (discrete, eigenvalues 1). Your stability "
+        "test lets the boundary through."),
     "none_for_stable": (
         "A stable A always has a Lyapunov matrix for Q > 0; your stability test rejects a "
         "stable A.",
@@ -377,7 +410,9 @@ def _check_lyapunov_matrix(answer: Any, **_: Any) -> Outcome:
     cases = [(los_error_dynamics(), np.eye(4), True),
              (_random_stable(3, 11, False), _spd(3, 12), True),
              (_random_stable(5, 13, False), _spd(5, 14), True),
-             (np.array([[0.4, 1.0], [0.0, -1.0]]), np.eye(2), False)]
+             (np.array([[0.4, 1.0], [0.0, -1.0]]), np.eye(2), False),
+             # the page's A_open: eigenvalues 0, 0, -1, -1 (exactly: Delta = inf)
+             (los_error_dynamics(Delta=math.inf), np.eye(4), None)]
     return _check_lyapunov(answer, "lyapunov_matrix", False, cases)
 
 
@@ -400,7 +435,9 @@ def _check_discrete_lyapunov_matrix(answer: Any, **_: Any) -> Outcome:
     cases = [(A - B @ K, np.eye(4), True),
              (_random_stable(3, 21, True), _spd(3, 22), True),
              (cascade_closed_loop(), np.eye(5), True),
-             (np.array([[1.2, 0.5], [0.0, 0.3]]), np.eye(2), False)]
+             (np.array([[1.2, 0.5], [0.0, 0.3]]), np.eye(2), False),
+             # the open loop (34) of section 2: eigenvalues 1, 1, 0.9, 0.9 (exactly)
+             (A, np.eye(4), None)]
     return _check_lyapunov(answer, "discrete_lyapunov_matrix", True, cases)
 
 
@@ -408,7 +445,8 @@ def los_error_dynamics(u_rd: float = 1.0, T1: float = 1.0, T2: float = 1.0,
                        Delta: float = 10.0) -> FloatArray:
     """The error model (32) linearised at zero angles (k_y = k_z = 1) in continuous time,
     closed by the linearised LOS law psi_ed = -y_e/Delta, theta_ed = z_e/Delta:
-    x = [y_e, z_e, theta_e, psi_e], x' = A x."""
+    x = [y_e, z_e, theta_e, psi_e], x' = A x. ``Delta = math.inf`` leaves the loop open
+    (no guidance feedback: eigenvalues 0, 0, -1/T1, -1/T2)."""
     return np.array([[0.0, 0.0, 0.0, u_rd],
                      [0.0, 0.0, -u_rd, 0.0],
                      [0.0, 1.0 / (T1 * Delta), -1.0 / T1, 0.0],
@@ -539,6 +577,14 @@ def _margin_cases() -> tuple[tuple[Any, FloatArray], ...]:
                        "L must add the two paths: K_v[0] times G's z_e output plus K_v[1] "
                        "times its theta_e output."),
         "swapped": ("Return (gain margin, phase margin), in that order.",),
+        "pm_crossing": (
+            "Where |L| crosses 0 dB more than once, each crossing has its own phase "
+            "margin, and the loop is only as robust as the worst of them: the phase "
+            "margin is the smallest over all the crossings (the one nearest -1 on the "
+            "Nyquist plot), not the first or the largest.",
+            "Mark every 0 dB crossing on the Bode figure and read the phase above -180 "
+            "deg at each. stability_margins(..., returnall=True) lists them all in "
+            "frequency order; its default answer already makes the choice."),
         "wrong_margins": ("Your margins differ from a frequency sweep of the loop broken at "
                           "theta_ed.",
                           "Draw control.bode_plot(L, margins=True) of your L and compare "
@@ -577,6 +623,11 @@ def _check_cascade_margins(answer: Any, **_: Any) -> Outcome:
             return wrong(msg, "decibels")
         if close(gm, gm_ref) and close(pm, math.radians(pm_ref)):
             return wrong(msg, "radians")
+        pm_all = [p for p, _ in _sweep_crossings(G, Kv)[1]]
+        if close(gm, gm_ref) and any(close(pm, p) for p in pm_all if not close(p, pm_ref)):
+            return wrong(msg + f" |L| crosses 0 dB {len(pm_all)} times; your phase margin "
+                         f"is that of a crossing other than the deciding one.",
+                         "pm_crossing")
         gm_n, pm_n = sweep_margins(G, -Kv)[:2]
         if close(gm, gm_n) and close(pm, pm_n):
             return wrong(msg, "sign")
