@@ -102,9 +102,12 @@ print(check("parameter_defaults", parameter_defaults, fmu_path=fmu_path))
 #   \texttt{exitInitializationMode} \to \texttt{doStep}(kT, T),\ k = 0, 1, \dots \to
 #   \texttt{get}\langle\text{type}\rangle \to \texttt{terminate} \to \texttt{freeInstance}.$$
 #
-# This FMU samples its guidance law every $T$ = `run.guidance_period` (the paper's 0.1 s) and holds
-# it, so the communication step is $T$; after $n$ steps its outputs are those of the
-# Python simulator at $t = nT$.
+# This FMU samples its guidance law every $T$ = `run.guidance_period` (the paper's 0.1 s)
+# on its own clock and holds it, whatever the communication step: any `doStep` calls that
+# land on $t = nT$ — $n$ steps of $T$, a hundred times more steps of $T/100$, or one
+# single step of $nT$ — leave its outputs equal to those of the Python simulator at
+# $t = nT$. $T$ is the natural step: one output sample per guidance period, like the
+# Python trajectory.
 #
 # **Exercise 2.** Write `fmu_outputs(fmu_path, start_values, names, t_end)`: run the FMU
 # from 0 to `t_end` (s) with the parameters `start_values` (a dict as returned by
@@ -196,7 +199,8 @@ save(fig, "09_fmu_vs_python")
 #   and start values — stored as text, converted by type (Exercise 1; `bool("false")` is
 #   `True`).
 # * Driving `FMU2Slave` by hand (Exercise 2): parameters are set after `instantiate` and
-#   before initialisation ends, each type with its own setter; then $t_{end}/T$ calls of
-#   `doStep` with the guidance period.
+#   before initialisation ends, each type with its own setter; then `doStep` calls that
+#   land on $t_{end}$, naturally $t_{end}/T$ of them with the guidance period (counted
+#   with `round`: in floating point $2.3/0.1 = 22.999\dots$).
 # * Compared element-wise with the Python reference, the FMU reproduces the run within
 #   the stated tolerances — the export is checked, not assumed.

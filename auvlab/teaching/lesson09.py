@@ -4,9 +4,11 @@
   a Python value of its FMI type (float, int, bool); checked against the
   ``modelDescription.xml`` read here with ``zipfile`` and ``xml.etree`` (not fmpy).
 * ``fmu_outputs(fmu_path, start_values, names, t_end)`` -- instantiate
-  ``fmpy.fmi2.FMU2Slave``, set start values by type, initialise, step to ``t_end`` with
-  the guidance period and read outputs; checked against the Python reference
-  ``auvlab.model.loop.simulate`` of the same scenario at the same time.
+  ``fmpy.fmi2.FMU2Slave``, set start values by type, initialise, step to ``t_end`` (any
+  steps that land on it; the guidance period is the natural one) and read outputs;
+  checked against the Python reference ``auvlab.model.loop.simulate`` of the same
+  scenario at the same time. A setter the FMU refuses (a value reference of another type,
+  a parameter after initialisation) is traced back to its variable and named.
 
 Both checkers need a built closed-loop FMU: pass ``fmu_path=...`` to ``check`` (the
 lesson does), otherwise one is built once per process into a temporary folder.
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import tempfile
+import traceback
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Callable
@@ -145,12 +148,62 @@ def _check_defaults(answer: Any, fmu_path: Any = None) -> Outcome:
     return right(f"all {len(want)} parameters with start values of the right type.")
 
 
-#: The checker's runs: (scenario, output names, t_end in s).
+#: The checker's runs: (scenario, output names, t_end in s). 2.3 s is 23 guidance periods,
+#: but 2.3 / 0.1 = 22.999999999999996 in floating point: int() of it is one step short.
 def _cases() -> list[tuple[Scenario, tuple[str, ...], float]]:
     los = paper_scenario("still_los1").with_changes(run={"duration": 4.0, "u_rd": 0.9})
     mpc = paper_scenario("wave_mpc").with_changes(run={"duration": 3.0, "u_rd": 1.2})
     return [(los, ("y_e", "z_e", "psi", "u_r"), 3.0),
-            (mpc, ("x_e", "y_e", "theta", "sigma"), 2.5)]
+            (mpc, ("x_e", "y_e", "theta", "sigma"), 2.3)]
+
+
+def _xml_variables(fmu_path: str) -> dict[int, tuple[str, str, str]]:
+    """valueReference -> (name, type, causality) of every variable, from the XML."""
+    with zipfile.ZipFile(fmu_path) as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    out: dict[int, tuple[str, str, str]] = {}
+    for sv in root.iter("ScalarVariable"):
+        kind = next((k for k in ("Real", "Integer", "Boolean", "String")
+                     if sv.find(k) is not None), "")
+        out[int(sv.get("valueReference", "-1"))] = (sv.get("name", ""), kind,
+                                                    sv.get("causality", "local"))
+    return out
+
+
+#: fmpy's FMU2Slave setters and the FMI type each one sets.
+_SETTERS = {"setReal": "Real", "setInteger": "Integer", "setBoolean": "Boolean"}
+
+
+def _refused_setter(exc: BaseException, fmu_path: str, where: str) -> Outcome | None:
+    """A diagnosis when ``exc`` came out of one of fmpy's setters: a value reference of
+    another type (the types mistake), or a parameter the FMU refused to set although the
+    type was right (set after initialisation). None for any other exception."""
+    frames = [frame for frame, _ in traceback.walk_tb(exc.__traceback__)]
+    for frame in reversed(frames):  # the innermost setter call
+        kind = _SETTERS.get(frame.f_code.co_name)
+        if kind is None or not str(frame.f_globals.get("__name__", "")).startswith("fmpy"):
+            continue
+        try:
+            refs = [int(r) for r in frame.f_locals.get("vr", ())]
+        except (TypeError, ValueError):
+            return None
+        variables = _xml_variables(fmu_path)
+        known = [variables[r] for r in refs if r in variables]
+        other = next((v for v in known if v[1] != kind), None)
+        if other is not None:
+            article = "an" if other[1][:1] in "AEIOU" else "a"
+            return wrong(f"{where}: {frame.f_code.co_name} was given the value reference of "
+                         f"{other[0]!r}, {article} {other[1]} variable, and failed "
+                         f"({type(exc).__name__}).", "types_skipped")
+        from fmpy.fmi1 import FMICallException
+
+        param = next((v for v in known if v[2] == "parameter"), None)
+        if isinstance(exc, FMICallException) and param is not None:
+            return wrong(f"{where}: the FMU refused {frame.f_code.co_name} for the {kind} "
+                         f"parameter {param[0]!r}: the right setter at a moment when the FMU "
+                         "no longer takes parameters.", "start_ignored")
+        return None
+    return None
 
 
 def _fmpy_run(path: str, start: dict[str, Any], names: tuple[str, ...], t_end: float,
@@ -174,8 +227,9 @@ def _fmpy_run(path: str, start: dict[str, Any], names: tuple[str, ...], t_end: f
         "fmpy.extract(path) unzips the FMU; FMU2Slave needs the guid, the unzip folder and "
         "the co-simulation modelIdentifier from read_model_description. Every value is "
         "addressed by its valueReference; the setter depends on the variable's type.",
-        "Step with the guidance period (the parameter 'run.guidance_period') from t = 0 "
-        "until t_end, i.e. round(t_end / T) calls of doStep(current_time, T); then getReal.",
+        "Step from t = 0 until the communication point reaches t_end; the natural step "
+        "is the guidance period T (the parameter 'run.guidance_period'), i.e. "
+        "round(t_end / T) calls of doStep(current_time, T); then getReal.",
     ),
     mistakes={
         "start_ignored": (
@@ -184,14 +238,18 @@ def _fmpy_run(path: str, start: dict[str, Any], names: tuple[str, ...], t_end: f
             "Parameters are set after instantiate() and before exitInitializationMode().",
         ),
         "types_skipped": (
-            "The Real parameters were set, the Integer and Boolean ones were not: the "
-            "guidance law, horizons and switches kept their defaults.",
+            "Each FMI type has its own setter, and the Integer and Boolean parameters (the "
+            "guidance law, horizons, switches) need theirs: setReal on them is refused by "
+            "the FMU, and left out they keep their defaults.",
             "Use setInteger for 'Integer' and setBoolean for 'Boolean' variables, each "
             "with its own valueReference.",
         ),
         "one_step_short": (
             "Your values are those one guidance period before t_end: one doStep is missing.",
-            "Count the steps: from t = 0 to t_end there are t_end / T of them.",
+            "Count the steps: t_end / T is computed in binary floating point, where "
+            "2.3 / 0.1 is 22.999999999999996, and int() cuts that down to 22. Round to the "
+            "nearest whole number of steps, or step until the time reaches t_end within a "
+            "tolerance.",
         ),
         "one_step_long": (
             "Your values are those one guidance period after t_end: one doStep too many.",
@@ -201,8 +259,9 @@ def _fmpy_run(path: str, start: dict[str, Any], names: tuple[str, ...], t_end: f
         "mismatch": (
             "Your outputs differ from the Python reference at t_end. Print the time you "
             "stopped at and the step size you used.",
-            "The communication step must be the guidance period 'run.guidance_period' of the start "
-            "values; read the outputs by the valueReference of each name.",
+            "The FMU samples its guidance every 'run.guidance_period' on its own clock, so "
+            "any steps that land exactly on t_end work; the guidance period is the natural "
+            "one. Stop at t_end, and read the outputs by the valueReference of each name.",
         ),
     },
 )
@@ -211,11 +270,25 @@ def _check_outputs(answer: Any, fmu_path: Any = None) -> Outcome:
 
     path = _fmu(fmu_path)
     caps = fmu_capacities(path)
+    raised: list[BaseException] = []
+
+    def recorded(*args: Any) -> Any:  # the learner's function, its exception kept
+        try:
+            return answer(*args)
+        except Exception as exc:
+            raised.append(exc)
+            raise
+
     for scenario, names, t_end in _cases():
         start = start_values(scenario, *caps)
-        out, bad = call(answer, "fmu_outputs", path, dict(start), list(names), t_end)
+        where = (f"{scenario.name} (law {scenario.guidance.law}), {', '.join(names)} at "
+                 f"t = {t_end} s")
+        out, bad = call(recorded if callable(answer) else answer, "fmu_outputs", path,
+                        dict(start), list(names), t_end)
         if bad:
-            return bad
+            setter = (_refused_setter(raised[-1], path, where)
+                      if bad.mistake == "raised" and raised else None)
+            return setter or bad
         got, bad = as_array(out, "the outputs", (len(names),))
         if bad:
             return bad
@@ -232,8 +305,6 @@ def _check_outputs(answer: Any, fmu_path: Any = None) -> Outcome:
 
         if close(got, at(i)):
             continue
-        where = (f"{scenario.name} (law {scenario.guidance.law}), {', '.join(names)} at "
-                 f"t = {t_end} s")
         if close(got, at(i - 1)):
             return wrong(f"{where}: your values are the reference's at t = "
                          f"{t_end - T:.1f} s.", "one_step_short")
