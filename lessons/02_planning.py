@@ -138,13 +138,14 @@ print(f"the straight line is {scores.length[1] - scores.length[0]:.1f} m shorter
 #
 # **Exercise 2.** Work out the constant $c$ (it depends only on the number of particles
 # $n = N/2$) and write `roulette_probabilities(fitness)`: for the fitness values of the
-# $n$ global particles (a 1-D array), return their selection probabilities (10). The
+# $n$ global particles (a 1-D array), return the pair `(P, c)` — their selection
+# probabilities (10) and the constant $c$ you worked out, as a formula in $n$. The
 # checker tries swarms of several sizes.
 
 # %%
 def roulette_probabilities(fitness):
     fitness = np.asarray(fitness, dtype=float)
-    raise NotImplementedError("eq. (10) for every particle at once")
+    raise NotImplementedError("c from the two requirements, then eq. (10); return P, c")
 
 
 print(check("roulette_probabilities", roulette_probabilities))
@@ -202,7 +203,18 @@ for m in ("pso", "ipso"):
                  label=m.upper() if i == 0 else None)
 ax2.set(xlabel="generation", ylabel="best fitness $F$ (14) (m)", yscale="log",
         title="Best fitness of the swarm, per generation")
-ax2.legend()
+ax2.legend(loc="upper left")
+# the last metres (the 136-138 m valleys of section 4) on a linear scale
+zoom = ax2.inset_axes((0.36, 0.42, 0.6, 0.5))
+tails = [r.history[24:] for m in ("pso", "ipso") for r in runs[m]]
+for m in ("pso", "ipso"):
+    for r in runs[m]:
+        zoom.plot(np.arange(25, len(r.history) + 1), r.history[24:], STYLES[m],
+                  color=COLORS[m], lw=1.2)
+zoom.set(xlim=(25, settings.generations), ylim=(min(map(min, tails)) - 0.5,
+                                                 max(map(max, tails)) + 0.5))
+zoom.set_title("generations 25-200, linear (m)", fontsize=9)
+zoom.tick_params(labelsize=8)
 fig.tight_layout()
 save(fig, "02_paths_and_fitness")
 
@@ -268,7 +280,8 @@ save(fig, "02_diversity")
 # polishes the path it has (its largest gain after generation 50, printed in section 3,
 # is a fraction of a metre), while one IPSO run still improved by more than a metre
 # after generation 50 (printed there too) — from one valley between the hills, with
-# a fitness near 138 m, into the better one near 136 m. With only 4 seeds the means are
+# a fitness near 138 m, into the better one near 136 m (the inset of the fitness plot
+# shows the last metres on a linear scale). With only 4 seeds the means are
 # close; the paper's 20 runs (and `auvlab plan --runs 20`) show the gap better.
 
 # %% [markdown]

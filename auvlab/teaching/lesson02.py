@@ -5,12 +5,15 @@
   checked against a direct computation (written here, not the library's
   ``score_samples``) on splines through random waypoints over the paper's seabed (58):
   feasible ones, ones that cross the hills and ones that break the curvature limit.
-* ``roulette_probabilities(fitness)`` -- P_i of eq. (10), checked against the closed form
-  and the property that the probabilities sum to 1 and favour lower (better) fitness.
+* ``roulette_probabilities(fitness)`` -- the pair (P, c): P_i of eq. (10) and its constant
+  c, checked against the closed form that the two requirements of (10) give (P_i
+  proportional to 1 - f_i / S, the P_i summing to 1) and the property that the
+  probabilities sum to 1 and favour lower (better) fitness.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -89,7 +92,8 @@ def _edge_cases() -> list[tuple[str, FitnessParts]]:
 
 def _fitness(pos: FloatArray, depth: FloatArray, kappa: FloatArray, c_max: float, *,
              length: str = "polyline", inside: str = "deeper", count: str = "count",
-             one: bool = True, ends: bool = True, strict: bool = True) -> float:
+             one: bool = True, ends: bool = True, strict: bool = True,
+             form: str = "product") -> float:
     """Eq. (14) computed directly, with switches that reproduce common mistakes."""
     if not ends:  # the counts N1, N2 over the inner samples only
         inner = slice(1, -1)
@@ -107,6 +111,8 @@ def _fitness(pos: FloatArray, depth: FloatArray, kappa: FloatArray, c_max: float
     step = np.diff(pos, axis=0)
     if length == "polyline":
         L = float(np.sum(np.sqrt(np.sum(step**2, axis=1))))
+    elif length == "horizontal":  # xi, eta only: the map view of the path
+        L = float(np.sum(np.sqrt(np.sum(step[:, :2] ** 2, axis=1))))
     elif length == "squared":
         L = float(np.sum(step**2))
     else:  # chord
@@ -115,8 +121,12 @@ def _fitness(pos: FloatArray, depth: FloatArray, kappa: FloatArray, c_max: float
     n1 = float(np.count_nonzero(zeta > depth if inside == "deeper" else zeta < depth))
     if count == "count":
         n2 = float(np.count_nonzero(kappa > c_max))
+    elif count == "none":  # the curvature left out
+        n2 = 0.0
     else:  # summed curvature of the violating samples
         n2 = float(np.sum(kappa[kappa > c_max]))
+    if form == "sum":  # the penalties added to the length
+        return L + n1 + n2
     return L * ((1.0 if one else 0.0) + n1 + n2)
 
 
@@ -128,6 +138,9 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
     "length_squared": lambda *a: _fitness(*a, length="squared"),
     "ends_excluded": lambda *a: _fitness(*a, ends=False),
     "not_strict": lambda *a: _fitness(*a, strict=False),
+    "penalty_added": lambda *a: _fitness(*a, form="sum"),
+    "curvature_missing": lambda *a: _fitness(*a, count="none"),
+    "length_horizontal": lambda *a: _fitness(*a, length="horizontal"),
 }
 
 
@@ -187,6 +200,28 @@ _FITNESS_VARIANTS: dict[str, Callable[..., float]] = {
             "n_i^o = 1 only when zeta_i^s is strictly greater than zeta_i^e (a sample on the "
             "seabed is not inside it); n_i^c likewise with c_max.",
         ),
+        "penalty_added": (
+            "Your penalties are added to the length, F = L + N1 + N2. N1 and N2 are counts, "
+            "L is in metres: added, every sample inside a hill costs just 1 m, and a path "
+            "that cuts through a hill for a few samples beats a detour a few metres longer. "
+            "(14) makes every violation cost as much as the whole path.",
+            "In (14) the bracket (1 + N1 + N2) multiplies L: a feasible path scores its "
+            "length, and each violating sample adds one more path length.",
+        ),
+        "curvature_missing": (
+            "Your F ignores the curvature: a path over the curvature limit scores as if the "
+            "vehicle could fly it. (14) penalises the samples with c_i^s > c_max exactly as "
+            "it penalises the samples inside the seabed.",
+            "Count N2 over the samples (kappa > c_max, strictly) and put it into the bracket "
+            "next to N1.",
+        ),
+        "length_horizontal": (
+            "Your L is the length of the map view of the path (xi and eta only). The path "
+            "also changes depth, and (14) measures it in 3-D: a path that climbs and dives "
+            "is longer than its shadow on the chart.",
+            "Each step's length is sqrt(dxi^2 + deta^2 + dzeta^2): use all three columns of "
+            "points.",
+        ),
         "other": (
             "The fitness does not match eq. (14). Compute L, N1 and N2 separately for one "
             "path and print them.",
@@ -209,7 +244,7 @@ def _check_fitness(answer: Any) -> Outcome:
         assert F is not None
         want = _fitness(pos, depth, kappa, c_max)
         if not np.isclose(F, want, rtol=1e-9, atol=1e-9) and first_bad is None:
-            first_bad = f"for {label} your F = {F:.6g}, eq. (14) gives {want:.6g}."
+            first_bad = f"for {label} your F = {F:.6g} does not match eq. (14)."
         suspects &= {k for k, f in _FITNESS_VARIANTS.items()
                      if np.isclose(F, f(pos, depth, kappa, c_max), rtol=1e-9, atol=1e-9)}
     if first_bad is None:
@@ -229,7 +264,7 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
 
 @exercise(
     "roulette_probabilities", lesson=2,
-    title="The IPSO selection probability (10) of every global particle",
+    title="The IPSO selection probability (10) of every global particle, and its constant c",
     library=lambda: (_lib_pso.roulette_probabilities, _lib_pso.roulette_pick),
     writes="the selection probabilities (10)",
     hints=(
@@ -237,9 +272,9 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
         "fitness of the n particles), and the n probabilities add up to 1.",
         "Write P_i = c (1 - f_i / S) and sum over i: the shares f_i / S add up to 1, so "
         "the sum of the brackets is a whole number that depends only on n. Solve for c.",
-        "Recipe: shares = f / f.sum(); brackets = 1 - shares; divide by the constant you "
-        "found (it is the same for every particle). Check that the result sums to 1 and "
-        "that the lowest fitness gets the largest probability.",
+        "Recipe: n = f.size; c = the formula in n you found; P = c * (1 - f / f.sum()); "
+        "return P, c. Check that P sums to 1 and that the lowest fitness gets the largest "
+        "probability.",
     ),
     mistakes={
         "rewards_worse": (
@@ -261,6 +296,19 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
             "Sum the brackets 1 - f_i / S over i: n ones minus the sum of the shares. "
             "Divide by that total instead of n.",
         ),
+        "wrong_constant": (
+            "Your P is proportional to 1 - f_i / S, as (10) says, but with a constant c "
+            "that does not make the probabilities add up to 1.",
+            "Sum P_i = c (1 - f_i / S) over the n particles: the left-hand side is 1, and on "
+            "the right the shares f_i / S add up to 1. Solve that for c.",
+        ),
+        "c_not_found": (
+            "Your P is right, but the c you return is not the constant in it: the exercise "
+            "asks you to work c out, as a formula in the number of particles n.",
+            "c is the one number with P_i = c (1 - f_i / S) for every particle. Sum that "
+            "over i (the P_i add up to 1, so do the shares f_i / S) and solve for c; then "
+            "build P from that c.",
+        ),
         "inverse_fitness": (
             "Yours is a valid roulette (proportional to 1/f), but not the paper's rule: "
             "(10) is linear in each particle's share of the total fitness, and so only "
@@ -268,8 +316,13 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
             "Start from the share f_i / S of particle i and follow (10) literally.",
         ),
         "other": (
-            "The probabilities do not match (10). Try two particles with fitness 1 and 3 "
-            "by hand: (10) gives 3/4 and 1/4.",
+            "The probabilities do not follow (10). Check its two requirements one at a "
+            "time: is every P_i the same multiple of 1 - f_i / S, and do the n "
+            "probabilities add up to 1? The message says which one fails.",
+            "Work two particles by hand, with fitness values of your choice: their shares "
+            "of the total, the brackets 1 - share, and the one constant that makes the two "
+            "probabilities add up to 1. Then call your function on the same two values and "
+            "compare, step by step.",
         ),
     },
 )
@@ -284,17 +337,50 @@ def _check_roulette(answer: Any) -> Outcome:
         out, bad = call(answer, "roulette_probabilities", f.copy())
         if bad:
             return bad
-        P, bad = as_array(out, "P", f.shape)
+        if not isinstance(out, tuple | list) or len(out) != 2 or np.ndim(out[1]) != 0:
+            return wrong(f"for {f.size} particles your function returned "
+                         f"{type(out).__name__} {np.shape(out)}: return the pair (P, c), "
+                         "P the n probabilities and c the constant of (10).", "pair")
+        P, bad = as_array(out[0], "P", f.shape)
         if bad:
             return bad
-        assert P is not None
-        want = (1.0 - f / f.sum()) / (f.size - 1)
-        if np.allclose(P, want, rtol=1e-10, atol=1e-12):
+        c, bad = as_float(out[1], "c")
+        if bad:
+            return bad
+        assert P is not None and c is not None
+        brackets = 1.0 - f / f.sum()
+        want_c = 1.0 / (f.size - 1)
+        P_right = np.allclose(P, want_c * brackets, rtol=1e-10, atol=1e-12)
+        if P_right and math.isclose(c, want_c, rel_tol=1e-10):
             continue
         shown = f"for fitness {f.tolist()} your P = {np.round(P, 4).tolist()}"
+        if P_right:
+            return wrong(f"for {f.size} particles your P is right, but your c = {c:.4g} is "
+                         "not the constant that multiplies 1 - f_i / S in it.", "c_not_found")
         for key, g in variants.items():
             if np.allclose(P, g(f), rtol=1e-10, atol=1e-12):
                 return wrong(shown + ".", key)
-        return wrong(shown + f", (10) gives {np.round(want, 4).tolist()}.", "other")
-    return right("P_i of (10) right for swarms of 2 to 10 particles; they sum to 1 and the "
-                 "lowest fitness gets the largest probability.")
+        return wrong(shown + _roulette_fault(f, P), _roulette_key(f, P))
+    return right("P_i and c of (10) right for swarms of 2 to 10 particles; the P_i sum to 1 "
+                 "and the lowest fitness gets the largest probability.")
+
+
+def _proportional(f: FloatArray, P: FloatArray) -> bool:
+    """P is a positive multiple of the brackets 1 - f_i / S of (10)."""
+    brackets = 1.0 - f / f.sum()
+    k = float(P @ brackets / (brackets @ brackets))
+    return k > 0.0 and bool(np.allclose(P, k * brackets, rtol=1e-10, atol=1e-12))
+
+
+def _roulette_key(f: FloatArray, P: FloatArray) -> str:
+    return "wrong_constant" if _proportional(f, P) else "other"
+
+
+def _roulette_fault(f: FloatArray, P: FloatArray) -> str:
+    """What is off in P, said without the right probabilities."""
+    if _proportional(f, P):
+        return f": proportional to 1 - f_i / S, but they add up to {P.sum():.4g}, not 1."
+    if not math.isclose(float(P.sum()), 1.0, rel_tol=1e-9):
+        return (f": they add up to {P.sum():.4g}, not 1, and they are not proportional to "
+                "1 - f_i / S.")
+    return ": they add up to 1, but they are not proportional to 1 - f_i / S."
