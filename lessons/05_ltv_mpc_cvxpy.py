@@ -189,7 +189,7 @@ print(check("mpc_weights", mpc_weights))
 # re-solved), note that `cp.quad_form(U, E_param)` is not DPP: write $U^TEU$ as
 # $\|L^TU\|^2$ with the Cholesky factor $E = LL^T$ and make $L^T$ the Parameter.
 #
-# The checker compares your first move with the exact minimiser on seven states where
+# The checker compares your first move with the exact minimiser on nine states where
 # no constraint, the sign bound (40) or the box is active, in still water and with the
 # boundary layer, and with other horizons and weights.
 

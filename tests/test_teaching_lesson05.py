@@ -177,3 +177,42 @@ def test_lesson_does_not_write_out_the_cvxpy_problem():
     after = text.split('print(check("mpc_first_move", mpc_first_move))')[1]
     assert "cp.Problem(" not in text
     assert "cp.quad_form(" not in after and "cp.Variable(" not in after
+
+
+def test_lesson_states_how_many_states_the_first_move_is_checked_on():
+    """The page says on how many states Exercise 3 is checked: as many as the checker
+    tries (and reports in its RIGHT message)."""
+    import re
+    from pathlib import Path
+
+    from auvlab.teaching.lesson05 import _MOVE_CASES
+
+    words = {"five": 5, "six": 6, "seven": 7, "eight": 8, "nine": 9, "ten": 10,
+             "eleven": 11, "twelve": 12}
+    text = (Path(__file__).parents[1] / "lessons" / "05_ltv_mpc_cvxpy.py").read_text()
+    said = re.search(r"exact minimiser on (\w+) states", text.replace("\n# ", " "))
+    assert said, "the lesson says on how many states the checker compares"
+    assert words.get(said.group(1)) == len(_MOVE_CASES) == 9
+    r = check("mpc_first_move", solution("mpc_first_move"))
+    assert r.passed and f"{len(_MOVE_CASES)} states" in r.message
+
+
+def test_first_move_solution_reads_only_settings_the_lesson_names():
+    import re
+    from pathlib import Path
+
+    from auvlab.teaching.core import solution_code
+
+    text = (Path(__file__).parents[1] / "lessons" / "05_ltv_mpc_cvxpy.py").read_text()
+    used = set(re.findall(r"\bs\.([A-Za-z_]\w*)", solution_code("mpc_first_move")))
+    assert used >= {"Np", "Nc", "theta_ed_max", "psi_ed_max"}
+    assert "stability_constraints" not in used
+    for name in used:
+        assert re.search(rf"\b{name}\b", text), f"the lesson never names settings.{name}"
+
+
+def test_weights_hints_stop_at_the_idea():
+    """No hint of mpc_weights writes the answer line (np.diag of the four weights)."""
+    ex = exercises()["mpc_weights"]
+    text = " ".join(ex.hints + tuple(t for ts in ex.mistakes.values() for t in ts))
+    assert "np.diag([" not in text and "settings.Q33, settings.Q44" not in text

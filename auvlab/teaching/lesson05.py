@@ -336,7 +336,9 @@ _W_CASES = ((_W_SETTINGS, 0.3, 0.8), (_W_SETTINGS, 0.8, 0.3), (_W_SETTINGS, -0.9
         ),
         "off": (
             "Check the layout: 4 x 4, diagonal, positions first, then theta_e and psi_e.",
-            "np.diag([Q11, Q22, settings.Q33, settings.Q44]).",
+            "Only the two position weights switch with the state, each with its own error; "
+            "the angle weights are fixed and come straight from the settings, in the "
+            "order of the state [y_e, z_e, theta_e, psi_e].",
         ),
     },
 )
