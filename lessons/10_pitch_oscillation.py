@@ -32,7 +32,7 @@ from auvlab.engine import select_engine
 from auvlab.engine import simulate as simulate_engine
 from auvlab.model.loop import simulate
 from auvlab.studies.experiments import paper_scenario
-from auvlab.teaching import check
+from auvlab.teaching import check, hint  # noqa: F401  (hint: ask for more help)
 from auvlab.teaching.diagrams import cascade_diagram
 from auvlab.teaching.lesson10 import (
     PitchSwitchScale,
@@ -256,10 +256,14 @@ _ = save(fig, "10_candidates")
 # $J = \partial\Phi/\partial x$ (central differences) has eigenvalues $z_i$; a mode
 # $e^{s t}$ of the continuous-time equivalent appears as
 #
-# $$z = e^{sT}, \qquad s = -\zeta\omega_n \pm i\,\omega_n\sqrt{1-\zeta^2},$$
+# $$z = e^{sT}, \qquad s = -\zeta\omega_n \pm i\,\omega_d, \qquad
+#   \omega_d = \omega_n\sqrt{1-\zeta^2},$$
 #
-# with damped frequency $\omega_d = \mathrm{Im}\,s$, natural frequency
-# $\omega_n = |s|$, period $2\pi/\omega_d$ and damping ratio $\zeta = -\mathrm{Re}\,s/|s|$.
+# a response $e^{-\zeta\omega_n t}\cos(\omega_d t + \varphi)$: it oscillates at the
+# damped frequency $\omega_d$ (rad/s), and its **damped period** is the time of one full
+# oscillation at $\omega_d$; $\omega_n$ is the natural frequency, and the **damping
+# ratio** $\zeta$ (dimensionless, $0 < \zeta < 1$ for a decaying oscillation) is the
+# envelope's decay rate $\zeta\omega_n$ in units of $\omega_n$.
 # (At the equilibrium $z_e = 0$, the constraint (40) sits on its kink, where it has no
 # derivative; the central differences average its two sides. The linearisation of the
 # loop without (40) is computed too.)
@@ -270,7 +274,6 @@ straight = paper_scenario("still_mpc", WAYPOINTS).with_changes(
     initial={"eta": -10.0, "zeta": 5.0})
 J, x_eq = cascade_jacobian(straight)
 z_all = np.linalg.eigvals(J)
-s_all = np.log(z_all.astype(complex)) / T
 s_pitch = pitch_pair(J, T)
 print(f"{z_all.size} eigenvalues, largest |z| = {np.abs(z_all).max():.4f}; the pitch pair "
       f"s = {s_pitch.real:.3f} ± {s_pitch.imag:.3f}i 1/s, z = {np.exp(s_pitch * T):.4f}")
@@ -278,17 +281,6 @@ J_free, _ = cascade_jacobian(straight.with_changes(
     guidance={"mpc": {"stability_constraints": False}}))
 s_free = pitch_pair(J_free, T)
 print(f"without (40), the unconstrained MPC gain: s = {s_free.real:.3f} ± {s_free.imag:.3f}i 1/s")
-
-# %%
-fig, ax = plt.subplots(figsize=(7, 4.5))
-ax.plot(s_all.real, s_all.imag, "x", color="0.4", label="eigenvalues ln(z)/T")
-ax.plot([s_pitch.real] * 2, [s_pitch.imag, -s_pitch.imag], "o", mfc="none", ms=10,
-        color="tab:blue", label="pitch pair")
-ax.axvline(0.0, color="k", lw=0.8)
-ax.set(xlim=(-1.2, 0.2), ylim=(-2.0, 2.0), xlabel="Re s (1/s)", ylabel="Im s (rad/s)",
-       title="linearised cascade on a straight level path")
-ax.legend(loc="upper left")
-_ = save(fig, "10_poles")
 
 # %% [markdown]
 # ### Exercise 1 — period and damping from an eigenvalue
@@ -304,6 +296,22 @@ def mode_from_eigenvalue(z, T):
 
 
 print(check("mode_from_eigenvalue", mode_from_eigenvalue))
+
+# %% [markdown]
+# All eigenvalues of $J$ in the $s$-plane, each $z$ taken back through $z = e^{sT}$, with
+# the pitch pair circled:
+
+# %%
+s_all = np.log(z_all.astype(complex)) / T
+fig, ax = plt.subplots(figsize=(7, 4.5))
+ax.plot(s_all.real, s_all.imag, "x", color="0.4", label="eigenvalues ln(z)/T")
+ax.plot([s_pitch.real] * 2, [s_pitch.imag, -s_pitch.imag], "o", mfc="none", ms=10,
+        color="tab:blue", label="pitch pair")
+ax.axvline(0.0, color="k", lw=0.8)
+ax.set(xlim=(-1.2, 0.2), ylim=(-2.0, 2.0), xlabel="Re s (1/s)", ylabel="Im s (rad/s)",
+       title="linearised cascade on a straight level path")
+ax.legend(loc="upper left")
+_ = save(fig, "10_poles")
 
 # %% [markdown]
 # Now put prediction and measurement side by side. The prediction is the pitch pair of

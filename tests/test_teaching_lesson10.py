@@ -140,3 +140,43 @@ def test_switch_loop_without_feedback_is_the_loop_without_the_switching_term():
     assert np.allclose(A, J, atol=1e-6)
     assert B.shape == (A.shape[0], 1) and C.shape == (1, A.shape[0])
     assert np.abs(B).max() > 0 and np.abs(C).max() > 0
+
+
+def test_the_message_shows_a_small_period_slip_without_the_answer():
+    """2 pi/|s| instead of 2 pi/Im s on the first case (period 4.8 s, zeta 0.086) gives
+    4.8 sqrt(1 - 0.086^2) = 4.78222 s, 0.37 % short: the message must show enough digits
+    and the comparison, not a rounded 4.782 next to the mode's 4.8 s."""
+    result = check("mode_from_eigenvalue", _mode(MODE["natural_period"]))
+    assert result.mistake == "natural_period"
+    assert "4.78222 s" in result.message
+    assert "period is 0.37 % shorter" in result.message
+    assert "damping ratio is right" in result.message
+    assert "4.8 s" not in result.message  # the mode's period is not printed
+
+
+def test_the_message_shows_the_zeta_over_imag_slip():
+    """-Re s/Im s = zeta/sqrt(1 - zeta^2) = 0.086/0.996295 = 0.0863198 against 0.086."""
+    result = check("mode_from_eigenvalue", _mode(MODE["zeta_over_imag"]))
+    assert result.mistake == "zeta_over_imag"
+    assert "0.0863198" in result.message
+    assert "damping ratio is 0.37 % larger" in result.message
+    assert "period is right" in result.message
+
+
+def test_a_wrong_sign_and_a_factor_are_put_in_words():
+    sign = check("mode_from_eigenvalue", _mode(MODE["zeta_sign"]))
+    assert "damping ratio has the wrong sign" in sign.message
+    angular = check("mode_from_eigenvalue", _mode(MODE["angular_period"]))
+    assert "period is 0.159 times the mode's" in angular.message  # 1/(2 pi)
+
+
+def test_the_page_does_not_work_the_exercise_and_imports_hint():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parent.parent / "lessons"
+            / "10_pitch_oscillation.py").read_text(encoding="utf-8")
+    assert "from auvlab.teaching import check, hint" in page
+    before = page[:page.index('print(check("mode_from_eigenvalue"')]
+    for worked in ("np.log(z", "-\\mathrm{Re}\\,s/|s|", "\\omega_n = |s|",
+                   "\\omega_d = \\mathrm{Im}\\,s", "2.0 * math.pi / s_pitch.imag"):
+        assert worked not in before, worked

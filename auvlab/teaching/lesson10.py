@@ -7,8 +7,8 @@ Exercises:
   with eps = k2 (1 - e^{-k3 |s|}); checked against a numerical harmonic balance (FFT of
   the relay's output for a sinusoidal input).
 * ``mode_from_eigenvalue`` — period and damping ratio of a mode from an eigenvalue z of the
-  sampled closed loop (one guidance period T): s = ln(z)/T; checked against the closed
-  form on modes built from chosen (period, damping).
+  sampled closed loop (one guidance period T, z = e^{sT}); checked on modes built from
+  chosen (period, damping), the learner's values compared with them in per cent.
 
 Helpers (used by the lesson; not part of the library):
 
@@ -191,9 +191,9 @@ def cascade_jacobian(scenario: Scenario, x0: list[float] | None = None,
 
 
 def pitch_pair(J: NDArray[np.float64], T: float) -> complex:
-    """The oscillatory eigenvalue s = ln(z)/T (Im s > 0) of J whose eigenvector lives most
-    in the pitch states (theta, q, w_r, delta_s) rather than the yaw ones (psi, r, v_r,
-    delta_r)."""
+    """The oscillatory continuous-time eigenvalue s (z = e^{sT}, Im s > 0) of J whose
+    eigenvector lives most in the pitch states (theta, q, w_r, delta_s) rather than the
+    yaw ones (psi, r, v_r, delta_r)."""
     from auvlab.model.loop import STATE_NAMES
 
     z, V = np.linalg.eig(J)
@@ -372,6 +372,22 @@ def _zeta_variants(z: complex, T: float) -> dict[str, float]:
     }
 
 
+def _versus(got: float, want: float, noun: str, more: str, less: str) -> str:
+    """How ``got`` compares with ``want`` in words, without giving ``want``: right, the
+    wrong sign, a per-cent difference, or a factor."""
+    if math.isclose(got, want, rel_tol=1e-3, abs_tol=1e-5):
+        return f"the {noun} is right"
+    ratio = got / want
+    if ratio < 0:
+        size = ("" if math.isclose(-ratio, 1.0, rel_tol=1e-3)
+                else f", and its size is {-ratio:.3g} times the mode's")
+        return f"the {noun} has the wrong sign{size}"
+    if 0.5 <= ratio <= 2.0:
+        return (f"the {noun} is {100.0 * abs(ratio - 1.0):.2g} % "
+                f"{more if ratio > 1.0 else less} than the mode's")
+    return f"the {noun} is {ratio:.3g} times the mode's"
+
+
 _ALIAS = {"missing_T_times": "missing_T", "period_sign_neg": "period_sign",
           "sigma_not_zeta_sign": "sigma_not_zeta"}
 # which mistakes each part of the answer may show; "right" means that part is right
@@ -475,8 +491,11 @@ def _check_pitch_mode(answer: Any) -> Outcome:
                 keys.add(k)
         per_case.append(keys)
         if not (ok_p and ok_z) and not first_bad:
-            first_bad = (f"mode_from_eigenvalue(z = {z:.5f}, T = {T}) = ({got_p:.4g} s, "
-                         f"{got_z:.4g}); z is a mode of period {period} s, damping {zeta}")
+            first_bad = (f"mode_from_eigenvalue(z = {z:.6f}, T = {T}) = ({got_p:.6g} s, "
+                         f"{got_z:.6g}): "
+                         + _versus(got_p, period, "period", "longer", "shorter") + "; "
+                         + _versus(got_z, zeta, "damping ratio", "larger", "smaller")
+                         + " (the checker allows 0.1 %)")
     if not first_bad:
         return right("period and damping ratio agree with the modes z = e^(sT) were built "
                      f"from, on {len(_MODE_CASES)} cases (both signs of Im z).")
