@@ -90,14 +90,34 @@ diagram  # noqa: B018  (a notebook shows the figure)
 # added-mass coupling, Munk moments, body lift, fin lift forces and rigid-body Coriolis
 # terms: everything (18) leaves out is the uncertainty $d$ of (16).
 #
+# **Symbols and attributes.** In the exercises `vehicle` is a `Remus100`; its coefficients
+# are attributes named after the symbols:
+#
+# | symbol | attribute | unit | what it is |
+# |---|---|---|---|
+# | $m$ | `vehicle.mass` | kg | mass |
+# | $G$ | `vehicle.weight` | N | weight |
+# | $X_{\dot u}$ | `vehicle.X_udot` | kg | added mass, surge |
+# | $X_{u\lvert u\rvert}$ | `vehicle.X_uu` | kg/m | quadratic drag, surge |
+# | $X_u$ | — | | not in the REMUS data ($0$ in (18)) |
+# | $I_y$ | `vehicle.I_yy` | kg m² | pitch moment of inertia |
+# | $M_{\dot q}$ | `vehicle.M_qdot` | kg m²/rad | added inertia, pitch |
+# | $M_{uq}$ | `vehicle.M_uq` | kg m/rad | lift moment from pitch rate |
+# | $M_{q\lvert q\rvert}$ | `vehicle.M_qq` | kg m²/rad² | quadratic damping, pitch |
+# | $z_g$ | `vehicle.z_g` | m | centre of gravity below the centre of buoyancy |
+# | $M_{uu\delta_s}$ | `vehicle.M_uuds` | kg/rad | stern-plane moment |
+#
+# Yaw follows the same pattern: $I_z$, $N_{\dot r}$, $N_{ur}$, $N_{\lvert r\rvert r}$,
+# $N_{uu\delta_r}$ are `I_zz`, `N_rdot`, `N_ur`, `N_rr`, `N_uudr`.
+#
 # ## 2. Trim thrust — Exercise 1
 #
 # To fly at a constant speed the propeller must cancel the drag: $\dot u_r = 0$.
 #
 # **Exercise 1.** Write `trim_thrust(vehicle, u)` returning the thrust $X_\tau$ (N) that
-# holds the surge speed `u` (m/s) in (18) with $d_u = 0$. `vehicle` is a `Remus100`; its
-# coefficients are attributes (`vehicle.X_uu`, `vehicle.mass`, `vehicle.X_udot`, ...).
-# The checker tries several speeds, one of them astern, and a second vehicle.
+# holds the surge speed `u` (m/s) in (18) with $d_u = 0$. `vehicle` is a `Remus100`
+# (attributes in the table above). The checker tries several speeds, one of them astern,
+# and a second vehicle.
 
 # %%
 def trim_thrust(vehicle, u):
@@ -210,7 +230,8 @@ for name, run in (("nominal", pitch_nom), ("coupled", pitch_cpl)):
 # **Exercise 2.** Write `pitch_mode(vehicle, u_rd)` returning the pair
 # `(omega_n, zeta)`: the natural frequency (rad/s) and the damping ratio of the
 # linearised pitch channel of (18) at the design speed `u_rd` (m/s), in the standard
-# form $\ddot\theta + 2\zeta\omega_n\dot\theta + \omega_n^2\theta = (\text{input})$. The
+# form $\ddot\theta + 2\zeta\omega_n\dot\theta + \omega_n^2\theta = (\text{input})$
+# (the symbols of (18) and their attribute names are in the table of section 1). The
 # checker compares with the eigenvalues of the model at several speeds and on a second
 # vehicle.
 
@@ -242,7 +263,7 @@ poles = {m: {u: np.linalg.eigvals(pitch_state_space(vehicle, u, m).A) for u in s
 
 def draw_poles(u_rd=1.0):
     fig, ax = plt.subplots(figsize=(8, 5))
-    ax.axvspan(0, 1.0, color="C3", alpha=0.07, label="unstable half-plane")
+    ax.axvspan(0, 1.2, color="C3", alpha=0.07, label="unstable half-plane")
     for m, marker, color in (("nominal", "x", "C0"), ("coupled", "+", "C1")):
         all_p = np.concatenate(list(poles[m].values()))
         ax.plot(all_p.real, all_p.imag, marker, color=color, alpha=0.35, ms=7,
@@ -255,7 +276,7 @@ def draw_poles(u_rd=1.0):
             label=f"coupled: zeros at {u_rd:.2f} m/s")
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set(xlabel=r"real part (1/s)", ylabel=r"imaginary part (rad/s)",
-           title=r"Linearised pitch dynamics, $\delta_s \to \theta$", xlim=(-2.6, 0.8))
+           title=r"Linearised pitch dynamics, $\delta_s \to \theta$", xlim=(-3.1, 1.2))
     ax.legend(loc="lower left", fontsize=8.5)
     fig.tight_layout()
     return fig
@@ -349,21 +370,21 @@ for x in yaw_cpl[::50]:
     model = np.array(nominal.accelerations(u, v, w, q, r, th, X_trim, 0.0, 5 * DEG))
     d.append(true - model)
 d = np.array(d)
+units = ("m/s^2",) * 3 + ("rad/s^2",) * 2  # d is a difference of accelerations
 for i, name in enumerate(("d_u", "d_v", "d_w", "d_q", "d_r")):
-    print(f"{name}: max |d| = {np.max(np.abs(d[:, i])):.4f}")
+    print(f"{name}: max |d| = {np.max(np.abs(d[:, i])):.4f} {units[i]}")
 
 # %% [markdown]
 # ## Summary
 #
 # * (18) is a set of decoupled first-order channels, convenient for control design; the
 #   coupled plant is what the closed loop actually flies.
-# * Trim (Exercise 1): the thrust cancels the quadratic drag at that speed, with the sign
-#   of the speed; the mass drops out of the balance.
+# * Trim (Exercise 1): to hold a speed, the thrust balances the drag in the surge line
+#   of (18), ahead and astern.
 # * The fin coefficients are negative and scale with $u_r^2$; the pitch channel has a
 #   restoring moment, the yaw channel none. Linearised, the pitch channel of (18) is a
-#   lightly damped stable second-order system (Exercise 2: its frequency is set by the
-#   restoring moment and the pitch inertia with added mass, its damping by $F_q$), and
-#   its step response settles.
+#   lightly damped stable second-order system (Exercise 2 reads its frequency and
+#   damping off the standard form), and its step response settles.
 # * The coupled plant's pitch-heave dynamics has an unstable oscillatory pole pair at
 #   cruise speed (Munk moment): its open-loop pitch oscillates for the whole run with the
 #   period the poles predict. The closed loop must stabilise it.

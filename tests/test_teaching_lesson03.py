@@ -48,6 +48,35 @@ def test_pitch_mode_right_and_wrong():
                     "one value": "pair"}
 
 
+def test_pitch_mode_weight_order_and_unit_mistakes():
+    """G taken as the mass (kg), the pair returned as (zeta, omega_n) and omega_n in Hz
+    each get their own diagnosis, with more than one hint level."""
+    def with_mass(v, u):
+        J = v.I_yy - v.M_qdot
+        wn = math.sqrt(v.z_g * v.mass / J)  # kg, not N: 1/sqrt(g) too small
+        return wn, -v.M_uq * u / J / (2 * wn)
+
+    def swapped(v, u):
+        wn, zeta = _mode(v, u)
+        return zeta, wn
+
+    def in_hertz(v, u):
+        wn, zeta = _mode(v, u)
+        return wn / (2 * math.pi), zeta
+
+    keys = mistake_keys("pitch_mode", {"mass": with_mass, "swapped": swapped,
+                                       "Hz": in_hertz})
+    assert keys == {"mass": "mass_for_weight", "swapped": "swapped", "Hz": "hertz"}
+    ex = get_exercise("pitch_mode")
+    for key in ("mass_for_weight", "swapped", "hertz", "omega_other", "zeta_other"):
+        assert len(ex.mistakes[key]) >= 2, key
+    assert "newtons" in ex.mistakes["mass_for_weight"][0]
+    # at 1 m/s (the first case): zeta = 2 / 8.33 / (2 sqrt(0.0196 * 299 / 8.33)) = 0.1431,
+    # omega_n = 0.8388 rad/s, so the swapped pair reads (0.1431, 0.8388)
+    r = check("pitch_mode", swapped)
+    assert "(0.1431, 0.8388)" in r.message and "(zeta, omega_n)" in r.message, str(r)
+
+
 def test_library_answers_are_recognised():
     """The library's trim thrust and the lesson's own linearisation are not answers."""
     import numpy as np

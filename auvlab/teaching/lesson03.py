@@ -233,13 +233,40 @@ _PITCH_CASES: tuple[tuple[Remus100, float], ...] = (
             "term at the design speed, M_q = M_uq u_rd, so it scales with u_rd.",
             "Use u_rd in F_q; the restoring moment does not depend on speed.",
         ),
+        "mass_for_weight": (
+            "G in M_HS = -z_g G sin(theta) is the weight, a force in newtons, not the mass in "
+            "kg: z_g G is the restoring moment (N m) per radian of pitch.",
+            "Check the units of omega_n^2 = stiffness / inertia: N m / (kg m^2) = 1/s^2 only "
+            "when the stiffness is a moment. Which attribute of the vehicle is in N? (See "
+            "the table of symbols in section 1.)",
+        ),
+        "swapped": (
+            "Your two numbers are in the reverse order: the exercise asks for the pair "
+            "(omega_n, zeta), the natural frequency first.",
+            "Return a tuple whose first item is omega_n (rad/s) and whose second is the "
+            "damping ratio.",
+        ),
+        "hertz": (
+            "Your omega_n is a frequency in Hz (cycles per second). The standard form "
+            "theta'' + 2 zeta omega_n theta' + omega_n^2 theta uses the angular frequency, "
+            "in rad/s.",
+            "omega_n^2 is read straight off the coefficient of theta: no factor 2 pi enters. "
+            "2 pi converts only when a frequency in cycles per second is wanted.",
+        ),
         "omega_other": (
             "omega_n is off. Write the linearised pitch equation theta'' = a theta' + b theta "
             "+ ... and identify omega_n^2 = -b.",
+            "Go term by term: sin(theta) ~ theta turns M_HS into a moment proportional to "
+            "theta, and F_M turns that moment into an angular acceleration. Check that your "
+            "omega_n^2 comes out in 1/s^2 (rad/s squared).",
         ),
         "zeta_other": (
             "omega_n is right, zeta is off. Identify 2 zeta omega_n with minus the "
             "coefficient of theta' in theta'' = ...",
+            "The coefficient of theta' is F_q at q = 0: the quadratic term M_q|q| |q| vanishes "
+            "there, the linear damping is the lift term at the design speed, and both are "
+            "divided by the pitch inertia with added mass. Then mind the sign and the "
+            "factor 2 of the standard form.",
         ),
     },
 )
@@ -258,10 +285,16 @@ def _check_pitch(answer: Any) -> Outcome:
         inertia = vehicle.I_yy - vehicle.M_qdot
         stiffness = vehicle.z_g * vehicle.weight
         if not math.isclose(wn, want_wn, rel_tol=1e-4):
+            if math.isclose(wn, want_zeta, rel_tol=1e-4) and math.isclose(
+                    zeta, want_wn, rel_tol=1e-4):
+                return wrong(f"{where} your pair ({wn:.4g}, {zeta:.4g}) is in the order "
+                             "(zeta, omega_n).", "swapped")
             variants = {
                 "added_inertia": math.sqrt(stiffness / vehicle.I_yy),
                 "missing_inertia": math.sqrt(stiffness),
                 "omega_squared": stiffness / inertia,
+                "mass_for_weight": math.sqrt(vehicle.z_g * vehicle.mass / inertia),
+                "hertz": want_wn / (2.0 * math.pi),
             }
             for key, value in variants.items():
                 if math.isclose(wn, value, rel_tol=1e-4):
