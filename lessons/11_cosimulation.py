@@ -193,7 +193,7 @@ ax.set_xlabel("communication step H (s)")
 ax.set_ylabel("largest position deviation from the monolithic FMU (m)")
 ax.set_title("Coupling error of plant + controller FMUs, wave_mpc, 60 s")
 ax.legend(fontsize=8)
-save(fig, "11_coupling_error.png")
+save(fig, "11_coupling_error")
 plt.show()
 
 # %% [markdown]
@@ -212,7 +212,7 @@ ax.set_xlabel(r"$\xi$ (m)")
 ax.set_ylabel(r"$\eta$ (m)")
 ax.set_title("Horizontal track: a good and a broken coupling step")
 ax.legend()
-save(fig, "11_tracks.png")
+save(fig, "11_tracks")
 plt.show()
 
 # %% [markdown]
@@ -242,8 +242,7 @@ plt.show()
 # %%
 def gauss_seidel_step(plant, controller, t, H, y):
     """One Gauss-Seidel master step; returns (plant outputs at t + H, u at t + H)."""
-    # your code here: three calls and a return
-    return None
+    raise NotImplementedError("four calls, the last in the return")
 
 
 print(check("gauss_seidel_step", gauss_seidel_step))

@@ -6,6 +6,7 @@ from auvlab.teaching.core import get_exercise, solution_code
 from auvlab.teaching.lesson11 import (
     ToyController,
     ToyPlant,
+    _inputs_never_set,
     _jacobi,
     _late_time,
     _plant_first,
@@ -32,7 +33,7 @@ def test_right_answer_passes_and_solution_text_is_right():
 def test_typical_mistakes_are_diagnosed_with_distinct_hints():
     answers = {
         "jacobi": _jacobi, "plant_first": _plant_first, "wrong_time": _late_time,
-        "stale_outputs": _stale,
+        "stale_outputs": _stale, "inputs_never_set": _inputs_never_set,
         "other": lambda p, c, t, H, y: gs(p, c, t, 2 * H, y),
     }
     keys = {}
@@ -60,7 +61,7 @@ def test_bad_shapes_and_exceptions_are_diagnosed():
 
 def test_the_variants_really_differ_and_the_toy_is_a_feedthrough_system():
     rows = {f.__name__: _trace(f, 0.4, 6)[0] for f in
-            (_reference, _jacobi, _plant_first, _late_time, _stale)}
+            (_reference, _jacobi, _plant_first, _late_time, _stale, _inputs_never_set)}
     names = list(rows)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
@@ -70,3 +71,30 @@ def test_the_variants_really_differ_and_the_toy_is_a_feedthrough_system():
     p.set_inputs(1.0)
     assert p.outputs()["x_dot"] - before == 0.8  # b u, no step taken
     assert c.output() == 0.2
+
+
+def test_a_step_that_never_sets_the_plant_inputs_is_named():
+    """The stub's calls without plant.set_inputs(u): the plant keeps the u it started
+    with, u0 = 2 z0 = 0.2, for every step, while the controller's u moves on."""
+    def skipped(plant, controller, t, H, y):
+        u = controller.step(t, H, y)
+        plant.do_step(t, H)
+        return plant.outputs(), u
+
+    result = check("gauss_seidel_step", skipped)
+    assert not result.passed and result.mistake == "inputs_never_set"
+    p, c = ToyPlant(), ToyController()
+    p.set_inputs(c.output())
+    for k in range(3):
+        skipped(p, c, 0.4 * k, 0.4, p.outputs())
+        assert p.u == 0.2  # the plant's input never moved
+
+
+def test_the_stub_counts_the_calls_of_the_scheme():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parent.parent / "lessons"
+            / "11_cosimulation.py").read_text(encoding="utf-8")
+    assert "four calls, the last in the return" in page
+    assert "three calls" not in page
+    assert '.png")' not in page  # save() adds the suffix itself

@@ -10,8 +10,8 @@ The checker drives the learner's step on a small coupled system of its own (a sc
 plant x' = -a x + b u + sin t with the feedthrough output x', a PI-like controller with a
 time-dependent reference), several steps in a row, and compares with its own
 Gauss-Seidel step; wrong results are matched against the typical mistakes (the Jacobi
-order, the plant first, the time of the wrong end of the step, outputs read before the
-plant's step).
+order, the plant first, the time of the wrong end of the step, the plant's inputs never
+set, outputs read before the plant's step).
 """
 
 from __future__ import annotations
@@ -121,6 +121,13 @@ def _stale(p: ToyPlant, c: ToyController, t: float, H: float,
     return before, u
 
 
+def _inputs_never_set(p: ToyPlant, c: ToyController, t: float, H: float,
+                      y: dict[str, float]) -> tuple[dict[str, float], float]:
+    u = c.step(t, H, y)
+    p.do_step(t, H)
+    return p.outputs(), u
+
+
 def _trace(step: Any, H: float, n: int) -> tuple[np.ndarray | None, Outcome | None]:
     """Rows (x, x_dot, u) after each of n steps of ``step``; or a diagnosis."""
     p, c, y = _start()
@@ -156,8 +163,8 @@ def _trace(step: Any, H: float, n: int) -> tuple[np.ndarray | None, Outcome | No
         "Gauss-Seidel: the subsystem without direct feedthrough (the controller) steps "
         "first, on the plant's outputs at t; the plant then steps with the controller's "
         "newest output.",
-        "Three calls in this order: controller.step(...), plant.set_inputs(...), "
-        "plant.do_step(...); then read plant.outputs().",
+        "Four calls in this order: controller.step(...), plant.set_inputs(...), "
+        "plant.do_step(...), and plant.outputs() for the return.",
         "Both steps start at the same communication point t and have the length H.",
     ),
     mistakes={
@@ -180,6 +187,14 @@ def _trace(step: Any, H: float, n: int) -> tuple[np.ndarray | None, Outcome | No
             "The time-dependent parts (the sea, the guidance instants k T) are evaluated "
             "from that time; both calls take t.",
         ),
+        "inputs_never_set": (
+            "Your plant never received the controller's output: it ran every step with the "
+            "actuator value it started with, as if the fins were stuck. Stepping the "
+            "controller computes u; only the master can hand it to the plant.",
+            "The plant's inputs are the master's to set, once per step: which of the "
+            "plant's methods takes u, and must it come before or after its step for u to be "
+            "held over [t, t + H]?",
+        ),
         "stale_outputs": (
             "The outputs you returned are those of t, read before the plant's step: the "
             "next step would then be fed old measurements (an off-by-one step).",
@@ -187,7 +202,7 @@ def _trace(step: Any, H: float, n: int) -> tuple[np.ndarray | None, Outcome | No
         ),
         "other": (
             "The step differs from the Gauss-Seidel step in a way the checker does not "
-            "recognise; compare your three calls with the scheme in the lesson's maths "
+            "recognise; compare your four calls with the scheme in the lesson's maths "
             "cell.",
         ),
     },
@@ -203,7 +218,8 @@ def _check_gauss_seidel(answer: Any) -> Outcome:
     if np.allclose(got, want, rtol=1e-12, atol=1e-12):
         return right(f"{n} Gauss-Seidel steps of H = {H} s agree with the checker's to 1e-12.")
     for key, variant in (("jacobi", _jacobi), ("plant_first", _plant_first),
-                         ("wrong_time", _late_time), ("stale_outputs", _stale)):
+                         ("wrong_time", _late_time), ("inputs_never_set", _inputs_never_set),
+                         ("stale_outputs", _stale)):
         other, _ = _trace(variant, H, n)
         if other is not None and np.allclose(got, other, rtol=1e-12, atol=1e-12):
             return wrong(f"after {n} steps of H = {H} s your u is {got[-1, 2]:.6f}; "
