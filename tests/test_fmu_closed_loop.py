@@ -221,11 +221,36 @@ def test_bad_parameters_fail_initialisation_with_a_message(unzipped: str, name: 
     s.fmu.freeInstance()
 
 
+#: A logger callback that lives as long as the process (see _repair_fmpy_logger_proxy).
+_LASTING_LOGGER: list[object] = []
+
+
+def _repair_fmpy_logger_proxy() -> None:
+    """fmpy.simulate_fmu(logger=...) points fmpy's native logger proxy (fmpy/logging, one
+    target for the whole process) at a ctypes callback that is freed when simulate_fmu
+    returns; every later FMU message through fmpy's default callbacks then jumps into
+    freed memory, a segfault in whichever test logs next (seen in lesson 09's checker).
+    Point the proxy back at a callback kept alive here, fmpy's own printLogMessage."""
+    from ctypes import byref
+
+    from fmpy.fmi1 import printLogMessage
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.logging import addLoggerProxy
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(printLogMessage)
+    _LASTING_LOGGER.append(callbacks)
+    addLoggerProxy(byref(callbacks))
+
+
 def test_bad_parameter_through_simulate_fmu(fmu_path: Path) -> None:
     messages: list[bytes] = []
-    with pytest.raises(FMICallException):
-        fmpy.simulate_fmu(str(fmu_path), start_values={"guidance.mpc.Np": -3},
-                          logger=lambda env, name, status, cat, msg: messages.append(msg))
+    try:
+        with pytest.raises(FMICallException):
+            fmpy.simulate_fmu(str(fmu_path), start_values={"guidance.mpc.Np": -3},
+                              logger=lambda env, name, status, cat, msg: messages.append(msg))
+    finally:
+        _repair_fmpy_logger_proxy()
     assert any(b"guidance.mpc.Np = -3" in m for m in messages)
 
 
