@@ -164,7 +164,7 @@ print(check("guidance_model_matrices", guidance_model_matrices))
 
 # %%
 def guidance_poles(theta_e, psi_e, u_r, T, T1, T2):
-    """(poles of the linearised (32), poles of its zero-order-hold sampling)."""
+    """(A_c, poles of the linearised (32), poles of its zero-order-hold sampling)."""
     raise NotImplementedError("your code here")
 
 

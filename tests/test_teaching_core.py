@@ -89,6 +89,25 @@ def test_running_the_skeleton_is_not_an_attempt(demo):
     assert attempts() == 1 and "traceback" in hint(demo)
 
 
+def test_a_librarys_not_implemented_error_is_an_attempt(demo):
+    """Only a plain NotImplementedError of the learner's own code is the skeleton: a
+    library's subclass (python-control's ControlMIMONotImplementedError for a MIMO system) or
+    one raised inside a library is a real error of an attempt ("raised")."""
+    import types
+
+    class MIMONotImplementedError(NotImplementedError):
+        pass
+
+    def uses_mimo(x):
+        raise MIMONotImplementedError("MIMO not supported")
+
+    assert check(demo, uses_mimo).mistake == "raised"
+    inside = types.FunctionType(compile("def f():\n    raise NotImplementedError('x')\n",
+                                        "<scipy>", "exec").co_consts[0],
+                                {"__name__": "scipy.fake"})
+    assert check(demo, lambda x: inside()).mistake == "raised"
+
+
 def test_unknown_exercise_names_the_known_ones(demo):
     with pytest.raises(ParameterError, match="zz_core_demo"):
         check("no_such_exercise", 1)

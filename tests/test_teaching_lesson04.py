@@ -322,3 +322,26 @@ def test_lesson_text_does_not_answer_the_poles_exercise():
 def test_right_message_of_the_poles_says_what_the_operating_point_does():
     r = check("guidance_poles", solution("guidance_poles"))
     assert r.passed and "not the modes" in r.message and "never decay" in r.message
+
+
+def test_a_forward_difference_jacobian_is_right():
+    """The page says the checker compares A_c with a finite-difference Jacobian, so a
+    learner's own forward differences (h = 1e-5, errors of a few 1e-7) must pass; the
+    named mistakes differ from A_c by at least 3e-3."""
+    import math
+
+    import control
+
+    def guidance_poles(theta_e, psi_e, u_r, T, T1, T2):
+        def f(x):
+            _, _, th, ps = x
+            return np.array([u_r * math.sin(ps) * math.cos(th), -u_r * math.sin(th),
+                             -th / T1, -ps / T2])
+
+        x0, h = np.array([0.0, 0.0, theta_e, psi_e]), 1e-5
+        A = np.column_stack([(f(x0 + h * e) - f(x0)) / h for e in np.eye(4)])
+        B = np.array([[0.0, 0.0], [0.0, 0.0], [1.0 / T1, 0.0], [0.0, 1.0 / T2]])
+        sys_c = control.ss(A, B, np.eye(4), np.zeros((4, 2)))
+        return A, control.poles(sys_c), control.poles(control.c2d(sys_c, T, method="zoh"))
+
+    assert check("guidance_poles", guidance_poles).passed

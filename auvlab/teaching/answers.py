@@ -55,6 +55,25 @@ def as_float(value: Any, name: str) -> tuple[float | None, Outcome | None]:
     return float(arr.reshape(())), None
 
 
+#: Packages whose NotImplementedError is a real error of an attempt, not a skeleton.
+_LIBRARIES = ("auvlab", "control", "cvxpy", "fmpy", "numpy", "scipy")
+
+
+def _is_skeleton(exc: BaseException) -> bool:
+    """The lesson's skeleton: a plain NotImplementedError raised in the learner's own code
+    (not a library's subclass such as python-control's ControlMIMONotImplemented, nor a
+    NotImplementedError from inside a library, which are real errors of an attempt)."""
+    if type(exc) is not NotImplementedError:
+        return False
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    if tb is None:
+        return False
+    module = str(tb.tb_frame.f_globals.get("__name__", ""))
+    return module.split(".")[0] not in _LIBRARIES
+
+
 def call(func: Any, name: str, *args: Any, **kwargs: Any) -> tuple[Any, Outcome | None]:
     """``func(*args, **kwargs)``, with a learner's exception turned into a diagnosis."""
     if not callable(func):
@@ -62,11 +81,11 @@ def call(func: Any, name: str, *args: Any, **kwargs: Any) -> tuple[Any, Outcome 
                            "not_callable")
     try:
         return func(*args, **kwargs), None
-    except NotImplementedError:  # the lesson's skeleton, not yet written: no attempt
-        return None, wrong(f"{name} is still the lesson's skeleton (it raises "
-                           "NotImplementedError): write it, then run this cell again.",
-                           NOT_WRITTEN)
     except Exception as exc:  # the learner's code may fail in any way
+        if _is_skeleton(exc):  # not yet written: no attempt
+            return None, wrong(f"{name} is still the lesson's skeleton (it raises "
+                               "NotImplementedError): write it, then run this cell again.",
+                               NOT_WRITTEN)
         shown = ", ".join(_short(a) for a in args)
         return None, wrong(f"{name}({shown}) raised {type(exc).__name__}: {exc}", "raised")
 

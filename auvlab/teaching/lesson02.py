@@ -272,9 +272,8 @@ _ROULETTE_CASES: tuple[FloatArray, ...] = (
         "fitness of the n particles), and the n probabilities add up to 1.",
         "Write P_i = c (1 - f_i / S) and sum over i: the shares f_i / S add up to 1, so "
         "the sum of the brackets is a whole number that depends only on n. Solve for c.",
-        "Recipe: n = f.size; c = the formula in n you found; P = c * (1 - f / f.sum()); "
-        "return P, c. Check that P sums to 1 and that the lowest fitness gets the largest "
-        "probability.",
+        "Build P from (10) with the c you found and return both. Check that P sums to "
+        "1 and that the lowest fitness gets the largest probability.",
     ),
     mistakes={
         "rewards_worse": (

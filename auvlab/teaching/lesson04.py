@@ -544,16 +544,18 @@ def _check_poles(answer: Any) -> Outcome:
         pc, pd = pc.ravel(), pd.ravel()
         where = f"at theta_e = {th}, psi_e = {ps} (u_r = {u_r}, T = {T}, T1 = {T1}, T2 = {T2})"
         Ac, _ = jacobian_32(th, ps, u_r, T1, T2)
-        if not np.allclose(A_got, Ac, rtol=1e-6, atol=1e-8):
+        # loose enough for a forward-difference Jacobian (h = 1e-5: errors ~3e-7), far
+        # tighter than the gap to any named mistake (>= 3e-3)
+        if not np.allclose(A_got, Ac, rtol=1e-4, atol=1e-6):
             for kind in _JACOBIAN_MISTAKES:
-                if np.allclose(A_got, _jacobian_variant(case, kind), rtol=1e-6, atol=1e-8):
+                if np.allclose(A_got, _jacobian_variant(case, kind), rtol=1e-4, atol=1e-6):
                     key = _JACOBIAN_KEYS.get(kind, kind)
                     return wrong(f"{where} {_JACOBIAN_SAYS[key]}.", key)
             err = np.abs(A_got - Ac)
             i, j = np.unravel_index(int(np.argmax(err)), err.shape)
             return wrong(f"{where} your A_c is not df/dx of (32): entry [{i}, {j}] (the "
-                         f"rate of {_NAMES[i]} per unit {_NAMES[j]}) is off by "
-                         f"{err[i, j]:.3g}.", "jacobian_off")
+                         f"rate of {_NAMES[i]} per unit {_NAMES[j]}) is the most off.",
+                         "jacobian_off")
         if pc.size != 4 or pd.size != 4:
             return wrong(f"{where} you gave {pc.size} continuous and {pd.size} discrete "
                          "poles.", "pole_count")

@@ -456,7 +456,8 @@ _MODE_ORDER = ("missing_T", "no_log", "period_sign", "angular_period", "natural_
         "other": (
             "Your (period, zeta) differ from the mode's, and not by one of the usual slips. "
             "Build a test: pick s = -0.2 + 1.5i, T = 0.1, z = cmath.exp(s T) and call your "
-            "function; you should get 2 pi/1.5 s and 0.2/|s|.",
+            "function, and compare with the period and zeta you work out by hand from "
+            "that s.",
             "Check each step on that test: your s must come back as -0.2 + 1.5i, then the "
             "period and zeta follow from the definitions of the lesson.",
         ),
