@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 
 from auvlab.cli import main
+from auvlab.settings.toml_io import parse_toml
 from auvlab.studies.sweep import (
     EngineMismatchError,
     evaluator_engine,
@@ -21,14 +22,10 @@ from auvlab.studies.sweep import (
 from auvlab.studies.sweep.cases import Case
 from auvlab.studies.sweep.table import read_rows
 
-SMALL: dict[str, Any] = {
-    "sweep": {"design": "random", "samples": 2, "seed": 4},
-    "waves": {"height": {"min": 0.5, "max": 1.5}},
-    "run": {"duration": 15.0},
-    "metrics": {"window": [5.0, 15.0]},
-    "guidance": [{"law": "mpc", "Delta_L": 0.5}, {"law": "los", "lookahead": 5.0}],
-}
+#: The small sweep of these tests, as the CLI reads it from a file and as the Python API
+#: takes it (one definition: the mapping is the parsed file).
 TOML = """[sweep]
+design = "random"
 samples = 2
 seed = 4
 [waves]
@@ -39,10 +36,12 @@ duration = 15.0
 window = [5.0, 15.0]
 [[guidance]]
 law = "mpc"
+Delta_L = 0.5
 [[guidance]]
 law = "los"
 lookahead = 5.0
 """
+SMALL: dict[str, Any] = parse_toml(TOML)
 
 
 def fake_metrics(case: Case) -> dict[str, Any]:
