@@ -600,9 +600,12 @@ static void wave_velocity(const CL *cl, double t, double xi, double eta, double 
                 }
             }
         }
-        out[0] = ((uh[0] + uh[1]) + (uh[2] + uh[3])) * cl->cb;
-        out[1] = ((uh[0] + uh[1]) + (uh[2] + uh[3])) * cl->sb;
-        out[2] = -((ww[0] + ww[1]) + (ww[2] + ww[3]));
+        {
+            double u_h = (uh[0] + uh[1]) + (uh[2] + uh[3]);
+            out[0] = u_h * cl->cb;
+            out[1] = u_h * cl->sb;
+            out[2] = -((ww[0] + ww[1]) + (ww[2] + ww[3]));
+        }
     }
 }
 

@@ -36,10 +36,12 @@ moved to ``out/sweep.stale.csv`` and counted in
 [`SweepOutcome.stale`][auvlab.studies.sweep.engine.SweepOutcome.stale].
 
 One engine per folder: the C and the Python engine agree only to round-off, so a sweep
-that would reuse rows of a folder whose ``sweep.json`` names the other engine is refused
-with [`EngineMismatchError`][auvlab.studies.sweep.engine.EngineMismatchError] before any
-case runs or any file changes. A folder whose ``sweep.json`` names no engine (written
-before the engine was recorded, or by an evaluator of unknown engine) is resumed.
+that would reuse rows computed on the other engine is refused with
+[`EngineMismatchError`][auvlab.studies.sweep.engine.EngineMismatchError] before any case
+runs or any file changes. The rows' engine is the one ``sweep.json`` records, else the
+one their ``timing.csv`` rows name; a folder where neither says (written before the
+engine was recorded) is resumed, and a run of unknown engine (a custom evaluator) never
+erases a folder's record.
 """
 
 from __future__ import annotations
