@@ -56,12 +56,7 @@ def test_model_matrices_k_y_without_cos_inside_the_switch():
     def f(th, ps, u, T, T1, T2):
         k_y = 1.0 if abs(ps) <= math.pi / 12 else math.sin(ps) / ps * math.cos(th)
         k_z = 1.0 if abs(th) <= math.pi / 12 else math.sin(th) / th
-        A = np.eye(4)
-        A[0, 3], A[1, 2] = T * u * k_y, -T * u * k_z
-        A[2, 2], A[3, 3] = 1 - T / T1, 1 - T / T2
-        B = np.zeros((4, 2))
-        B[2, 0], B[3, 1] = T / T1, T / T2
-        return A, B
+        return _euler_ab(k_y, k_z, u, T, T1, T2)
     r = check("guidance_model_matrices", f)
     assert r.mistake == "k_y_without_cos", str(r)
 
@@ -246,6 +241,11 @@ def _no_switch(th, ps, u, T, T1, T2):
     """The most common slip: sin(a)/a everywhere, no pi/12 switch (limit 1 at a = 0)."""
     k_y = math.cos(th) * (math.sin(ps) / ps if ps else 1.0)
     k_z = math.sin(th) / th if th else 1.0
+    return _euler_ab(k_y, k_z, u, T, T1, T2)
+
+
+def _euler_ab(k_y, k_z, u, T, T1, T2):
+    """(A, B) of one Euler step of (34) for given gains k_y, k_z (the learner's form)."""
     A = np.eye(4)
     A[0, 3], A[1, 2] = T * u * k_y, -T * u * k_z
     A[2, 2], A[3, 3] = 1 - T / T1, 1 - T / T2
